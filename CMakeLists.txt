@@ -1,0 +1,39 @@
+# Ratchet: a 2D discrete-element tool for the cyclic deformation of polygonal packings.
+cmake_minimum_required(VERSION 3.25)
+project(ratchet VERSION 0.1.0 DESCRIPTION "Ratcheting of granular materials" LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(RATCHET_WERROR "Treat warnings as errors" ON)
+option(RATCHET_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(RATCHET_FUZZ "Build the libFuzzer targets with clang (needs clang++ and libclang-rt-dev)" ON)
+option(RATCHET_TESTS "Build the test suite" ON)
+
+# Warnings and floating point: -ffp-contract=off keeps results bitwise reproducible (no FMA contraction
+# that one compiler or flag set does and another does not).
+add_compile_options(-Wall -Wextra -Wpedantic -ffp-contract=off)
+if(RATCHET_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(RATCHET_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(CGAL 5.5 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(box2d QUIET)  # optional: only `ratchet bench contacts` uses it, as a speed reference
+
+add_subdirectory(sim)
+add_subdirectory(app)
+if(RATCHET_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

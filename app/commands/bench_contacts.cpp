@@ -1,0 +1,168 @@
+// `ratchet bench contacts`: ns per realistic pair for the project's clipper, a plain world-frame
+// Sutherland–Hodgman, and Box2D 2.4.1's b2CollidePolygons (a float manifold for ≤ 8 vertices: a
+// speed reference, not a correctness one), all on the same pairs, interleaved in one run.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <vector>
+
+#include "commands/commands.h"
+#include "ratchet/sim/geometry/overlap.h"
+#include "ratchet/sim/geometry/pair_set.h"
+
+#ifdef RATCHET_HAVE_BOX2D
+#include <box2d/b2_collision.h>
+#include <box2d/b2_polygon_shape.h>
+#endif
+
+namespace ratchet::app {
+
+namespace {
+
+struct BenchOptions {
+  int pairs = 2000;
+  int reps = 15;
+  std::uint64_t seed = 1;
+};
+
+// The plain method: both polygons to world coordinates, b clipped by every edge line of a with the
+// normal computed on the fly, shoelace area. What a first implementation would write.
+double world_frame_sh(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb) {
+  constexpr int kCap = 2 * ConvexPolygon::kMaxVertices + 2;
+  Vec2 wa[ConvexPolygon::kMaxVertices];
+  Vec2 buf0[kCap], buf1[kCap];
+  Vec2* cur = buf0;
+  Vec2* nxt = buf1;
+  const int na = a.size();
+  for (int k = 0; k < na; ++k) wa[k] = pa.to_world(a.vertex(k));
+  int n = b.size();
+  for (int k = 0; k < n; ++k) cur[k] = pb.to_world(b.vertex(k));
+  for (int k = 0; k < na && n > 0; ++k) {
+    const Vec2 p0 = wa[k], p1 = wa[(k + 1) % na];
+    const Vec2 nrm = perp_cw(p1 - p0);
+    int m = 0;
+    for (int i = 0; i < n; ++i) {
+      const Vec2& s = cur[i];
+      const Vec2& e = cur[(i + 1) % n];
+      const double ds = nrm.dot(s - p0), de = nrm.dot(e - p0);
+      if (ds <= 0.0) nxt[m++] = s;
+      if ((ds < 0.0 && de > 0.0) || (ds > 0.0 && de < 0.0)) nxt[m++] = s + (ds / (ds - de)) * (e - s);
+    }
+    std::swap(cur, nxt);
+    n = m;
+  }
+  double a2 = 0.0;
+  for (int i = 0; i < n; ++i) a2 += cross(cur[i], cur[(i + 1) % n]);
+  return 0.5 * a2;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0.0 : v[v.size() / 2];
+}
+
+template <class F>
+double time_ns_per_pair(std::size_t count, F&& body) {
+  const auto t0 = std::chrono::steady_clock::now();
+  body();
+  const auto t1 = std::chrono::steady_clock::now();
+  return std::chrono::duration<double, std::nano>(t1 - t0).count() / static_cast<double>(count);
+}
+
+int run_bench(const BenchOptions& o) {
+  auto made = make_voronoi_sample({20, 20, 1.0, o.seed});
+  if (!made) throw std::runtime_error(made.error());
+  const VoronoiSample& sample = made.value();
+  PairSetDef pdef;
+  pdef.count = o.pairs;
+  std::vector<GrainPair> all = make_pair_set(sample, pdef), pairs;
+  // Box2D holds at most 8 vertices per polygon: all three methods run on the pairs it can take.
+  for (const auto& p : all)
+    if (sample.grains[p.a].size() <= 8 && sample.grains[p.b].size() <= 8) pairs.push_back(p);
+
+#ifdef RATCHET_HAVE_BOX2D
+  std::vector<b2PolygonShape> shapes(sample.grains.size());
+  for (std::size_t g = 0; g < sample.grains.size(); ++g) {
+    b2Vec2 v[b2_maxPolygonVertices];
+    const int n = std::min(sample.grains[g].size(), b2_maxPolygonVertices);
+    for (int k = 0; k < n; ++k)
+      v[k].Set(static_cast<float>(sample.grains[g].vertex(k).x()), static_cast<float>(sample.grains[g].vertex(k).y()));
+    if (sample.grains[g].size() <= 8) shapes[g].Set(v, n);
+  }
+  auto xf = [](const Pose& p) {
+    b2Transform t;
+    t.p.Set(static_cast<float>(p.r.x()), static_cast<float>(p.r.y()));
+    t.q.c = static_cast<float>(p.q.c);
+    t.q.s = static_cast<float>(p.q.s);
+    return t;
+  };
+  std::vector<std::pair<b2Transform, b2Transform>> xfs;
+  for (const auto& p : pairs) xfs.emplace_back(xf(p.pa), xf(p.pb));
+#endif
+
+  volatile double sink = 0.0;
+  std::vector<double> t_ours, t_world, t_box2d;
+  for (int r = 0; r <= o.reps; ++r) {  // repetition 0 warms up and is not counted
+    double acc = 0.0;
+    const double a = time_ns_per_pair(pairs.size(), [&] {
+      for (const auto& p : pairs) acc += overlap(sample.grains[p.a], p.pa, sample.grains[p.b], p.pb).area;
+    });
+    const double b = time_ns_per_pair(pairs.size(), [&] {
+      for (const auto& p : pairs) acc += world_frame_sh(sample.grains[p.a], p.pa, sample.grains[p.b], p.pb);
+    });
+#ifdef RATCHET_HAVE_BOX2D
+    int points = 0;
+    const double c = time_ns_per_pair(pairs.size(), [&] {
+      b2Manifold m;
+      for (std::size_t i = 0; i < pairs.size(); ++i) {
+        b2CollidePolygons(&m, &shapes[pairs[i].a], xfs[i].first, &shapes[pairs[i].b], xfs[i].second);
+        points += m.pointCount;
+      }
+    });
+    acc += points;
+#else
+    const double c = 0.0;
+#endif
+    sink = sink + acc;
+    if (r == 0) continue;
+    t_ours.push_back(a);
+    t_world.push_back(b);
+    t_box2d.push_back(c);
+  }
+  (void)sink;
+
+  const double mo = median(t_ours), mw = median(t_world), mb = median(t_box2d);
+  std::printf("ratchet bench contacts: %zu realistic pairs (neighbouring cells of a 20x20 sample, seed %llu,\n"
+              "  each turned by up to ±3°, overlap depth 0.1-1 %% of the size), median of %d repetitions\n\n",
+              pairs.size(), static_cast<unsigned long long>(o.seed), o.reps);
+  std::printf("  %-42s %12s %14s\n", "method", "ns/pair", "ratio to Box2D");
+  auto row = [&](const char* name, double ns) {
+    if (mb > 0.0)
+      std::printf("  %-42s %12.1f %14.2f\n", name, ns, ns / mb);
+    else
+      std::printf("  %-42s %12.1f %14s\n", name, ns, "n/a");
+  };
+  row("(a) ratchet clipper (body frame)", mo);
+  row("(b) world-frame Sutherland-Hodgman", mw);
+#ifdef RATCHET_HAVE_BOX2D
+  row("(c) Box2D 2.4.1 b2CollidePolygons", mb);
+  std::printf("\n  target (a)/(c) <= 0.50: %s (%.2f)\n", mo / mb <= 0.5 ? "met" : "NOT met", mo / mb);
+#else
+  std::printf("  (c) Box2D: not built (install libbox2d-dev and reconfigure)\n");
+#endif
+  return 0;
+}
+
+}  // namespace
+
+void add_bench_contacts_command(CLI::App& bench, Runner& run) {
+  auto opts = std::make_shared<BenchOptions>();
+  CLI::App* sub = bench.add_subcommand("contacts", "ns per realistic grain pair: Ratchet vs world-frame SH vs Box2D");
+  sub->add_option("--pairs", opts->pairs, "pairs in the set")->check(CLI::Range(10, 1000000))->capture_default_str();
+  sub->add_option("--reps", opts->reps, "timed repetitions (median reported)")->check(CLI::Range(1, 10000))->capture_default_str();
+  sub->add_option("--seed", opts->seed, "seed of the Voronoi sample")->capture_default_str();
+  sub->footer("Example: ratchet bench contacts --pairs 4000 --reps 25");
+  sub->callback([opts, &run] { run = [opts] { return run_bench(*opts); }; });
+}
+
+}  // namespace ratchet::app

@@ -1,0 +1,19 @@
+// Each subcommand registers its options on the CLI11 app and returns the function that runs it.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <functional>
+
+namespace ratchet::app {
+
+using Runner = std::function<int()>;
+
+/// Bad usage or bad input found after parsing: printed as one line, exit code 2.
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+void add_sample_command(CLI::App& app, Runner& run);
+void add_bench_contacts_command(CLI::App& bench, Runner& run);
+
+}  // namespace ratchet::app

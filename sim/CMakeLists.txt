@@ -1,0 +1,15 @@
+# ratchet_sim: the simulation library. No rendering, files or command line in here.
+add_library(ratchet_sim
+  src/geometry/polygon.cpp
+  src/geometry/overlap.cpp
+  src/geometry/voronoi_stats.cpp
+  src/geometry/pair_set.cpp
+)
+target_include_directories(ratchet_sim PUBLIC include PRIVATE src)
+target_link_libraries(ratchet_sim PUBLIC Eigen3::Eigen)
+
+# CGAL lives in as few translation units as possible (compile time, and -frounding-math which CGAL
+# adds to everything that links it): the Voronoi generator is its own small library.
+add_library(ratchet_sim_voronoi src/geometry/voronoi.cpp)
+target_include_directories(ratchet_sim_voronoi PUBLIC include PRIVATE src)
+target_link_libraries(ratchet_sim_voronoi PUBLIC ratchet_sim PRIVATE CGAL::CGAL)
