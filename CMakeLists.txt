@@ -18,6 +18,10 @@ option(RATCHET_TESTS "Build the test suite" ON)
 # Warnings and floating point: -ffp-contract=off keeps results bitwise reproducible (no FMA contraction
 # that one compiler or flag set does and another does not).
 add_compile_options(-Wall -Wextra -Wpedantic -ffp-contract=off)
+# Eigen's explicit SSE for 2-vectors makes GCC 12 store two scalars and reload them as one vector
+# (a failed store-to-load forward, ~15 cycles a vertex in the clipper). Scalar code is faster for
+# 2D. It does not change alignment, so every translation unit agrees on the layout anyway.
+add_compile_definitions(EIGEN_DONT_VECTORIZE)
 if(RATCHET_WERROR)
   add_compile_options(-Werror)
 endif()

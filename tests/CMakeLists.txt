@@ -1,1 +1,43 @@
+# Tests mirror the source folders: sim/geometry/… test sim/src/geometry/…, app/ tests the CLI.
+find_package(Catch2 2.13 REQUIRED)
+include(Catch)
 
+# The exact reference (CGAL's Epeck + Boolean set operations): the tests' only CGAL translation unit.
+add_library(ratchet_exact_reference STATIC support/exact_overlap.cpp)
+target_include_directories(ratchet_exact_reference PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(ratchet_exact_reference PUBLIC ratchet_sim PRIVATE CGAL::CGAL)
+
+add_executable(ratchet_tests
+  sim/geometry/test_polygon.cpp
+  sim/geometry/test_overlap.cpp
+  sim/geometry/test_voronoi.cpp
+)
+target_link_libraries(ratchet_tests PRIVATE ratchet_sim ratchet_sim_voronoi ratchet_exact_reference Catch2::Catch2WithMain)
+catch_discover_tests(ratchet_tests TEST_PREFIX "unit: ")
+
+# The command line, as a user calls it.
+set(_cli ${CMAKE_CURRENT_SOURCE_DIR}/app/cli_checks.sh)
+foreach(check sample_writes_polygons sample_statistics_beside_paper bad_usage_exits_2 version bench_contacts_prints_all)
+  add_test(NAME "cli: ${check}" COMMAND bash ${_cli} ${check} $<TARGET_FILE:ratchet> ${CMAKE_CURRENT_BINARY_DIR}/cli_${check})
+endforeach()
+
+# libFuzzer needs clang: the fuzz target is a separate CMake build with clang++, driven from here.
+if(RATCHET_FUZZ)
+  find_program(RATCHET_CLANGXX NAMES clang++ clang++-14)
+  if(RATCHET_CLANGXX)
+    include(ExternalProject)
+    ExternalProject_Add(ratchet_fuzz
+      SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/fuzz
+      BINARY_DIR ${CMAKE_BINARY_DIR}/fuzz
+      CMAKE_ARGS -DCMAKE_CXX_COMPILER=${RATCHET_CLANGXX} -DCMAKE_BUILD_TYPE=RelWithDebInfo
+      CMAKE_GENERATOR ${CMAKE_GENERATOR}
+      BUILD_ALWAYS ON
+      INSTALL_COMMAND "")
+    # A short, seeded, bounded run; README says how to run it longer.
+    add_test(NAME "fuzz: overlap vs exact kernel (bounded)"
+      COMMAND ${CMAKE_BINARY_DIR}/fuzz/fuzz_overlap -seed=1 -runs=6000 -max_len=256 -artifact_prefix=${CMAKE_BINARY_DIR}/fuzz/
+              ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus)
+  else()
+    message(WARNING "clang++ not found: the overlap fuzzer is not built (apt-get install clang libclang-rt-14-dev)")
+  endif()
+endif()

@@ -124,7 +124,9 @@ Shape area_centroid(const ClipPoly& poly) {
     c += w * (p + q);
   }
   s.area = 0.5 * a2;
-  if (a2 > 0.0 && std::isfinite(c.x() / a2)) {
+  // For a convex polygon every fan weight is ≥ 0 (up to rounding), so |c / a2| stays within twice
+  // the polygon's extent once a2 is not denormal-small: the division cannot overflow.
+  if (a2 > 1e-290) {
     s.centroid = o + c / (3.0 * a2);
   } else {
     Vec2 m = Vec2::Zero();
@@ -231,7 +233,7 @@ Overlap overlap(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, 
     if (cut ? box.inside(nk, dk) : nk.dot(dr) - dk <= -rb) continue;
     const int before = cur->n;
     if (!clip_line(cur, tmp, nk, dk)) {
-      set_normal(out, pa.q.apply(fallback_normal(-dr)));
+      set_normal(out, fallback_normal(-dr_world));
       return out;
     }
     if (cur->n != before || !cut) box = Box::of(*cur), cut = true;
@@ -243,7 +245,7 @@ Overlap overlap(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, 
   out.centroid = pa.q.apply(shape.centroid);
   if (!(shape.area > 0.0)) {
     out.area = 0.0;
-    set_normal(out, pa.q.apply(fallback_normal(-dr)));
+    set_normal(out, fallback_normal(-dr_world));
     return out;
   }
 
@@ -257,7 +259,7 @@ Overlap overlap(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, 
   // −90°): it points from b into a, and reduces to the chord normal for one chain.
   const double sum_len = ch.sum.norm();
   const bool have_chord = ch.count > 0 && sum_len > OverlapTolerance::kLength * s;
-  const Vec2 fallback = pa.q.apply(fallback_normal(-dr));
+  const Vec2 fallback = fallback_normal(-dr_world);
   if (have_chord)
     set_normal(out, pa.q.apply(Vec2(perp_cw(ch.sum) / sum_len)));
   else

@@ -59,6 +59,9 @@ Result<ConvexPolygon> ConvexPolygon::from_vertices(std::span<const Vec2> in, Vec
 
   // Repeated, collinear and reflex vertices; total turning must be exactly one revolution (a
   // pentagram turns left everywhere but twice around).
+  for (int k = 0; k < n; ++k)
+    if ((poly.vertices_[(k + 1) % n] - poly.vertices_[k]).norm() <= kRepeatTolerance * radius)
+      return R::failure(vtx(k) + " and " + vtx((k + 1) % n) + " repeat");
   double turning = 0.0;
   for (int k = 0; k < n; ++k) {
     const Vec2& prev = poly.vertices_[(k + n - 1) % n];
@@ -66,9 +69,6 @@ Result<ConvexPolygon> ConvexPolygon::from_vertices(std::span<const Vec2> in, Vec
     const Vec2& next = poly.vertices_[(k + 1) % n];
     const Vec2 e0 = cur - prev, e1 = next - cur;
     const double l0 = e0.norm(), l1 = e1.norm();
-    if (l1 <= kRepeatTolerance * radius)
-      return R::failure(vtx(k) + " and " + vtx((k + 1) % n) + " repeat (edge length " + std::to_string(l1) +
-                        ")");
     const double s = cross(e0, e1) / (l0 * l1);
     if (std::abs(s) <= kCollinearTolerance && e0.dot(e1) > 0.0)
       return R::failure(vtx(k) + " is collinear with its neighbours");

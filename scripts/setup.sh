@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# Ratchet's one set-up script, behind the README's two commands:
+#   scripts/setup.sh run    install what is missing, build, run the main job on the default scene
+#   scripts/setup.sh test   install what is missing, build, run the whole test suite (ctest)
+# Idempotent: packages already installed are not touched, the build is incremental, so a second
+# call with nothing changed takes seconds.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+mode=${1:-}
+case $mode in run | test) ;; *) echo "usage: scripts/setup.sh run|test" >&2; exit 2 ;; esac
+
+# Debian 12 packages. The build needs the first group; the renderer, scene loader and server of the
+# next milestones use the rest, installed now so a fresh machine is set up once.
+packages=(
+  cmake ninja-build g++ pkg-config
+  libeigen3-dev libcgal-dev libgmp-dev libmpfr-dev catch2 libcli11-dev libbox2d-dev
+  clang libclang-rt-14-dev
+  libosmesa6-dev libimgui-dev libstb-dev zlib1g-dev fonts-dejavu-core libtomlplusplus-dev libcpp-httplib-dev
+)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  echo "setup: installing ${missing[*]}"
+  sudo=()
+  [ "$(id -u)" -eq 0 ] || sudo=(sudo)
+  "${sudo[@]}" apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive "${sudo[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+build=${RATCHET_BUILD_DIR:-build}
+if [ ! -f "$build/CMakeCache.txt" ]; then
+  cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release
+fi
+cmake --build "$build" --parallel "$(nproc)"
+
+if [ "$mode" = run ]; then
+  # The main job on the default scene. Until the engine lands it is the paper's sample.
+  "$build/app/ratchet" sample -o out/sample
+else
+  ctest --test-dir "$build" --output-on-failure --parallel "$(nproc)"
+fi

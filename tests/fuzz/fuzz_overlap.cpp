@@ -1,0 +1,73 @@
+// libFuzzer target: the clipper against CGAL's exact kernel on arbitrary convex pairs.
+// The input bytes pick two convex polygons (points on stretched circles at sorted angles) and
+// their poses, placed so that their bounding circles meet. Any NaN, an area off by more than
+// 1e-12 s² (s the larger bounding radius), or a reliable normal with the wrong crossing count
+// aborts.
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <vector>
+
+#include "ratchet/sim/geometry/overlap.h"
+#include "support/exact_overlap.h"
+
+using namespace ratchet;
+
+namespace {
+
+struct Bytes {
+  const std::uint8_t* p;
+  std::size_t n;
+  std::uint32_t u32() {
+    std::uint32_t v = 0;
+    for (int k = 0; k < 4; ++k) {
+      v = (v << 8) | (n ? *p : 0);
+      if (n) ++p, --n;
+    }
+    return v;
+  }
+  double unit() { return u32() / 4294967296.0; }  // [0, 1)
+};
+
+bool make_polygon(Bytes& in, ConvexPolygon* out) {
+  const int n = 3 + static_cast<int>(in.u32() % 10);
+  std::vector<double> angles;
+  for (int k = 0; k < n; ++k) angles.push_back(2.0 * M_PI * in.unit());
+  std::sort(angles.begin(), angles.end());
+  const double rx = 0.05 + 2.0 * in.unit(), ry = 0.05 + 2.0 * in.unit();
+  std::vector<Vec2> v;
+  for (double t : angles) v.emplace_back(rx * std::cos(t), ry * std::sin(t));
+  auto p = ConvexPolygon::from_vertices(v);
+  if (!p) return false;
+  *out = std::move(p).value();
+  return true;
+}
+
+void fail(const char* what, const Overlap& o, const testing::ExactOverlap& ex) {
+  std::fprintf(stderr, "%s: kind %s area %.17g exact %.17g crossings %d exact %d\n", what, to_string(o.kind), o.area,
+               ex.area, o.crossings, ex.crossings);
+  std::abort();
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  Bytes in{data, size};
+  ConvexPolygon a = ConvexPolygon::from_vertices(std::vector<Vec2>{{0, 0}, {1, 0}, {0, 1}}).value(), b = a;
+  if (!make_polygon(in, &a) || !make_polygon(in, &b)) return 0;
+  const double far = (in.u32() % 4 == 0) ? 1e6 : 0.0;  // sometimes far from the origin
+  const Vec2 ra(far + 4.0 * (in.unit() - 0.5), -far + 4.0 * (in.unit() - 0.5));
+  const double reach = a.bounding_radius() + b.bounding_radius();
+  const double dist = reach * in.unit(), dir = 2.0 * M_PI * in.unit();
+  const Pose pa = Pose::from(ra, 2.0 * M_PI * in.unit());
+  const Pose pb = Pose::from(ra + dist * Vec2(std::cos(dir), std::sin(dir)), 2.0 * M_PI * in.unit());
+
+  const Overlap o = overlap(a, pa, b, pb);
+  const auto ex = testing::exact_overlap(a, pa, b, pb);
+  if (!std::isfinite(o.area) || !o.centroid.allFinite() || !o.normal.allFinite()) fail("non-finite", o, ex);
+  const double s = std::max(a.bounding_radius(), b.bounding_radius());
+  if (std::abs(o.area - ex.area) > 1e-12 * s * s) fail("area", o, ex);
+  if (o.normal_is_reliable() && !ex.shared_boundary && o.crossings != ex.crossings) fail("crossings", o, ex);
+  return 0;
+}

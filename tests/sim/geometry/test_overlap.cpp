@@ -1,0 +1,301 @@
+// Overlap of convex grains against CGAL's exact kernel: realistic pairs and the hard cases.
+//
+// Tolerances: on realistic pairs (overlap area 1e-4–1e-2 ℓ²) a clipper in doubles is accurate to a
+// few ulps of the polygon size, so 1e-9 relative area and 1e-9 ℓ centroid leave three orders of
+// margin while still failing on any wrong vertex. On the hard cases the area must be within
+// 1e-14 ℓ² absolute: about 50 ulps of 1 ℓ², the rounding of the body-frame transform.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include "ratchet/sim/geometry/overlap.h"
+#include "ratchet/sim/geometry/pair_set.h"
+#include "support/exact_overlap.h"
+#include "support/fpe.h"
+
+using namespace ratchet;
+using ratchet::testing::exact_overlap;
+using ratchet::testing::trapped;
+
+namespace {
+
+ConvexPolygon make(const std::vector<Vec2>& v) {
+  auto p = ConvexPolygon::from_vertices(v);
+  REQUIRE(p.ok());
+  return std::move(p).value();
+}
+
+ConvexPolygon box(double w, double h) {
+  return make({{-0.5 * w, -0.5 * h}, {0.5 * w, -0.5 * h}, {0.5 * w, 0.5 * h}, {-0.5 * w, 0.5 * h}});
+}
+
+bool finite(const Overlap& o) {
+  return std::isfinite(o.area) && o.centroid.allFinite() && o.normal.allFinite() && o.tangent.allFinite();
+}
+
+// What a hard case may report.
+struct Expect {
+  std::vector<OverlapKind> kinds;  // acceptable kinds
+  Vec2 normal = Vec2::Zero();      // for (a, b) when the kind is reliable; zero = do not check
+};
+
+void check_case(const std::string& name, const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b,
+                const Pose& pb, const Expect& expect) {
+  for (int order = 0; order < 2; ++order) {
+    const bool swap = order == 1;
+    const ConvexPolygon& p = swap ? b : a;
+    const ConvexPolygon& q = swap ? a : b;
+    const Pose& pp = swap ? pb : pa;
+    const Pose& pq = swap ? pa : pb;
+    INFO(name << (swap ? " (b, a)" : " (a, b)"));
+    const Overlap o = trapped([&] { return overlap(p, pp, q, pq); });
+    const auto ex = exact_overlap(p, pp, q, pq);
+    INFO("kind " << to_string(o.kind) << ", area " << o.area << " vs exact " << ex.area << ", crossings "
+                 << o.crossings << " vs exact " << ex.crossings << (ex.shared_boundary ? " (shared boundary)" : ""));
+    REQUIRE(finite(o));
+    CHECK(std::abs(o.area - ex.area) <= 1e-14);
+    CHECK(std::abs(o.normal.norm() - 1.0) <= 1e-12);
+    CHECK(std::abs(o.normal.dot(o.tangent)) <= 1e-15);
+    bool kind_ok = false;
+    for (OverlapKind k : expect.kinds) kind_ok |= (k == o.kind);
+    CHECK(kind_ok);
+    if (o.normal_is_reliable()) {
+      // "Right" means: the crossing count of the exact overlap, and the expected normal.
+      if (!ex.shared_boundary) CHECK(o.crossings == ex.crossings);
+      if (expect.normal != Vec2::Zero()) {
+        const Vec2 n = swap ? Vec2(-expect.normal) : expect.normal;
+        CHECK((o.normal - n).norm() <= 1e-6);
+      }
+    } else if (o.kind == OverlapKind::kContainment || o.kind == OverlapKind::kDegenerate) {
+      // The documented fallback: from b's centroid towards a's.
+      const Vec2 d = pp.r - pq.r;
+      const Vec2 fallback = d.norm() > 0.0 ? Vec2(d.normalized()) : Vec2(1.0, 0.0);
+      CHECK((o.normal - fallback).norm() <= 1e-12);
+    }
+  }
+}
+
+using K = OverlapKind;
+
+}  // namespace
+
+TEST_CASE("overlap: realistic Voronoi pairs match the exact kernel", "[geometry][overlap]") {
+  auto sample = make_voronoi_sample({20, 20, 1.0, 3}).value();
+  for (double turn : {0.0, 3.0 * std::numbers::pi / 180.0}) {
+    PairSetDef def;
+    def.count = 300;
+    def.max_turn = turn;
+    const auto pairs = make_pair_set(sample, def);
+    REQUIRE(pairs.size() >= 250);
+    for (const auto& pr : pairs) {
+      const ConvexPolygon& a = sample.grains[pr.a];
+      const ConvexPolygon& b = sample.grains[pr.b];
+      INFO("pair " << pr.a << "-" << pr.b << " turn " << turn << " depth " << pr.depth);
+      const Overlap o = trapped([&] { return overlap(a, pr.pa, b, pr.pb); });
+      const auto ex = exact_overlap(a, pr.pa, b, pr.pb);
+      REQUIRE(!ex.empty);
+      CHECK(o.kind == K::kContact);
+      CHECK(std::abs(o.area - ex.area) <= 1e-9 * ex.area);
+      CHECK((o.centroid - ex.centroid).norm() <= 1e-9);
+      CHECK(o.crossings == ex.crossings);
+      CHECK(o.normal.dot(pr.pa.r - pr.pb.r) > 0.0);  // MODEL.md: n·(r_i − r_j) > 0
+      // The same pair from the other side: same area, opposite normal.
+      const Overlap r = overlap(b, pr.pb, a, pr.pa);
+      CHECK(std::abs(r.area - o.area) <= 1e-9 * ex.area);
+      CHECK((r.normal + o.normal).norm() <= 1e-9);
+    }
+  }
+}
+
+TEST_CASE("overlap: realistic pairs far from the origin", "[geometry][overlap][hard]") {
+  auto sample = make_voronoi_sample({20, 20, 1.0, 5}).value();
+  PairSetDef def;
+  def.count = 100;
+  def.offset = Vec2(1e6, -1e6);
+  for (const auto& pr : make_pair_set(sample, def)) {
+    check_case("offset 1e6, pair " + std::to_string(pr.a) + "-" + std::to_string(pr.b), sample.grains[pr.a], pr.pa,
+               sample.grains[pr.b], pr.pb, {{K::kContact}, Vec2::Zero()});
+    const auto ex = exact_overlap(sample.grains[pr.a], pr.pa, sample.grains[pr.b], pr.pb);
+    const Overlap o = overlap(sample.grains[pr.a], pr.pa, sample.grains[pr.b], pr.pb);
+    CHECK((o.centroid - ex.centroid).norm() <= 1e-9);
+  }
+}
+
+TEST_CASE("overlap: parallel edges touching within rounding", "[geometry][overlap][hard]") {
+  const ConvexPolygon s = box(1.0, 1.0);
+  for (double angle : {0.0, std::numbers::pi / 7.0, 1.0, 2.5}) {
+    const Pose pa = Pose::from(Vec2(0.1, 0.2), angle);
+    const Pose pb = Pose::from(pa.r + pa.q.apply(Vec2(1.0, 0.3)), angle);
+    check_case("parallel touching, angle " + std::to_string(angle), s, pa, s, pb,
+               {{K::kSeparate, K::kTouching}, Vec2::Zero()});
+  }
+}
+
+TEST_CASE("overlap: touching edges turned by tiny angles", "[geometry][overlap][hard]") {
+  const ConvexPolygon s = box(1.0, 1.0);
+  for (double theta : {1e-12, 1e-9, 1e-6}) {
+    // b's left face touches a's right face at its midpoint and is turned about b's centroid, so its
+    // lower half dips into a: a thin triangle with two crossings on x = 0.5.
+    const Pose pa = Pose::from(Vec2(0.0, 0.0), 0.0);
+    const Pose pb = Pose::from(Vec2(1.0, 0.0), theta);
+    check_case("turned by " + std::to_string(theta), s, pa, s, pb, {{K::kContact}, Vec2(-1.0, 0.0)});
+    const Pose pc = Pose::from(Vec2(1.0, 0.0), -theta);
+    check_case("turned by -" + std::to_string(theta), s, pa, s, pc, {{K::kContact}, Vec2(-1.0, 0.0)});
+  }
+}
+
+TEST_CASE("overlap: a vertex exactly on an edge", "[geometry][overlap][hard]") {
+  const ConvexPolygon s = box(1.0, 1.0);
+  const ConvexPolygon diamond = make({{0.5, 0.0}, {0.0, 0.5}, {-0.5, 0.0}, {0.0, -0.5}});
+  const Pose pa = Pose::from(Vec2(0.0, 0.0), 0.0);
+  // The diamond's bottom vertex rests on a's top edge: no area.
+  check_case("vertex touching an edge", s, pa, diamond, Pose::from(Vec2(0.0, 1.0), 0.0),
+             {{K::kSeparate, K::kTouching}, Vec2::Zero()});
+  // The diamond overlaps a's top-right corner with its bottom vertex exactly on a's right edge:
+  // the overlap is the triangle (0.25, 0.5), (0.5, 0.5), (0.5, 0.25), crossings at its two ends.
+  const Vec2 n = Vec2(-1.0, -1.0).normalized();
+  check_case("vertex on an edge inside the overlap", s, pa, diamond, Pose::from(Vec2(0.5, 0.75), 0.0),
+             {{K::kContact}, n});
+}
+
+TEST_CASE("overlap: identical polygons and containment", "[geometry][overlap][hard]") {
+  auto sample = make_voronoi_sample({4, 4, 1.0, 11}).value();
+  const ConvexPolygon& g = sample.grains[5];
+  for (double angle : {0.0, 0.3}) {
+    const Pose p = Pose::from(Vec2(2.0, 3.0), angle);
+    check_case("identical", g, p, g, p, {{K::kContainment}, Vec2::Zero()});
+  }
+  const ConvexPolygon big = box(2.0, 2.0), small = box(0.5, 0.5);
+  const Pose pa = Pose::from(Vec2(0.0, 0.0), 0.0);
+  check_case("inside, not touching", big, pa, small, Pose::from(Vec2(0.1, -0.2), 0.4),
+             {{K::kContainment}, Vec2::Zero()});
+  // Flush with the right edge (x = 1): the small box's right face lies on the big one's.
+  check_case("inside, touching an edge", big, pa, small, Pose::from(Vec2(0.75, 0.1), 0.0),
+             {{K::kContainment}, Vec2::Zero()});
+  check_case("inside, touching an edge, turned frame", big, Pose::from(Vec2(0.3, 0.1), 0.7), small,
+             Pose::from(Vec2(0.3, 0.1) + Rot::from_angle(0.7).apply(Vec2(0.75, 0.1)), 0.7),
+             {{K::kContainment}, Vec2::Zero()});
+  check_case("inside, at a corner", big, pa, small, Pose::from(Vec2(0.75, 0.75), 0.0),
+             {{K::kContainment}, Vec2::Zero()});
+}
+
+TEST_CASE("overlap: very shallow overlaps", "[geometry][overlap][hard]") {
+  const ConvexPolygon s = box(1.0, 1.0);
+  const Pose pa = Pose::from(Vec2(0.0, 0.0), 0.0);
+  const ConvexPolygon narrow = box(1.0, 0.6);
+  for (double depth : {1e-6, 1e-9, 1e-12, 1e-15}) {
+    // Face to face, b's face (y in [−0.2, 0.4]) inside a's: a 0.6 × depth strip whose chord runs
+    // exactly along x = 0.5. A strip below the arithmetic's resolution (1e-15 × 0.6 ℓ²) may be
+    // reported as touching.
+    const Pose pb = Pose::from(Vec2(1.0 - depth, 0.1), 0.0);
+    std::vector<K> kinds = {K::kContact};
+    if (depth < 1e-14) kinds.push_back(K::kTouching);
+    check_case("depth " + std::to_string(depth), s, pa, narrow, pb, {kinds, Vec2(-1.0, 0.0)});
+  }
+  // The same depths on a realistic Voronoi pair, along the centroid line.
+  auto sample = make_voronoi_sample({20, 20, 1.0, 9}).value();
+  PairSetDef def;
+  def.count = 12;
+  for (const auto& pr : make_pair_set(sample, def))
+    for (double depth : {1e-6, 1e-9, 1e-12, 1e-15}) {
+      const Vec2 dir = (pr.pb.r - pr.pa.r).normalized();
+      // Back off to a depth `depth` (scaled from the pair's depth; the shape of the overlap stays).
+      const Pose pb{pr.pb.r + (pr.depth - depth) * dir, pr.pb.q};
+      std::vector<K> kinds = {K::kContact, K::kSeparate, K::kTouching};
+      check_case("Voronoi pair at depth " + std::to_string(depth), sample.grains[pr.a], pr.pa, sample.grains[pr.b],
+                 pb, {kinds, Vec2::Zero()});
+    }
+}
+
+TEST_CASE("overlap: an edge of length 1e-9", "[geometry][overlap][hard]") {
+  // A unit square with its top-right corner chamfered by an edge of length 1e-9.
+  const double e = 1e-9 / std::sqrt(2.0);
+  const ConvexPolygon c = make({{0, 0}, {1, 0}, {1, 1 - e}, {1 - e, 1}, {0, 1}});
+  const ConvexPolygon s = box(0.5, 0.5);
+  // Corner of c inside s, diagonally: the tiny edge lies inside the overlap.
+  const Pose pa = Pose::from(Vec2(0.0, 0.0), 0.0);
+  const Pose pb = Pose::from(Vec2(0.5 + 0.25 - 1e-3, 0.5 + 0.25 - 2e-3), 0.0);
+  check_case("tiny edge inside the overlap", c, pa, s, pb, {{K::kContact}, Vec2::Zero()});
+  // The tiny edge itself pressed by a face turned to match it (45°).
+  // The chamfer line lies 5e-10 inside the corner along the diagonal; the face goes 8e-10 in.
+  const Vec2 diag = Vec2(1.0, 1.0).normalized();
+  const Pose pd = Pose::from(pa.r + Vec2(0.5, 0.5) + (0.25 - 8e-10) * diag, std::numbers::pi / 4);
+  check_case("tiny edge pressed by a face", c, pa, s, pd,
+             {{K::kContact, K::kTouching, K::kSeparate}, Vec2(-1.0, -1.0).normalized()});
+}
+
+TEST_CASE("overlap: an interior angle of 179.9999 degrees", "[geometry][overlap][hard]") {
+  const double rise = 0.5 * std::tan(0.5 * (180.0 - 179.9999) * std::numbers::pi / 180.0);
+  const ConvexPolygon h = make({{0, 0}, {1, 0}, {1, 1}, {0.5, 1 + rise}, {0, 1}});
+  const ConvexPolygon s = box(0.6, 0.6);
+  const Pose pa = Pose::from(Vec2(0.0, 0.0), 0.0);
+  for (double depth : {1e-3, 1e-7}) {
+    // A face pressed down across the nearly straight vertex (h's body frame is centred, so place b
+    // by the vertex's position in it).
+    const Vec2 apex = h.vertex(3);
+    const Pose pb = Pose::from(Vec2(apex.x(), apex.y() + 0.3 - depth), 0.0);
+    check_case("179.9999 deg, depth " + std::to_string(depth), h, pa, s, pb, {{K::kContact}, Vec2(0.0, -1.0)});
+  }
+}
+
+TEST_CASE("overlap: separate polygons and bounding circles", "[geometry][overlap]") {
+  const ConvexPolygon s = box(1.0, 1.0);
+  const Overlap far = overlap(s, Pose::from(Vec2(0, 0), 0), s, Pose::from(Vec2(3, 0), 0));
+  CHECK(far.kind == K::kSeparate);
+  CHECK(far.area == 0.0);
+  // Within the bounding circles but separated (corner to corner, turned).
+  const Overlap near = overlap(s, Pose::from(Vec2(0, 0), 0), s, Pose::from(Vec2(1.2, 1.2), 0.2));
+  CHECK(near.kind == K::kSeparate);
+  CHECK(near.area == 0.0);
+}
+
+TEST_CASE("overlap: a grain against a wall", "[geometry][overlap][wall]") {
+  const ConvexPolygon s = box(1.0, 2.0);
+  const HalfPlane floor{Vec2(0.0, 1.0), 0.0};  // solid below y = 0
+  // Upright box resting 0.01 deep: strip 1 × 0.01, centroid 0.005 below the wall line.
+  const Pose p = Pose::from(Vec2(3.0, 1.0 - 0.01), 0.0);
+  const Overlap o = trapped([&] { return overlap(s, p, floor); });
+  CHECK(o.kind == K::kContact);
+  CHECK(o.area == Approx(0.01).epsilon(1e-12));
+  CHECK((p.r + o.centroid - Vec2(3.0, -0.005)).norm() <= 1e-12);
+  CHECK(o.normal == Vec2(0.0, 1.0));
+  CHECK(o.chain_count == 1);
+  CHECK(o.chord_length() == Approx(1.0).epsilon(1e-12));
+  // R₋₉₀(end − start) is the wall normal, as for grain pairs.
+  CHECK((perp_cw(o.chains[0].end - o.chains[0].start).normalized() - o.normal).norm() <= 1e-12);
+  // Turned by 45° about its centroid, a corner dips d deep: a right isosceles triangle of area d².
+  const ConvexPolygon q = box(1.0, 1.0);
+  const double d = 0.02;
+  const Pose pq = Pose::from(Vec2(0.0, std::sqrt(0.5) - d), std::numbers::pi / 4);
+  const Overlap t = overlap(q, pq, floor);
+  CHECK(t.kind == K::kContact);
+  CHECK(t.area == Approx(d * d).epsilon(1e-10));
+  CHECK((pq.r + t.centroid - Vec2(0.0, -d / 3.0)).norm() <= 1e-12);  // a third of the way from the base
+  // A wall on the right (solid x ≥ 5), normal pointing left, into the box.
+  const HalfPlane right{Vec2(-1.0, 0.0), -5.0};
+  const Overlap w = overlap(s, Pose::from(Vec2(4.6, 0.0), 0.0), right);
+  CHECK(w.area == Approx(0.1 * 2.0).epsilon(1e-12));
+  CHECK(w.normal == Vec2(-1.0, 0.0));
+  CHECK(overlap(s, Pose::from(Vec2(3.0, 1.5), 0.0), floor).kind == K::kSeparate);
+}
+
+TEST_CASE("overlap: the same input gives bitwise the same result", "[geometry][overlap]") {
+  auto sample = make_voronoi_sample({20, 20, 1.0, 2}).value();
+  PairSetDef def;
+  def.count = 50;
+  for (const auto& pr : make_pair_set(sample, def)) {
+    const Overlap x = overlap(sample.grains[pr.a], pr.pa, sample.grains[pr.b], pr.pb);
+    const Overlap y = overlap(sample.grains[pr.a], pr.pa, sample.grains[pr.b], pr.pb);
+    CHECK(x.area == y.area);
+    CHECK(x.centroid == y.centroid);
+    CHECK(x.normal == y.normal);
+  }
+}
+
+TEST_CASE("characteristic length: the formula and its wall limit", "[geometry]") {
+  CHECK(characteristic_length(1.0, 1.0) == 2.0);
+  CHECK(characteristic_length(0.5, 2.0) == Approx(4.0 * 0.5 * 2.0 / 2.5));
+  CHECK(characteristic_length(0.6, 1e12) == Approx(characteristic_length_wall(0.6)).epsilon(1e-11));
+}
