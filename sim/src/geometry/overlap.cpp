@@ -1,9 +1,14 @@
 // Overlap of convex polygons by Sutherland–Hodgman clipping in the first polygon's body frame.
 //
-// [SECTION] Clip buffer and one clip step
+// [SECTION] Clip buffer and one clip
 // [SECTION] Area, centroid, crossings and chains
 // [SECTION] Polygon–polygon
 // [SECTION] Polygon–half-plane
+// [SECTION] Public half-plane clip
+//
+// The inner loops work on plain x[] / y[] arrays rather than Eigen vectors: on GCC 12 the scalarised
+// Eigen expressions cost about three times the instructions (measured with callgrind), and this is
+// the hottest code of the engine. Eigen types are used at the interface.
 //
 // Rejected alternatives (measured on this machine, see `ratchet bench contacts`): O'Rourke's
 // linear-time convex intersection in doubles returns whole-polygon areas on near-degenerate
@@ -11,8 +16,11 @@
 // exactness of the clipping lines.
 #include "ratchet/sim/geometry/overlap.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+
+#include "ratchet/sim/geometry/clip.h"
 
 namespace ratchet {
 
@@ -30,108 +38,197 @@ const char* to_string(OverlapKind kind) {
 
 namespace {
 
-// [SECTION] Clip buffer and one clip step
+// [SECTION] Clip buffer and one clip
 
-constexpr int kCapacity = 2 * ConvexPolygon::kMaxVertices + 2;
+// Each clip adds at most one vertex on the fast path, and at most one per sign change on the
+// general one; this holds any pair of polygons of kMaxVertices with room to spare.
+constexpr int kCapacity = 4 * ConvexPolygon::kMaxVertices + 4;
 
-// A polygon being clipped. owner[i] says whose boundary the edge p[i] → p[i+1] lies on:
-// kSubject (the polygon being clipped) or kClipper (a clipping line).
+// owner[i] says whose boundary the edge i → i+1 lies on: the polygon being clipped (kSubject) or a
+// clipping line (kClipper).
 enum Owner : std::uint8_t { kSubject = 0, kClipper = 1 };
 
+// A polygon being clipped. Index n repeats vertex 0 (a sentinel, set by close()), so that loops over
+// edges read i + 1 without a wrap-around branch. The arrays are not initialised: every entry is
+// written before it is read.
 struct ClipPoly {
   int n = 0;
-  Vec2 p[kCapacity];
-  std::uint8_t owner[kCapacity];
+  double x[kCapacity + 1];
+  double y[kCapacity + 1];
+  std::uint8_t owner[kCapacity + 1];
+  void close() {
+    x[n] = x[0];
+    y[n] = y[0];
+    owner[n] = owner[0];
+  }
+  void push(double px, double py, int own) {
+    x[n] = px;
+    y[n] = py;
+    owner[n] = static_cast<std::uint8_t>(own);
+    ++n;
+  }
 };
 
-// Keeps the part of `in` with n·x − d ≤ 0, given the signed distances dist[i] of its vertices.
-// A vertex exactly on the line stays and no intersection is made next to it, so touching input
-// produces no duplicate vertices. Branch-free: which case a vertex falls in is as good as random,
-// and a mispredicted branch costs more than computing and discarding a candidate.
-// (FLOPS per input vertex: 7, one division.)
-void clip_step(const ClipPoly& in, const double* dist, ClipPoly& out) {
+// The general clip, for the rare input whose distances change sign more than twice around the
+// polygon (rounding on edges that lie along the line). Keeps d ≤ 0; a vertex exactly on the line
+// stays and produces no intersection next to it. Branch-free: comparisons are combined with & and |,
+// and a candidate is always written and then kept or overwritten.
+void clip_general(const ClipPoly& in, const double* d, ClipPoly& out) {
   int m = 0;
-  const int n = in.n;
-  for (int i = 0; i < n; ++i) {
-    const int j = (i + 1 == n) ? 0 : i + 1;
-    const double di = dist[i], dj = dist[j];
+  for (int i = 0; i < in.n; ++i) {
+    const double di = d[i], dj = d[i + 1];
     const int keep = di <= 0.0;
-    const int crosses = (di < 0.0 && dj > 0.0) | (di > 0.0 && dj < 0.0);
-    const std::uint8_t own = in.owner[i];
-    // A kept vertex on the line whose successor is outside: its edge now runs along the line.
-    out.p[m] = in.p[i];
-    out.owner[m] = (di == 0.0 && dj > 0.0) ? std::uint8_t(kClipper) : own;
+    const int neg_i = di < 0.0, pos_j = dj > 0.0;
+    const int crosses = (neg_i & pos_j) | ((di > 0.0) & (dj < 0.0));
+    const int own = in.owner[i];
+    out.x[m] = in.x[i];
+    out.y[m] = in.y[i];
+    out.owner[m] = static_cast<std::uint8_t>(own | ((di == 0.0) & pos_j));  // on the line, leaving
     m += keep;
-    const double t = di / (crosses ? di - dj : 1.0);
-    out.p[m] = in.p[i] + t * (in.p[j] - in.p[i]);
-    out.owner[m] = di < 0.0 ? std::uint8_t(kClipper) : own;
+    const double t = di / ((di - dj) * crosses + (1 - crosses));  // denominator 1 when discarded
+    out.x[m] = in.x[i] + t * (in.x[i + 1] - in.x[i]);
+    out.y[m] = in.y[i] + t * (in.y[i + 1] - in.y[i]);
+    out.owner[m] = static_cast<std::uint8_t>(own | neg_i);
     m += crosses;
   }
   out.n = m;
+  if (m > 0) out.close();
 }
 
-// Clips `cur` by n·x ≤ d into `tmp` and swaps. Returns false when nothing is left.
-[[gnu::always_inline]] inline bool clip_line(ClipPoly*& cur, ClipPoly*& tmp, const Vec2& n, double d) {
-  double dist[kCapacity];
-  bool any_out = false, any_in = false;
-  for (int i = 0; i < cur->n; ++i) {
-    dist[i] = n.dot(cur->p[i]) - d;
-    any_out |= dist[i] > 0.0;
-    any_in |= dist[i] <= 0.0;
+// An axis-aligned box: a cheap, tight test of whether a line can cut what it holds.
+struct Box {
+  double lx, hx, ly, hy;
+  void reset(double x, double y) { lx = hx = x, ly = hy = y; }
+  void add(double x, double y) {
+    lx = std::min(lx, x), hx = std::max(hx, x);
+    ly = std::min(ly, y), hy = std::max(hy, y);
   }
-  if (!any_out) return true;  // the line does not cut
-  if (!any_in) {
-    cur->n = 0;
+  static Box of(const ClipPoly& p) {
+    Box b;
+    b.reset(p.x[0], p.y[0]);
+    for (int i = 1; i < p.n; ++i) b.add(p.x[i], p.y[i]);
+    return b;
+  }
+  // True when the whole box satisfies nx·x + ny·y ≤ c.
+  bool inside(double nx, double ny, double c) const {
+    return nx * (0.5 * (lx + hx)) + ny * (0.5 * (ly + hy)) + std::abs(nx) * (0.5 * (hx - lx)) +
+               std::abs(ny) * (0.5 * (hy - ly)) <=
+           c;
+  }
+};
+
+// Clips *cur by the half-plane nx·x + ny·y ≤ c into *tmp and swaps the two; `box` receives the
+// bounds of what is left. Returns false when nothing with area can be left.
+//
+// A convex polygon has one run of vertices outside a line, entered and left through two edges: the
+// fast path finds them in the distance pass and copies the inside run between the two
+// intersections (two divisions in all). Vertices on the line count as inside; the intersection
+// next to such a vertex coincides with it, and the zero-length edge that makes is ignored by
+// find_chains. Each loop here has a data-dependent trip count, whose exit the branch predictor
+// misses about once: so there are only two, and no data-dependent branch inside them.
+// (FLOPS: 3 per vertex, then 6 per intersection.)
+inline bool clip_line(ClipPoly*& cur, ClipPoly*& tmp, double nx, double ny, double c, Box& box) {
+  ClipPoly& in = *cur;
+  const int n = in.n;
+  double d[kCapacity + 1];
+  d[0] = nx * in.x[0] + ny * in.y[0] - c;
+  double dmax = d[0], dmin = d[0];
+  int prev = d[0] > 0.0, changes = 0, enter = 0, leave = 0;
+  for (int i = 1; i <= n; ++i) {  // i = n is the sentinel: d[n] == d[0] bit for bit
+    d[i] = nx * in.x[i] + ny * in.y[i] - c;
+    dmax = std::max(dmax, d[i]);
+    dmin = std::min(dmin, d[i]);
+    const int o = d[i] > 0.0;
+    const int me = prev & (o ^ 1), ml = (prev ^ 1) & o;  // edge i−1 enters / leaves the half-plane
+    enter ^= (enter ^ (i - 1)) & -me;
+    leave ^= (leave ^ (i - 1)) & -ml;
+    changes += prev ^ o;
+    prev = o;
+  }
+  if (dmax <= 0.0) return true;  // nothing outside: the line does not cut
+  if (dmin > 0.0) {
+    in.n = 0;
     return false;
   }
-  clip_step(*cur, dist, *tmp);
+  ClipPoly& out = *tmp;
+  if (changes != 2) {
+    if (n + changes > kCapacity) {  // unreachable for valid polygons; never write past the end
+      in.n = 0;
+      return false;
+    }
+    clip_general(in, d, out);
+    if (out.n > 0) box = Box::of(out);
+  } else {
+    out.n = 0;
+    const int e1 = enter + 1;
+    const double ti = d[enter] / (d[enter] - d[e1]);  // d[enter] > 0 ≥ d[e1]
+    const double xi = in.x[enter] + ti * (in.x[e1] - in.x[enter]), yi = in.y[enter] + ti * (in.y[e1] - in.y[enter]);
+    out.push(xi, yi, in.owner[enter]);
+    box.reset(xi, yi);
+    int k = e1 == n ? 0 : e1;
+    int run = leave - enter;
+    run += run <= 0 ? n : 0;  // inside vertices enter+1 … leave, cyclically
+    for (int r = 0; r < run; ++r) {
+      out.push(in.x[k], in.y[k], in.owner[k]);
+      box.add(in.x[k], in.y[k]);
+      ++k;
+      k = k == n ? 0 : k;
+    }
+    const int l1 = leave + 1;
+    const double to = d[leave] / (d[leave] - d[l1]);  // d[leave] ≤ 0 < d[l1]
+    const double xo = in.x[leave] + to * (in.x[l1] - in.x[leave]), yo = in.y[leave] + to * (in.y[l1] - in.y[leave]);
+    out.push(xo, yo, kClipper);
+    box.add(xo, yo);
+    out.close();
+  }
   std::swap(cur, tmp);
   return cur->n >= 3;
 }
 
-// An axis-aligned box around a polygon: a cheap, tight test of whether a line can cut it.
-struct Box {
-  Vec2 centre, half;
-  static Box of(const ClipPoly& poly) {
-    Vec2 lo = poly.p[0], hi = poly.p[0];
-    for (int i = 1; i < poly.n; ++i) lo = lo.cwiseMin(poly.p[i]), hi = hi.cwiseMax(poly.p[i]);
-    return {0.5 * (lo + hi), 0.5 * (hi - lo)};
-  }
-  // True when the whole box satisfies n·x ≤ d.
-  bool inside(const Vec2& n, double d) const {
-    return n.dot(centre) + std::abs(n.x()) * half.x() + std::abs(n.y()) * half.y() <= d;
-  }
-};
-
 // [SECTION] Area, centroid, crossings and chains
 
+// Fan around vertex 0, in coordinates relative to it. For a sliver with no resolvable area the
+// centroid is the vertex mean, so it is never NaN.
+//
+// The same pass looks for the common case of the chains: exactly two owner changes and no edge
+// shorter than `tol`, which makes one chain from vertex `start` to vertex `end`. `simple` says
+// whether that case holds; otherwise find_chains walks the boundary carefully.
 struct Shape {
   double area = 0.0;
   Vec2 centroid = Vec2::Zero();
+  bool simple = false;
+  int start = 0, end = 0;
 };
 
-// Fan around vertex 0, relative coordinates. For a sliver with no resolvable area the centroid is
-// the vertex mean, so it is never NaN.
-Shape area_centroid(const ClipPoly& poly) {
+Shape area_centroid(const ClipPoly& p, double tol) {
   Shape s;
-  const Vec2 o = poly.p[0];
-  double a2 = 0.0;
-  Vec2 c = Vec2::Zero();
-  for (int k = 1; k + 1 < poly.n; ++k) {
-    const Vec2 p = poly.p[k] - o, q = poly.p[k + 1] - o;
-    const double w = cross(p, q);
+  const double ox = p.x[0], oy = p.y[0];
+  double a2 = 0.0, cx = 0.0, cy = 0.0, min_len2 = std::numeric_limits<double>::infinity();
+  int prev = p.owner[p.n - 1], changes = 0;
+  for (int k = 0; k < p.n; ++k) {
+    const double px = p.x[k] - ox, py = p.y[k] - oy, qx = p.x[k + 1] - ox, qy = p.y[k + 1] - oy;
+    const double w = px * qy - py * qx;  // 0 for k = 0 and k = n − 1: harmless
     a2 += w;
-    c += w * (p + q);
+    cx += w * (px + qx);
+    cy += w * (py + qy);
+    min_len2 = std::min(min_len2, (qx - px) * (qx - px) + (qy - py) * (qy - py));
+    const int o = p.owner[k];
+    const int ms = (prev == kClipper) & (o == kSubject), me = (prev == kSubject) & (o == kClipper);
+    s.start ^= (s.start ^ k) & -ms;
+    s.end ^= (s.end ^ k) & -me;
+    changes += prev != o;
+    prev = o;
   }
+  s.simple = changes == 2 && min_len2 > tol * tol;
   s.area = 0.5 * a2;
   // For a convex polygon every fan weight is ≥ 0 (up to rounding), so |c / a2| stays within twice
   // the polygon's extent once a2 is not denormal-small: the division cannot overflow.
   if (a2 > 1e-290) {
-    s.centroid = o + c / (3.0 * a2);
+    s.centroid = Vec2(ox + cx / (3.0 * a2), oy + cy / (3.0 * a2));
   } else {
-    Vec2 m = Vec2::Zero();
-    for (int k = 0; k < poly.n; ++k) m += poly.p[k] - o;
-    s.centroid = o + m / poly.n;
+    double mx = 0.0, my = 0.0;
+    for (int k = 0; k < p.n; ++k) mx += p.x[k] - ox, my += p.y[k] - oy;
+    s.centroid = Vec2(ox + mx / p.n, oy + my / p.n);
   }
   return s;
 }
@@ -145,34 +242,33 @@ struct Chains {
 // Walks the overlap boundary, ignoring edges shorter than `tol` (rounding debris such as the tiny
 // edges that parallel touching boundaries leave), and collects the maximal runs of subject edges.
 // The walk starts after a significant clipper edge, so that no run is split in two.
-Chains find_chains(const ClipPoly& poly, double tol) {
+Chains find_chains(const ClipPoly& p, double tol) {
   Chains ch;
   const double tol2 = tol * tol;
-  const int n = poly.n;
+  const int n = p.n;
+  auto len2 = [&](int i) {
+    const double ex = p.x[i + 1] - p.x[i], ey = p.y[i + 1] - p.y[i];
+    return ex * ex + ey * ey;
+  };
   int first = -1;
-  for (int i = 0; i < n && first < 0; ++i) {
-    const int j = (i + 1 == n) ? 0 : i + 1;
-    if (poly.owner[i] == kClipper && (poly.p[j] - poly.p[i]).squaredNorm() > tol2) first = i;
-  }
+  for (int i = 0; i < n && first < 0; ++i)
+    if (p.owner[i] == kClipper && len2(i) > tol2) first = i;
   if (first < 0) return ch;  // no clipper edge: b inside a
   bool in_run = false;
   Vec2 start = Vec2::Zero(), end = Vec2::Zero();
-  int i = first + 1 == n ? 0 : first + 1;
   for (int s = 1; s <= n; ++s) {
-    const int j = (i + 1 == n) ? 0 : i + 1;
-    const bool subject = poly.owner[i] == kSubject;
-    if (s == n || (!subject && in_run && (poly.p[j] - poly.p[i]).squaredNorm() > tol2)) {
-      if (in_run) {
-        if (ch.count < Overlap::kMaxStoredChains) ch.stored[ch.count] = {start, end};
-        ch.sum += end - start;
-        ++ch.count;
-        in_run = false;
-      }
-    } else if (subject && (poly.p[j] - poly.p[i]).squaredNorm() > tol2) {
-      if (!in_run) in_run = true, start = poly.p[i];
-      end = poly.p[j];
+    int i = first + s;
+    i -= (i >= n) ? n : 0;
+    if (s < n && len2(i) <= tol2) continue;
+    if (s < n && p.owner[i] == kSubject) {
+      if (!in_run) in_run = true, start = Vec2(p.x[i], p.y[i]);
+      end = Vec2(p.x[i + 1], p.y[i + 1]);
+    } else if (in_run) {
+      if (ch.count < Overlap::kMaxStoredChains) ch.stored[ch.count] = {start, end};
+      ch.sum += end - start;
+      ++ch.count;
+      in_run = false;
     }
-    i = j;
   }
   return ch;
 }
@@ -203,44 +299,52 @@ Overlap overlap(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, 
 
   // b in a's body frame.
   const Vec2 dr = pa.q.apply_inv(dr_world);
+  const double drx = dr.x(), dry = dr.y();
   const Rot rel = pa.q.relative(pb.q);
   ClipPoly bufs[2];
   ClipPoly* cur = &bufs[0];
   ClipPoly* tmp = &bufs[1];
   const int nb = b.size();
-  cur->n = nb;
+  const Vec2* bv = b.vertices().data();
   for (int k = 0; k < nb; ++k) {
-    cur->p[k] = rel.apply(b.vertex(k)) + dr;
+    cur->x[k] = rel.c * bv[k].x() - rel.s * bv[k].y() + drx;
+    cur->y[k] = rel.s * bv[k].x() + rel.c * bv[k].y() + dry;
     cur->owner[k] = kSubject;
   }
+  cur->n = nb;
+  cur->close();
 
   // Start from the edge of a that faces b: it cuts b down to the overlap region at once, so the
   // later clips work on 3–5 vertices.
   const int na = a.size();
+  const Vec2* an = a.normals().data();
+  const double* ad = a.offsets().data();
   int facing = 0;
   double best = -std::numeric_limits<double>::infinity();
   for (int k = 0; k < na; ++k) {
-    const double v = a.normal(k).dot(dr);
-    if (v > best) best = v, facing = k;
+    const double v = an[k].x() * drx + an[k].y() * dry;
+    facing = v > best ? k : facing;
+    best = std::max(best, v);
   }
   // Before the first cut, b's bounding circle says which lines cannot cut; after it, the box of
   // what is left (a sliver for a shallow contact) says so far more often.
   bool cut = false;
   Box box{};
-  for (int m = 0, k = facing; m < na; ++m, k = (k + 1 == na) ? 0 : k + 1) {
-    const Vec2& nk = a.normal(k);
-    const double dk = a.offset(k);
-    if (cut ? box.inside(nk, dk) : nk.dot(dr) - dk <= -rb) continue;
-    const int before = cur->n;
-    if (!clip_line(cur, tmp, nk, dk)) {
+  for (int m = 0; m < na; ++m) {
+    int k = facing + m;
+    k -= (k >= na) ? na : 0;
+    const double nx = an[k].x(), ny = an[k].y(), c = ad[k];
+    if (cut ? box.inside(nx, ny, c) : nx * drx + ny * dry - c <= -rb) continue;
+    if (!clip_line(cur, tmp, nx, ny, c, box)) {
       set_normal(out, fallback_normal(-dr_world));
       return out;
     }
-    if (cur->n != before || !cut) box = Box::of(*cur), cut = true;
+    cut = true;
   }
 
   const double s = std::max(ra, rb);
-  const Shape shape = area_centroid(*cur);
+  const double tol = OverlapTolerance::kLength * s;
+  const Shape shape = area_centroid(*cur, tol);
   out.area = std::max(shape.area, 0.0);
   out.centroid = pa.q.apply(shape.centroid);
   if (!(shape.area > 0.0)) {
@@ -249,7 +353,15 @@ Overlap overlap(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, 
     return out;
   }
 
-  const Chains ch = find_chains(*cur, OverlapTolerance::kLength * s);
+  Chains ch;
+  if (shape.simple) {
+    const Vec2 start(cur->x[shape.start], cur->y[shape.start]), end(cur->x[shape.end], cur->y[shape.end]);
+    ch.count = 1;
+    ch.stored[0] = {start, end};
+    ch.sum = end - start;
+  } else {
+    ch = find_chains(*cur, tol);
+  }
   out.crossings = 2 * ch.count;
   out.chain_count = ch.count;
   for (int c = 0; c < std::min(ch.count, Overlap::kMaxStoredChains); ++c)
@@ -292,13 +404,12 @@ Overlap overlap(const ConvexPolygon& a, const Pose& pa, const HalfPlane& wall) {
   ClipPoly bufs[2];
   ClipPoly* cur = &bufs[0];
   ClipPoly* tmp = &bufs[1];
-  cur->n = a.size();
-  for (int k = 0; k < cur->n; ++k) {
-    cur->p[k] = a.vertex(k);
-    cur->owner[k] = kSubject;
-  }
-  if (!clip_line(cur, tmp, n, h)) return out;
-  const Shape shape = area_centroid(*cur);
+  cur->n = 0;
+  for (const Vec2& v : a.vertices()) cur->push(v.x(), v.y(), kSubject);
+  cur->close();
+  Box box;
+  if (!clip_line(cur, tmp, n.x(), n.y(), h, box)) return out;
+  const Shape shape = area_centroid(*cur, OverlapTolerance::kLength * ra);
   out.centroid = pa.q.apply(shape.centroid);
   if (!(shape.area > 0.0)) return out;
   out.area = shape.area;
@@ -307,9 +418,9 @@ Overlap overlap(const ConvexPolygon& a, const Pose& pa, const HalfPlane& wall) {
   // the overlap, so that R₋₉₀(end − start) is the wall normal, as for grain pairs.
   const double tol = OverlapTolerance::kLength * ra;
   for (int i = 0; i < cur->n; ++i) {
-    const int j = (i + 1 == cur->n) ? 0 : i + 1;
-    if (cur->owner[i] == kClipper && (cur->p[j] - cur->p[i]).squaredNorm() > tol * tol) {
-      out.chains[0] = {pa.q.apply(cur->p[i]), pa.q.apply(cur->p[j])};
+    const Vec2 p(cur->x[i], cur->y[i]), q(cur->x[i + 1], cur->y[i + 1]);
+    if (cur->owner[i] == kClipper && (q - p).squaredNorm() > tol * tol) {
+      out.chains[0] = {pa.q.apply(p), pa.q.apply(q)};
       out.chain_count = 1;
       out.crossings = 2;
     }
@@ -327,20 +438,20 @@ Overlap overlap(const ConvexPolygon& a, const Pose& pa, const HalfPlane& wall) {
 
 // [SECTION] Public half-plane clip
 
-#include "ratchet/sim/geometry/clip.h"
-
 namespace ratchet {
 
 void clip_half_plane(std::span<const Vec2> in, const Vec2& n, double d, std::vector<Vec2>& out) {
   out.clear();
-  if (in.empty() || static_cast<int>(in.size()) >= kCapacity) return;
+  if (in.empty() || static_cast<int>(in.size()) >= kCapacity) return;  // (a programming error)
   ClipPoly bufs[2];
   ClipPoly* cur = &bufs[0];
   ClipPoly* tmp = &bufs[1];
-  cur->n = static_cast<int>(in.size());
-  for (int k = 0; k < cur->n; ++k) cur->p[k] = in[k], cur->owner[k] = kSubject;
-  clip_line(cur, tmp, n, d);
-  out.assign(cur->p, cur->p + cur->n);
+  cur->n = 0;
+  for (const Vec2& v : in) cur->push(v.x(), v.y(), kSubject);
+  cur->close();
+  Box box;
+  clip_line(cur, tmp, n.x(), n.y(), d, box);
+  for (int k = 0; k < cur->n; ++k) out.emplace_back(cur->x[k], cur->y[k]);
 }
 
 }  // namespace ratchet

@@ -33,6 +33,8 @@ class ConvexPolygon {
   const Vec2& vertex(int k) const { return vertices_[k]; }
   /// Outward unit normal of edge k (vertex k → vertex k+1).
   const Vec2& normal(int k) const { return normals_[k]; }
+  const std::vector<Vec2>& normals() const { return normals_; }
+  const std::vector<double>& offsets() const { return offsets_; }
   /// n_k · v_k: the edge line is {x : n_k·x = offset(k)}, the interior n_k·x < offset(k).
   double offset(int k) const { return offsets_[k]; }
 
