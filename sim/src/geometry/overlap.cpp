@@ -97,23 +97,24 @@ void clip_general(const ClipPoly& in, const double* d, ClipPoly& out) {
 
 // An axis-aligned box: a cheap, tight test of whether a line can cut what it holds.
 struct Box {
-  double lx, hx, ly, hy;
+  double lx, hx, ly, hy;  // bounds, while being built
+  double cx, cy, ex, ey;  // centre and half extents, after finish()
   void reset(double x, double y) { lx = hx = x, ly = hy = y; }
   void add(double x, double y) {
     lx = std::min(lx, x), hx = std::max(hx, x);
     ly = std::min(ly, y), hy = std::max(hy, y);
   }
+  void finish() { cx = 0.5 * (lx + hx), cy = 0.5 * (ly + hy), ex = 0.5 * (hx - lx), ey = 0.5 * (hy - ly); }
   static Box of(const ClipPoly& p) {
     Box b;
     b.reset(p.x[0], p.y[0]);
     for (int i = 1; i < p.n; ++i) b.add(p.x[i], p.y[i]);
+    b.finish();
     return b;
   }
   // True when the whole box satisfies nx·x + ny·y ≤ c.
   bool inside(double nx, double ny, double c) const {
-    return nx * (0.5 * (lx + hx)) + ny * (0.5 * (ly + hy)) + std::abs(nx) * (0.5 * (hx - lx)) +
-               std::abs(ny) * (0.5 * (hy - ly)) <=
-           c;
+    return nx * cx + ny * cy + std::abs(nx) * ex + std::abs(ny) * ey <= c;
   }
 };
 
@@ -131,28 +132,43 @@ inline bool clip_line(ClipPoly*& cur, ClipPoly*& tmp, double nx, double ny, doub
   ClipPoly& in = *cur;
   const int n = in.n;
   double d[kCapacity + 1];
-  d[0] = nx * in.x[0] + ny * in.y[0] - c;
-  double dmax = d[0], dmin = d[0];
-  int prev = d[0] > 0.0, changes = 0, enter = 0, leave = 0;
-  for (int i = 1; i <= n; ++i) {  // i = n is the sentinel: d[n] == d[0] bit for bit
-    d[i] = nx * in.x[i] + ny * in.y[i] - c;
-    dmax = std::max(dmax, d[i]);
-    dmin = std::min(dmin, d[i]);
-    const int o = d[i] > 0.0;
-    const int me = prev & (o ^ 1), ml = (prev ^ 1) & o;  // edge i−1 enters / leaves the half-plane
-    enter ^= (enter ^ (i - 1)) & -me;
-    leave ^= (leave ^ (i - 1)) & -ml;
-    changes += prev ^ o;
-    prev = o;
+  int changes = 0, enter = 0, leave = 0;
+  if (n <= 64) {
+    // Bit i of `out_mask` says vertex i is outside. The edges that enter and leave the half-plane
+    // are where that bit changes, found with a rotate, an and and a count of trailing zeros.
+    std::uint64_t out_mask = 0;
+    for (int i = 0; i < n; ++i) {
+      d[i] = nx * in.x[i] + ny * in.y[i] - c;
+      out_mask |= std::uint64_t(d[i] > 0.0) << i;
+    }
+    const std::uint64_t all = n == 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << n) - 1;
+    if (out_mask == 0) return true;  // nothing outside: the line does not cut
+    if (out_mask == all) {
+      in.n = 0;
+      return false;
+    }
+    const std::uint64_t next = ((out_mask >> 1) | (out_mask << (n - 1))) & all;  // bit i: vertex i+1 outside
+    const std::uint64_t enters = out_mask & ~next, leaves = ~out_mask & next & all;
+    enter = __builtin_ctzll(enters);
+    leave = __builtin_ctzll(leaves);
+    changes = (enters & (enters - 1)) == 0 ? 2 : 4;  // one entering edge, or more (rounding)
+  } else {
+    int outside = 0;
+    for (int i = 0; i < n; ++i) {
+      d[i] = nx * in.x[i] + ny * in.y[i] - c;
+      outside += d[i] > 0.0;
+    }
+    if (outside == 0) return true;
+    if (outside == n) {
+      in.n = 0;
+      return false;
+    }
+    changes = 4;  // polygons beyond 64 vertices (only after many clips) take the general path
   }
-  if (dmax <= 0.0) return true;  // nothing outside: the line does not cut
-  if (dmin > 0.0) {
-    in.n = 0;
-    return false;
-  }
+  d[n] = d[0];
   ClipPoly& out = *tmp;
   if (changes != 2) {
-    if (n + changes > kCapacity) {  // unreachable for valid polygons; never write past the end
+    if (2 * n > kCapacity) {  // the general clip makes at most 2n vertices; unreachable in practice
       in.n = 0;
       return false;
     }
@@ -179,6 +195,7 @@ inline bool clip_line(ClipPoly*& cur, ClipPoly*& tmp, double nx, double ny, doub
     const double xo = in.x[leave] + to * (in.x[l1] - in.x[leave]), yo = in.y[leave] + to * (in.y[l1] - in.y[leave]);
     out.push(xo, yo, kClipper);
     box.add(xo, yo);
+    box.finish();
     out.close();
   }
   std::swap(cur, tmp);
@@ -190,9 +207,9 @@ inline bool clip_line(ClipPoly*& cur, ClipPoly*& tmp, double nx, double ny, doub
 // Fan around vertex 0, in coordinates relative to it. For a sliver with no resolvable area the
 // centroid is the vertex mean, so it is never NaN.
 //
-// The same pass looks for the common case of the chains: exactly two owner changes and no edge
-// shorter than `tol`, which makes one chain from vertex `start` to vertex `end`. `simple` says
-// whether that case holds; otherwise find_chains walks the boundary carefully.
+// The same pass looks for the common case of the chains: exactly two owner changes, which make one
+// chain from vertex `start` to vertex `end`. `simple` says whether that case holds; otherwise
+// find_chains walks the boundary carefully.
 struct Shape {
   double area = 0.0;
   Vec2 centroid = Vec2::Zero();
@@ -203,7 +220,7 @@ struct Shape {
 Shape area_centroid(const ClipPoly& p, double tol) {
   Shape s;
   const double ox = p.x[0], oy = p.y[0];
-  double a2 = 0.0, cx = 0.0, cy = 0.0, min_len2 = std::numeric_limits<double>::infinity();
+  double a2 = 0.0, cx = 0.0, cy = 0.0;
   int prev = p.owner[p.n - 1], changes = 0;
   for (int k = 0; k < p.n; ++k) {
     const double px = p.x[k] - ox, py = p.y[k] - oy, qx = p.x[k + 1] - ox, qy = p.y[k + 1] - oy;
@@ -211,7 +228,6 @@ Shape area_centroid(const ClipPoly& p, double tol) {
     a2 += w;
     cx += w * (px + qx);
     cy += w * (py + qy);
-    min_len2 = std::min(min_len2, (qx - px) * (qx - px) + (qy - py) * (qy - py));
     const int o = p.owner[k];
     const int ms = (prev == kClipper) & (o == kSubject), me = (prev == kSubject) & (o == kClipper);
     s.start ^= (s.start ^ k) & -ms;
@@ -219,7 +235,10 @@ Shape area_centroid(const ClipPoly& p, double tol) {
     changes += prev != o;
     prev = o;
   }
-  s.simple = changes == 2 && min_len2 > tol * tol;
+  // With exactly two owner changes and a chord longer than the debris tolerance, neither run can be
+  // all debris, so this is the chain find_chains would find (up to debris-sized end points).
+  const double chx = p.x[s.end] - p.x[s.start], chy = p.y[s.end] - p.y[s.start];
+  s.simple = changes == 2 && chx * chx + chy * chy > 16.0 * tol * tol;
   s.area = 0.5 * a2;
   // For a convex polygon every fan weight is ≥ 0 (up to rounding), so |c / a2| stays within twice
   // the polygon's extent once a2 is not denormal-small: the division cannot overflow.
