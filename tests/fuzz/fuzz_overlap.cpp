@@ -44,9 +44,18 @@ bool make_polygon(Bytes& in, ConvexPolygon* out) {
   return true;
 }
 
-void fail(const char* what, const Overlap& o, const testing::ExactOverlap& ex) {
+void print(const char* name, const ConvexPolygon& p, const Pose& q) {
+  std::fprintf(stderr, "%s: pose (%.17g, %.17g) c %.17g s %.17g; vertices", name, q.r.x(), q.r.y(), q.q.c, q.q.s);
+  for (const Vec2& v : p.vertices()) std::fprintf(stderr, " (%.17g, %.17g)", v.x(), v.y());
+  std::fprintf(stderr, "\n");
+}
+
+void fail(const char* what, const Overlap& o, const testing::ExactOverlap& ex, const ConvexPolygon& a, const Pose& pa,
+          const ConvexPolygon& b, const Pose& pb) {
   std::fprintf(stderr, "%s: kind %s area %.17g exact %.17g crossings %d exact %d\n", what, to_string(o.kind), o.area,
                ex.area, o.crossings, ex.crossings);
+  print("a", a, pa);
+  print("b", b, pb);
   std::abort();
 }
 
@@ -65,9 +74,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 
   const Overlap o = overlap(a, pa, b, pb);
   const auto ex = testing::exact_overlap(a, pa, b, pb);
-  if (!std::isfinite(o.area) || !o.centroid.allFinite() || !o.normal.allFinite()) fail("non-finite", o, ex);
+  if (!std::isfinite(o.area) || !o.centroid.allFinite() || !o.normal.allFinite()) fail("non-finite", o, ex, a, pa, b, pb);
   const double s = std::max(a.bounding_radius(), b.bounding_radius());
-  if (std::abs(o.area - ex.area) > 1e-12 * s * s) fail("area", o, ex);
-  if (o.normal_is_reliable() && !ex.shared_boundary && o.crossings != ex.crossings) fail("crossings", o, ex);
+  if (std::abs(o.area - ex.area) > 1e-12 * s * s) fail("area", o, ex, a, pa, b, pb);
+  if (o.normal_is_reliable() && !ex.shared_boundary && o.crossings != ex.crossings) fail("crossings", o, ex, a, pa, b, pb);
   return 0;
 }

@@ -118,8 +118,10 @@ struct Box {
   }
 };
 
-// Clips *cur by the half-plane nx·x + ny·y ≤ c into *tmp and swaps the two; `box` receives the
-// bounds of what is left. Returns false when nothing with area can be left.
+enum class Clip { kUncut, kCut, kEmpty };
+
+// Clips *cur by the half-plane nx·x + ny·y ≤ c into *tmp and swaps the two; when it cuts, `box`
+// receives the bounds of what is left (when it does not, neither the polygon nor `box` change).
 //
 // A convex polygon has one run of vertices outside a line, entered and left through two edges: the
 // fast path finds them in the distance pass and copies the inside run between the two
@@ -128,7 +130,7 @@ struct Box {
 // find_chains. Each loop here has a data-dependent trip count, whose exit the branch predictor
 // misses about once: so there are only two, and no data-dependent branch inside them.
 // (FLOPS: 3 per vertex, then 6 per intersection.)
-inline bool clip_line(ClipPoly*& cur, ClipPoly*& tmp, double nx, double ny, double c, Box& box) {
+inline Clip clip_line(ClipPoly*& cur, ClipPoly*& tmp, double nx, double ny, double c, Box& box) {
   ClipPoly& in = *cur;
   const int n = in.n;
   double d[kCapacity + 1];
@@ -142,10 +144,10 @@ inline bool clip_line(ClipPoly*& cur, ClipPoly*& tmp, double nx, double ny, doub
       out_mask |= std::uint64_t(d[i] > 0.0) << i;
     }
     const std::uint64_t all = n == 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << n) - 1;
-    if (out_mask == 0) return true;  // nothing outside: the line does not cut
+    if (out_mask == 0) return Clip::kUncut;  // nothing outside: the line does not cut
     if (out_mask == all) {
       in.n = 0;
-      return false;
+      return Clip::kEmpty;
     }
     const std::uint64_t next = ((out_mask >> 1) | (out_mask << (n - 1))) & all;  // bit i: vertex i+1 outside
     const std::uint64_t enters = out_mask & ~next, leaves = ~out_mask & next & all;
@@ -158,10 +160,10 @@ inline bool clip_line(ClipPoly*& cur, ClipPoly*& tmp, double nx, double ny, doub
       d[i] = nx * in.x[i] + ny * in.y[i] - c;
       outside += d[i] > 0.0;
     }
-    if (outside == 0) return true;
+    if (outside == 0) return Clip::kUncut;
     if (outside == n) {
       in.n = 0;
-      return false;
+      return Clip::kEmpty;
     }
     changes = 4;  // polygons beyond 64 vertices (only after many clips) take the general path
   }
@@ -170,7 +172,7 @@ inline bool clip_line(ClipPoly*& cur, ClipPoly*& tmp, double nx, double ny, doub
   if (changes != 2) {
     if (2 * n > kCapacity) {  // the general clip makes at most 2n vertices; unreachable in practice
       in.n = 0;
-      return false;
+      return Clip::kEmpty;
     }
     clip_general(in, d, out);
     if (out.n > 0) box = Box::of(out);
@@ -199,7 +201,7 @@ inline bool clip_line(ClipPoly*& cur, ClipPoly*& tmp, double nx, double ny, doub
     out.close();
   }
   std::swap(cur, tmp);
-  return cur->n >= 3;
+  return cur->n >= 3 ? Clip::kCut : Clip::kEmpty;
 }
 
 // [SECTION] Area, centroid, crossings and chains
@@ -354,11 +356,12 @@ Overlap overlap(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, 
     k -= (k >= na) ? na : 0;
     const double nx = an[k].x(), ny = an[k].y(), c = ad[k];
     if (cut ? box.inside(nx, ny, c) : nx * drx + ny * dry - c <= -rb) continue;
-    if (!clip_line(cur, tmp, nx, ny, c, box)) {
+    const Clip r = clip_line(cur, tmp, nx, ny, c, box);
+    if (r == Clip::kEmpty) {
       set_normal(out, fallback_normal(-dr_world));
       return out;
     }
-    cut = true;
+    cut |= r == Clip::kCut;
   }
 
   const double s = std::max(ra, rb);
@@ -427,7 +430,7 @@ Overlap overlap(const ConvexPolygon& a, const Pose& pa, const HalfPlane& wall) {
   for (const Vec2& v : a.vertices()) cur->push(v.x(), v.y(), kSubject);
   cur->close();
   Box box;
-  if (!clip_line(cur, tmp, n.x(), n.y(), h, box)) return out;
+  if (clip_line(cur, tmp, n.x(), n.y(), h, box) == Clip::kEmpty) return out;
   const Shape shape = area_centroid(*cur, OverlapTolerance::kLength * ra);
   out.centroid = pa.q.apply(shape.centroid);
   if (!(shape.area > 0.0)) return out;

@@ -299,3 +299,20 @@ TEST_CASE("characteristic length: the formula and its wall limit", "[geometry]")
   CHECK(characteristic_length(0.5, 2.0) == Approx(4.0 * 0.5 * 2.0 / 2.5));
   CHECK(characteristic_length(0.6, 1e12) == Approx(characteristic_length_wall(0.6)).epsilon(1e-11));
 }
+
+TEST_CASE("overlap: regression, the first line tried does not cut", "[geometry][overlap][regression]") {
+  // Found by the fuzzer: a thin triangle centred on a quadrilateral, poking out of it on one side
+  // only. The edge tried first does not cut, and the box of the clipped polygon must not be used
+  // before any line has cut.
+  const ConvexPolygon a = make({{0.060337713589639179, -0.0015875072601539096},
+                                {-0.026257093101770906, 0.032483303167811083},
+                                {-0.031644043766344297, 0.025570034036939387},
+                                {-0.02905600236390584, -0.032379310444953159}});
+  const ConvexPolygon b = make({{0.032492154839969083, -0.005252859593661242},
+                                {0.032492099349713664, -0.005178367832622083},
+                                {-0.064984254189682761, 0.010431227426283328}});
+  const Pose p = Pose::from(Vec2(999998.0, -1000002.0), 0.0);
+  check_case("thin triangle poking out", a, p, b, p, {{K::kContact, K::kMultiCrossing}, Vec2::Zero()});
+  const auto ex = exact_overlap(a, p, b, p);
+  CHECK(ex.crossings == 2);
+}
