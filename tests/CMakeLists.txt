@@ -11,6 +11,7 @@ add_executable(ratchet_tests
   sim/geometry/test_polygon.cpp
   sim/geometry/test_overlap.cpp
   sim/geometry/test_voronoi.cpp
+  sim/contact/test_contact_law.cpp
 )
 target_link_libraries(ratchet_tests PRIVATE ratchet_sim ratchet_sim_voronoi ratchet_exact_reference Catch2::Catch2WithMain)
 catch_discover_tests(ratchet_tests TEST_PREFIX "unit: ")
