@@ -74,9 +74,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 
   const Overlap o = overlap(a, pa, b, pb);
   const auto ex = testing::exact_overlap(a, pa, b, pb);
-  if (!std::isfinite(o.area) || !o.centroid.allFinite() || !o.normal.allFinite()) fail("non-finite", o, ex, a, pa, b, pb);
+  // Each check aborts with the failing pair printed; libFuzzer keeps the input as a crash file.
+#define FUZZ_CHECK(cond, what) \
+  if (!(cond)) fail(what, o, ex, a, pa, b, pb)
+  FUZZ_CHECK(std::isfinite(o.area) && o.centroid.allFinite() && o.normal.allFinite(), "non-finite");
   const double s = std::max(a.bounding_radius(), b.bounding_radius());
-  if (std::abs(o.area - ex.area) > 1e-12 * s * s) fail("area", o, ex, a, pa, b, pb);
-  if (o.normal_is_reliable() && !ex.shared_boundary && o.crossings != ex.crossings) fail("crossings", o, ex, a, pa, b, pb);
+  FUZZ_CHECK(std::abs(o.area - ex.area) <= 1e-12 * s * s, "area");
+  FUZZ_CHECK(!o.normal_is_reliable() || ex.shared_boundary || o.crossings == ex.crossings, "crossings");
+#undef FUZZ_CHECK
   return 0;
 }

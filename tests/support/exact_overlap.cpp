@@ -6,9 +6,18 @@
 #include <CGAL/Polygon_2.h>
 #include <CGAL/Polygon_with_holes_2.h>
 
+#include <string>
+
 #include <iterator>
 #include <list>
+#include <stdexcept>
 #include <vector>
+
+// An invariant of the reference itself: if it fails, the reference is wrong, not the code under test.
+#define REFERENCE_CHECK(cond, what) \
+  do {                              \
+    if (!(cond)) throw std::logic_error(std::string("exact reference: ") + (what)); \
+  } while (0)
 
 namespace ratchet::testing {
 
@@ -45,7 +54,12 @@ ExactOverlap exact_overlap(const ConvexPolygon& a, const Pose& pa, const ConvexP
   ExactOverlap out;
   const Polygon A = place(a, pa), B = place(b, pb);
   std::list<PolygonWithHoles> parts;
+  REFERENCE_CHECK(A.is_convex() && A.is_counterclockwise_oriented(), "first polygon not convex and CCW");
+  REFERENCE_CHECK(B.is_convex() && B.is_counterclockwise_oriented(), "second polygon not convex and CCW");
   CGAL::intersection(A, B, std::back_inserter(parts));
+  // Two convex polygons meet in at most one convex piece without holes.
+  REFERENCE_CHECK(parts.size() <= 1, "intersection of convex polygons in several pieces");
+  for (const auto& part : parts) REFERENCE_CHECK(!part.has_holes(), "intersection with a hole");
   FT area2(0), cx(0), cy(0);
   const FT ox(pa.r.x()), oy(pa.r.y());
   std::vector<Point> ring;
