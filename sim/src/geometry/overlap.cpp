@@ -10,10 +10,10 @@
 // Eigen expressions cost about three times the instructions (measured with callgrind), and this is
 // the hottest code of the engine. Eigen types are used at the interface.
 //
-// Rejected alternatives (measured on this machine, see `ratchet bench contacts`): O'Rourke's
-// linear-time convex intersection in doubles returns whole-polygon areas on near-degenerate
-// contacts and ran 5× slower; a world-frame clipper pays a transform of both polygons and loses the
-// exactness of the clipping lines.
+// Rejected alternatives: a world-frame clipper pays a transform of both polygons and loses the
+// exactness of a's lines (`ratchet bench contacts` row (b): ~1.5× this one's time). O'Rourke's
+// linear-time convex intersection in doubles was reported (foundation issue) to return
+// whole-polygon areas on near-degenerate contacts and to run 5× slower; not tried here.
 #include "ratchet/sim/geometry/overlap.h"
 
 #include <algorithm>

@@ -69,7 +69,8 @@ struct OverlapTolerance {
 /// b's centroid to a's, or +x when the centroids coincide.
 ///
 /// Method: b is brought into a's body frame and clipped (Sutherland–Hodgman) by a's edge lines,
-/// starting from the edge facing b and skipping every line that b's bounding circle does not reach.
+/// starting from the edge facing b and skipping every line that cannot cut (tested against b's
+/// bounding circle until a line has cut, then against the box of what is left).
 /// Each overlap vertex remembers which polygon its outgoing edge belongs to; a crossing is where
 /// that owner changes. a's lines are exact in its own frame, so only b's vertices carry the
 /// rounding of the transform.
