@@ -34,10 +34,14 @@ if(RATCHET_FUZZ)
       CMAKE_GENERATOR ${CMAKE_GENERATOR}
       BUILD_ALWAYS ON
       INSTALL_COMMAND "")
-    # A short, seeded, bounded run; README says how to run it longer.
+    # A short, seeded, bounded run; README says how to run it longer. The committed inputs are
+    # passed as -seed_inputs, not as a corpus directory, so the run writes nothing into the source
+    # tree and starts from the same inputs every time.
+    file(GLOB _fuzz_seeds CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/*)
+    list(JOIN _fuzz_seeds "," _fuzz_seed_list)
     add_test(NAME "fuzz: overlap vs exact kernel (bounded)"
-      COMMAND ${CMAKE_BINARY_DIR}/fuzz/fuzz_overlap -seed=1 -runs=6000 -max_len=256 -artifact_prefix=${CMAKE_BINARY_DIR}/fuzz/
-              ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus)
+      COMMAND ${CMAKE_BINARY_DIR}/fuzz/fuzz_overlap -seed=1 -runs=6000 -max_len=256
+              -artifact_prefix=${CMAKE_BINARY_DIR}/fuzz/ -seed_inputs=${_fuzz_seed_list})
   else()
     message(WARNING "clang++ not found: the overlap fuzzer is not built (apt-get install clang libclang-rt-14-dev)")
   endif()

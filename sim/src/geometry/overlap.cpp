@@ -392,7 +392,7 @@ Overlap overlap(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, 
   // The chain sum is the integral of b's outward normal over its boundary inside a (rotated by
   // −90°): it points from b into a, and reduces to the chord normal for one chain.
   const double sum_len = ch.sum.norm();
-  const bool have_chord = ch.count > 0 && sum_len > OverlapTolerance::kLength * s;
+  const bool have_chord = ch.count > 0 && sum_len > tol;
   const Vec2 fallback = fallback_normal(-dr_world);
   if (have_chord)
     set_normal(out, pa.q.apply(Vec2(perp_cw(ch.sum) / sum_len)));
