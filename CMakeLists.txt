@@ -33,6 +33,8 @@ endif()
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(CGAL 5.5 REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(OpenMP REQUIRED)   # the contact loop on both cores
+find_package(tomlplusplus 3.3 REQUIRED)  # scene files
 find_package(box2d QUIET)  # optional: only `ratchet bench contacts` uses it, as a speed reference
 
 add_subdirectory(sim)

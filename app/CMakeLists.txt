@@ -1,4 +1,10 @@
 # The `ratchet` executable: command line, files, terminals. The only place that knows about them.
+
+# Scene files (TOML) → SceneDef: a library of its own so that the tests can load scenes too.
+add_library(ratchet_scene STATIC scene/scene_file.cpp)
+target_include_directories(ratchet_scene PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(ratchet_scene PUBLIC ratchet_sim ratchet_sim_voronoi CLI11::CLI11 tomlplusplus::tomlplusplus)
+
 add_executable(ratchet
   main.cpp
   io/atomic_file.cpp
@@ -6,7 +12,7 @@ add_executable(ratchet
   commands/bench_contacts.cpp
 )
 target_include_directories(ratchet PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(ratchet PRIVATE ratchet_sim ratchet_sim_voronoi CLI11::CLI11)
+target_link_libraries(ratchet PRIVATE ratchet_scene ratchet_sim ratchet_sim_voronoi CLI11::CLI11)
 target_compile_definitions(ratchet PRIVATE RATCHET_VERSION="${PROJECT_VERSION}")
 if(box2d_FOUND)
   target_link_libraries(ratchet PRIVATE box2d::box2d)

@@ -4,9 +4,16 @@ add_library(ratchet_sim
   src/geometry/overlap.cpp
   src/geometry/voronoi_stats.cpp
   src/geometry/pair_set.cpp
+  src/world/scene_def.cpp
+  src/world/neighbours.cpp
+  src/world/step.cpp
+  src/world/world.cpp
+  src/world/checkpoint.cpp
 )
 target_include_directories(ratchet_sim PUBLIC include PRIVATE src)
-target_link_libraries(ratchet_sim PUBLIC Eigen3::Eigen)
+target_link_libraries(ratchet_sim PUBLIC Eigen3::Eigen PRIVATE OpenMP::OpenMP_CXX)
+# Checkpoints carry the version: trajectories are bitwise reproducible within one version only.
+target_compile_definitions(ratchet_sim PRIVATE RATCHET_VERSION="${PROJECT_VERSION}")
 
 # CGAL lives in as few translation units as possible (compile time, and -frounding-math which CGAL
 # adds to everything that links it): the Voronoi generator is its own small library.

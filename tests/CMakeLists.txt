@@ -16,6 +16,20 @@ add_executable(ratchet_tests
 target_link_libraries(ratchet_tests PRIVATE ratchet_sim ratchet_sim_voronoi ratchet_exact_reference Catch2::Catch2WithMain)
 catch_discover_tests(ratchet_tests TEST_PREFIX "unit: ")
 
+# The engine (sim/world): analytic cases, conservation, integrators, determinism, checkpoints.
+add_executable(ratchet_world_tests
+  sim/world/test_analytic.cpp
+)
+target_include_directories(ratchet_world_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(ratchet_world_tests PRIVATE ratchet_sim ratchet_sim_voronoi Catch2::Catch2WithMain)
+catch_discover_tests(ratchet_world_tests TEST_PREFIX "unit: ")
+
+# The app's own code: the scene-file loader and the shipped scenes.
+add_executable(ratchet_app_tests app/test_scene_file.cpp)
+target_link_libraries(ratchet_app_tests PRIVATE ratchet_scene Catch2::Catch2WithMain)
+target_compile_definitions(ratchet_app_tests PRIVATE RATCHET_SCENES_DIR="${CMAKE_SOURCE_DIR}/assets/scenes")
+catch_discover_tests(ratchet_app_tests TEST_PREFIX "unit: ")
+
 # The command line, as a user calls it.
 set(_cli ${CMAKE_CURRENT_SOURCE_DIR}/app/cli_checks.sh)
 foreach(check sample_writes_polygons sample_statistics_beside_paper bad_usage_exits_2 version bench_contacts_prints_all)

@@ -28,6 +28,9 @@ class ConvexPolygon {
   /// non-finite coordinates, repeated or collinear vertices, clockwise order, non-convexity.
   static Result<ConvexPolygon> from_vertices(std::span<const Vec2> vertices, Vec2* centroid_out = nullptr);
 
+  /// The empty polygon (no vertices): a placeholder that every consumer rejects (size() < 3).
+  ConvexPolygon() = default;
+
   int size() const { return static_cast<int>(vertices_.size()); }
   const std::vector<Vec2>& vertices() const { return vertices_; }
   const Vec2& vertex(int k) const { return vertices_[k]; }
@@ -48,7 +51,6 @@ class ConvexPolygon {
   double equivalent_radius() const;
 
  private:
-  ConvexPolygon() = default;
   std::vector<Vec2> vertices_;
   std::vector<Vec2> normals_;
   std::vector<double> offsets_;

@@ -1,0 +1,196 @@
+// Checkpoints: the whole dynamical state as bytes (the app writes them atomically).
+//
+// Layout (little-endian, as the machine writes doubles):
+//   "RATCHETC"  u32 format  u32 |version|  version  u64 scene hash      — header
+//   i64 step  u32 grains  u8 gear  grain arrays  walls  memory  wall memory  — payload
+//   u64 FNV-1a of everything before                                      — trailer
+// Only contacts whose memory is not zero are stored, keyed by pair: the neighbour list is rebuilt
+// on restore, which does not change the trajectory (results do not depend on the list).
+#include <cstring>
+#include <string>
+
+#include "world/world_impl.h"
+
+#ifndef RATCHET_VERSION
+#define RATCHET_VERSION "unknown"
+#endif
+
+namespace ratchet {
+
+namespace {
+
+constexpr char kMagic[8] = {'R', 'A', 'T', 'C', 'H', 'E', 'T', 'C'};
+constexpr std::uint32_t kFormat = 1;
+
+std::uint64_t fnv1a(const std::uint8_t* p, std::size_t n) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (std::size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
+  return h;
+}
+
+struct Writer {
+  std::vector<std::uint8_t> out;
+  template <class T>
+  void put(const T& v) {
+    const auto* p = reinterpret_cast<const std::uint8_t*>(&v);
+    out.insert(out.end(), p, p + sizeof(T));
+  }
+  void put(const Vec2& v) { put(v.x()), put(v.y()); }
+  template <class T>
+  void all(const std::vector<T>& v) {
+    for (const T& x : v) put(x);
+  }
+};
+
+struct Reader {
+  std::span<const std::uint8_t> in;
+  std::size_t at = 0;
+  bool ok = true;
+  template <class T>
+  void get(T& v) {
+    if (at + sizeof(T) > in.size()) {
+      ok = false;
+      return;
+    }
+    std::memcpy(&v, in.data() + at, sizeof(T));
+    at += sizeof(T);
+  }
+  void get(Vec2& v) {
+    double x = 0, y = 0;
+    get(x), get(y);
+    v = Vec2(x, y);
+  }
+  template <class T>
+  void all(std::vector<T>& v) {
+    for (T& x : v) get(x);
+  }
+};
+
+void put_memory(Writer& w, std::uint64_t key, const ContactMemory& m) {
+  w.put(key), w.put(m.xi_elastic), w.put(m.xi_total), w.put(static_cast<std::uint8_t>(m.sliding));
+}
+
+bool is_zero(const ContactMemory& m) { return m.xi_elastic == 0.0 && m.xi_total == 0.0 && !m.sliding; }
+
+}  // namespace
+
+std::vector<std::uint8_t> World::Impl::save() const {
+  Writer w;
+  w.out.insert(w.out.end(), kMagic, kMagic + 8);
+  const std::string version = RATCHET_VERSION;
+  w.put(kFormat), w.put(static_cast<std::uint32_t>(version.size()));
+  w.out.insert(w.out.end(), version.begin(), version.end());
+  w.put(scene_hash(scene));
+
+  w.put(step), w.put(static_cast<std::uint32_t>(n)), w.put(static_cast<std::uint8_t>(gear));
+  w.all(g.x), w.all(g.v), w.all(g.a), w.all(g.th), w.all(g.w), w.all(g.al);
+  if (gear) w.all(g.b), w.all(g.c), w.all(g.d), w.all(g.tb), w.all(g.tc), w.all(g.td);
+  for (const WallDof& d : wall) w.put(d.x), w.put(d.v), w.put(d.a), w.put(d.b), w.put(d.c), w.put(d.d), w.put(d.stress);
+
+  std::uint64_t count = 0;
+  for (const ContactMemory& m : memory) count += !is_zero(m);
+  w.put(count);
+  for (std::size_t p = 0; p < memory.size(); ++p)
+    if (!is_zero(memory[p])) put_memory(w, nl.keys[p], memory[p]);
+  count = 0;
+  for (const ContactMemory& m : wall_memory) count += !is_zero(m);
+  w.put(count);
+  for (std::size_t s = 0; s < wall_memory.size(); ++s)
+    if (!is_zero(wall_memory[s])) put_memory(w, s, wall_memory[s]);
+
+  w.put(fnv1a(w.out.data(), w.out.size()));
+  return std::move(w.out);
+}
+
+Result<bool> World::Impl::restore(std::span<const std::uint8_t> bytes) {
+  using R = Result<bool>;
+  if (bytes.size() < 8 + 8 + 8 || std::memcmp(bytes.data(), kMagic, 8) != 0) return R::failure("not a Ratchet checkpoint");
+  std::uint64_t stored_sum = 0;
+  std::memcpy(&stored_sum, bytes.data() + bytes.size() - 8, 8);
+  Reader r{bytes.first(bytes.size() - 8), 8};
+  std::uint32_t format = 0, vlen = 0;
+  r.get(format), r.get(vlen);
+  if (format != kFormat)
+    return R::failure("checkpoint format " + std::to_string(format) + ", this ratchet reads format " + std::to_string(kFormat));
+  if (!r.ok || r.at + vlen > r.in.size()) return R::failure("checkpoint is truncated");
+  const std::string version(reinterpret_cast<const char*>(r.in.data() + r.at), vlen);
+  r.at += vlen;
+  if (version != RATCHET_VERSION)
+    return R::failure("checkpoint written by ratchet " + version + ", this is ratchet " + RATCHET_VERSION +
+                      " (trajectories are only bitwise reproducible within one version)");
+  if (fnv1a(bytes.data(), bytes.size() - 8) != stored_sum) return R::failure("checkpoint is truncated or corrupt (checksum)");
+  std::uint64_t hash = 0;
+  r.get(hash);
+  if (hash != scene_hash(scene)) return R::failure("checkpoint was written from another scene (scene hash differs)");
+
+  Impl s = *this;  // restore into a copy, commit only if everything reads
+  std::uint32_t count_n = 0;
+  std::uint8_t is_gear = 0;
+  r.get(s.step), r.get(count_n), r.get(is_gear);
+  if (!r.ok || count_n != static_cast<std::uint32_t>(n) || (is_gear != 0) != gear)
+    return R::failure("checkpoint does not match the scene (grain count or integrator)");
+  r.all(s.g.x), r.all(s.g.v), r.all(s.g.a), r.all(s.g.th), r.all(s.g.w), r.all(s.g.al);
+  if (gear) r.all(s.g.b), r.all(s.g.c), r.all(s.g.d), r.all(s.g.tb), r.all(s.g.tc), r.all(s.g.td);
+  for (WallDof& d : s.wall) r.get(d.x), r.get(d.v), r.get(d.a), r.get(d.b), r.get(d.c), r.get(d.d), r.get(d.stress);
+
+  std::vector<std::uint64_t> keys;
+  std::vector<ContactMemory> mems;
+  std::uint64_t count = 0;
+  r.get(count);
+  if (!r.ok || count > r.in.size()) return R::failure("checkpoint is truncated");
+  for (std::uint64_t c = 0; c < count && r.ok; ++c) {
+    std::uint64_t key = 0;
+    ContactMemory m;
+    std::uint8_t sliding = 0;
+    r.get(key), r.get(m.xi_elastic), r.get(m.xi_total), r.get(sliding);
+    m.sliding = sliding != 0;
+    keys.push_back(key), mems.push_back(m);
+  }
+  r.get(count);
+  if (!r.ok || count > r.in.size()) return R::failure("checkpoint is truncated");
+  for (std::uint64_t c = 0; c < count && r.ok; ++c) {
+    std::uint64_t slot = 0;
+    ContactMemory m;
+    std::uint8_t sliding = 0;
+    r.get(slot), r.get(m.xi_elastic), r.get(m.xi_total), r.get(sliding);
+    m.sliding = sliding != 0;
+    if (slot >= s.wall_memory.size()) return R::failure("checkpoint holds wall memory this scene has no room for");
+    s.wall_memory[slot] = m;
+  }
+  if (!r.ok || r.at != r.in.size()) return R::failure("checkpoint is truncated or has trailing data");
+  if ((!keys.empty() && !friction)) return R::failure("checkpoint holds tangential memory but the scene has no friction");
+
+  // Rebuild the neighbour list at the restored positions and put the memory back by key.
+  for (int i = 0; i < n; ++i) s.pose[i] = Pose::from(s.g.x[i], s.g.th[i]), s.vel[i] = s.g.v[i], s.omega[i] = s.g.w[i];
+  s.update_planes();
+  s.nl.keys.clear();
+  s.memory.clear();
+  s.rebuild_neighbours();
+  if (friction) {
+    std::size_t p = 0;
+    for (std::size_t c = 0; c < keys.size(); ++c) {
+      while (p < s.nl.keys.size() && s.nl.keys[p] < keys[c]) ++p;
+      if (p == s.nl.keys.size() || s.nl.keys[p] != keys[c])
+        return R::failure("checkpoint holds memory of a pair that cannot be in contact (corrupt)");
+      s.memory[p] = mems[c];
+    }
+  }
+  // Refresh the contact views (forces of the restored state) without advancing any memory.
+  const auto memory_copy = s.memory;
+  const auto wall_memory_copy = s.wall_memory;
+  s.evaluate_forces(0.0);
+  s.memory = memory_copy;
+  s.wall_memory = wall_memory_copy;
+  s.profile = profile;
+  s.failure.reset();
+  s.last_good.assign(bytes.begin(), bytes.end());
+  *this = std::move(s);
+  return true;
+}
+
+std::uint64_t World::Impl::hash() const {
+  const std::vector<std::uint8_t> bytes = save();
+  return fnv1a(bytes.data(), bytes.size());
+}
+
+}  // namespace ratchet

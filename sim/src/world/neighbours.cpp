@@ -1,0 +1,86 @@
+#include "world/neighbours.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace ratchet::detail {
+
+void NeighbourList::build(const std::vector<Vec2>& centroid, const std::vector<double>& radius) {
+  const std::size_t n = centroid.size();
+  keys.clear();
+  built_at = centroid;
+  ++builds;
+  if (n == 0) return;
+
+  Vec2 lo = centroid[0], hi = centroid[0];
+  double rmax = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    lo = lo.cwiseMin(centroid[i]);
+    hi = hi.cwiseMax(centroid[i]);
+    rmax = std::max(rmax, radius[i]);
+  }
+  // Cells no smaller than the largest reach, and never more cells than about 4 per grain (a grain
+  // that flew far away must not blow up the grid).
+  double cell = 2.0 * rmax + skin;
+  const Vec2 extent = hi - lo;
+  const double min_cell = std::sqrt(std::max(extent.x() * extent.y(), 0.0) / (4.0 * static_cast<double>(n)));
+  cell = std::max({cell, min_cell, extent.maxCoeff() / 4096.0, 1e-300});
+  const auto nx = static_cast<std::int64_t>(extent.x() / cell) + 1;
+  const auto ny = static_cast<std::int64_t>(extent.y() / cell) + 1;
+
+  // Counting sort of the grains into cells.
+  std::vector<std::uint32_t> cell_of(n), start(static_cast<std::size_t>(nx * ny) + 1, 0), order(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto cx = std::min<std::int64_t>(static_cast<std::int64_t>((centroid[i].x() - lo.x()) / cell), nx - 1);
+    const auto cy = std::min<std::int64_t>(static_cast<std::int64_t>((centroid[i].y() - lo.y()) / cell), ny - 1);
+    cell_of[i] = static_cast<std::uint32_t>(cy * nx + cx);
+    ++start[cell_of[i] + 1];
+  }
+  for (std::size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
+  {
+    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) order[fill[cell_of[i]]++] = static_cast<std::uint32_t>(i);
+  }
+
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int64_t cx = cell_of[i] % nx, cy = cell_of[i] / nx;
+    for (std::int64_t y = std::max<std::int64_t>(cy - 1, 0); y <= std::min(cy + 1, ny - 1); ++y) {
+      for (std::int64_t x = std::max<std::int64_t>(cx - 1, 0); x <= std::min(cx + 1, nx - 1); ++x) {
+        const std::size_t c = static_cast<std::size_t>(y * nx + x);
+        for (std::uint32_t k = start[c]; k < start[c + 1]; ++k) {
+          const std::uint32_t j = order[k];
+          if (j <= i) continue;
+          const double reach = radius[i] + radius[j] + skin;
+          if ((centroid[j] - centroid[i]).squaredNorm() < reach * reach)
+            keys.push_back(pair_key(static_cast<std::uint32_t>(i), j));
+        }
+      }
+    }
+  }
+  std::sort(keys.begin(), keys.end());
+
+  // Incidence lists, in key order.
+  offset.assign(n + 1, 0);
+  for (std::uint64_t k : keys) ++offset[key_first(k) + 1], ++offset[key_second(k) + 1];
+  for (std::size_t i = 1; i <= n; ++i) offset[i] += offset[i - 1];
+  incidence.resize(2 * keys.size());
+  std::vector<std::uint32_t> fill(offset.begin(), offset.end() - 1);
+  for (std::uint32_t p = 0; p < keys.size(); ++p) {
+    incidence[fill[key_first(keys[p])]++] = 2 * p;
+    incidence[fill[key_second(keys[p])]++] = 2 * p + 1;
+  }
+}
+
+bool NeighbourList::stale(const std::vector<Vec2>& centroid) const {
+  if (built_at.size() != centroid.size()) return true;
+  double d1 = 0.0, d2 = 0.0;  // the two largest squared displacements
+  for (std::size_t i = 0; i < centroid.size(); ++i) {
+    const double d = (centroid[i] - built_at[i]).squaredNorm();
+    if (d > d1) d2 = d1, d1 = d;
+    else if (d > d2) d2 = d;
+  }
+  if (!(d1 < 1e300)) return true;  // non-finite: let the health check report it after a rebuild
+  return std::sqrt(d1) + std::sqrt(d2) >= skin;
+}
+
+}  // namespace ratchet::detail

@@ -1,0 +1,40 @@
+// Verlet neighbour list over a cell grid (private to sim/src/world).
+//
+// Candidate pairs are the pairs whose bounding circles, grown by the skin, overlap. Bounding
+// circles are centred on the centroids, so turning a grain never changes them: only translation
+// can make a pair missed, and the list is rebuilt when the two largest displacements since the
+// last build add up to more than the skin.
+//
+// The list is a superset of the overlapping pairs, kept sorted by pair key; a pair outside the
+// true overlap contributes an exact zero to every sum, so results do not depend on the skin.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "ratchet/sim/core/math.h"
+
+namespace ratchet::detail {
+
+/// An ordered pair of grain ids in one 64-bit key (i < j), as Box2D's B2_SHAPE_PAIR_KEY.
+inline std::uint64_t pair_key(std::uint32_t i, std::uint32_t j) { return (std::uint64_t{i} << 32) | j; }
+inline std::uint32_t key_first(std::uint64_t k) { return static_cast<std::uint32_t>(k >> 32); }
+inline std::uint32_t key_second(std::uint64_t k) { return static_cast<std::uint32_t>(k & 0xffffffffu); }
+
+struct NeighbourList {
+  double skin = 0.0;                ///< (unit: ℓ)
+  std::vector<std::uint64_t> keys;  ///< candidate pairs, sorted
+  std::vector<Vec2> built_at;       ///< centroids at the last build
+  /// Per grain, the pairs it belongs to (CSR): pairs of grain i are incidence[offset[i] .. offset[i+1]),
+  /// each a pair index times 2, plus 1 when the grain is the pair's second member. In key order,
+  /// so that every grain sums its contact forces in a fixed order whatever the thread count.
+  std::vector<std::uint32_t> offset, incidence;
+  std::int64_t builds = 0;
+
+  /// Rebuilds from the current centroids and bounding radii.
+  void build(const std::vector<Vec2>& centroid, const std::vector<double>& radius);
+  /// True when some pair could have come closer than the list knows.
+  bool stale(const std::vector<Vec2>& centroid) const;
+};
+
+}  // namespace ratchet::detail

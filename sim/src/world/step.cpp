@@ -1,0 +1,370 @@
+// The step as an explicit pipeline: predict → neighbours → contacts → walls → correct.
+//
+// [SECTION] index
+//   kernels     the grain–grain and grain–wall contact loops, one instantiation per set of effects
+//   pipeline    predict, neighbours, evaluate_forces, correct
+//   health      non-finite values, runaway kinetic energy, contacts deeper than the model allows
+//
+// Determinism: every loop writes only its own slots (a pair's PairOut, a grain's accelerations);
+// sums over contacts run per grain over its pairs in key order, and the wall sums run serially
+// over grains, so the result is bitwise the same for any thread count.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <sstream>
+
+#include "ratchet/sim/integrate/gear5.h"
+#include "ratchet/sim/integrate/verlet.h"
+#include "world/world_impl.h"
+
+namespace ratchet {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// [SECTION] kernels
+
+/// Grain–grain contacts. Per overlapping pair (FLOPS: the overlap, ~1500 instructions, dominates;
+/// the law adds ~40).
+template <bool kFriction, bool kViscous>
+void contact_loop(World::Impl& w, double dt_memory) {
+  const ContactLaw<kFriction, kViscous> law{w.params};
+  const auto& keys = w.nl.keys;
+  const auto np = static_cast<std::int64_t>(keys.size());
+  const double max_fraction = w.scene.health.max_overlap_fraction;
+  std::int64_t active = 0;
+  std::int64_t bad = std::numeric_limits<std::int64_t>::max();
+#pragma omp parallel for schedule(static) num_threads(w.threads) reduction(+ : active) reduction(min : bad)
+  for (std::int64_t p = 0; p < np; ++p) {
+    const std::uint32_t i = detail::key_first(keys[p]), j = detail::key_second(keys[p]);
+    PairOut& out = w.pair_out[p];
+    const Vec2 rij = w.pose[i].r - w.pose[j].r;
+    const double reach = w.radius[i] + w.radius[j];
+    Overlap o;
+    if (rij.squaredNorm() < reach * reach) o = overlap(w.shape_of(i), w.pose[i], w.shape_of(j), w.pose[j]);
+    if (!o.normal_is_reliable() && o.kind != OverlapKind::kDegenerate && o.kind != OverlapKind::kContainment) {
+      out = PairOut{};  // separate or touching: no force, and the contact's memory is dropped
+      if constexpr (kFriction) w.memory[p] = ContactMemory{};
+      continue;
+    }
+    if (o.kind == OverlapKind::kContainment || o.area > max_fraction * std::min(w.area[i], w.area[j]))
+      bad = std::min(bad, p);
+    ++active;
+    ContactState s;
+    s.normal = o.normal;
+    s.tangent = o.tangent;
+    s.area = o.area;
+    s.length = characteristic_length(w.req[i], w.req[j]);
+    s.reduced_mass = w.mass[i] * w.mass[j] / (w.mass[i] + w.mass[j]);
+    const Vec2 cj = o.centroid + rij;  // contact point relative to j's centroid
+    s.velocity = w.vel[i] + w.omega[i] * perp(o.centroid) - w.vel[j] - w.omega[j] * perp(cj);
+    ContactMemory scratch;
+    ContactMemory& mem = kFriction ? w.memory[p] : scratch;
+    const ContactForce f = law(s, dt_memory, mem);
+    out.force = f.force;
+    out.point = o.centroid;
+    out.normal = o.normal;
+    out.torque_i = cross(o.centroid, f.force);
+    out.torque_j = -cross(cj, f.force);
+    out.fn = f.fn;
+    out.ft = f.ft;
+    out.area = o.area;
+  }
+  w.active_pairs = active;
+  w.bad_pair = bad == std::numeric_limits<std::int64_t>::max() ? -1 : bad;
+}
+
+/// Grain–wall contacts: each grain against each wall it can reach. One slot per grain and wall.
+template <bool kWallFriction, bool kViscous>
+void wall_loop(World::Impl& w, double dt_memory) {
+  const double max_fraction = w.scene.health.max_overlap_fraction;
+  std::int64_t bad = std::numeric_limits<std::int64_t>::max();
+#pragma omp parallel for schedule(static) num_threads(w.threads) reduction(min : bad)
+  for (int i = 0; i < w.n; ++i) {
+    for (int k = 0; k < kWallCount; ++k) {
+      const auto slot = static_cast<std::size_t>(i) * kWallCount + k;
+      WallOut& out = w.wall_out[slot];
+      if (!w.has_wall[k]) continue;
+      const HalfPlane& plane = w.plane[k];
+      Overlap o;
+      if (plane.normal.dot(w.pose[i].r) - plane.offset < w.radius[i]) o = overlap(w.shape_of(i), w.pose[i], plane);
+      if (!(o.area > 0.0) || o.kind == OverlapKind::kTouching || o.kind == OverlapKind::kSeparate) {
+        out = WallOut{};
+        if constexpr (kWallFriction) w.wall_memory[slot] = ContactMemory{};
+        continue;
+      }
+      if (o.kind == OverlapKind::kContainment || o.area > max_fraction * w.area[i])
+        bad = std::min<std::int64_t>(bad, static_cast<std::int64_t>(slot));
+      const WallDof& wd = w.wall[k];
+      const bool stress = w.scene.walls[k]->mode == WallMode::kStress;
+      const double wall_mass = w.scene.walls[k]->mass;
+      const Vec2 axis = k <= 1 ? Vec2(0.0, 1.0) : Vec2(1.0, 0.0);
+      ContactState s;
+      s.normal = o.normal;
+      s.tangent = o.tangent;
+      s.area = o.area;
+      s.length = characteristic_length_wall(w.req[i]);
+      s.reduced_mass = stress ? w.mass[i] * wall_mass / (w.mass[i] + wall_mass) : w.mass[i];
+      s.velocity = w.vel[i] + w.omega[i] * perp(o.centroid) - wd.v * axis;
+      const ContactLaw<kWallFriction, kViscous> law{w.wall_params[k]};
+      ContactMemory scratch;
+      ContactMemory& mem = kWallFriction ? w.wall_memory[slot] : scratch;
+      const ContactForce f = law(s, dt_memory, mem);
+      out.force = f.force;
+      out.point = o.centroid;
+      out.torque = cross(o.centroid, f.force);
+      out.fn = f.fn;
+      out.ft = f.ft;
+      out.area = o.area;
+    }
+  }
+  w.bad_wall = bad == std::numeric_limits<std::int64_t>::max() ? -1 : bad;
+}
+
+}  // namespace
+
+void choose_kernels(World::Impl& w) {
+  // Effects are template switches: no per-contact branch on friction or viscosity.
+  if (w.friction)
+    w.contact_kernel = w.viscous ? &contact_loop<true, true> : &contact_loop<true, false>;
+  else
+    w.contact_kernel = w.viscous ? &contact_loop<false, true> : &contact_loop<false, false>;
+  if (w.wall_friction)
+    w.wall_kernel = w.viscous ? &wall_loop<true, true> : &wall_loop<true, false>;
+  else
+    w.wall_kernel = w.viscous ? &wall_loop<false, true> : &wall_loop<false, false>;
+}
+
+// [SECTION] pipeline
+
+void World::Impl::update_planes() {
+  // Solid half-planes {normal·x ≤ offset}, normals into the box.
+  plane[0] = {Vec2(0.0, 1.0), wall[0].x};
+  plane[1] = {Vec2(0.0, -1.0), -wall[1].x};
+  plane[2] = {Vec2(1.0, 0.0), wall[2].x};
+  plane[3] = {Vec2(-1.0, 0.0), -wall[3].x};
+}
+
+void World::Impl::predict() {
+  const double h = scene.dt;
+  for (int i = 0; i < n; ++i) {
+    if (gear) {
+      gear5::predict(g.x[i], g.v[i], g.a[i], g.b[i], g.c[i], g.d[i], h);
+      gear5::predict(g.th[i], g.w[i], g.al[i], g.tb[i], g.tc[i], g.td[i], h);
+      vel[i] = g.v[i];
+      omega[i] = g.w[i];
+    } else {
+      vel[i] = verlet::predict(g.x[i], g.v[i], g.a[i], h);
+      omega[i] = verlet::predict(g.th[i], g.w[i], g.al[i], h);
+    }
+    pose[i] = Pose::from(g.x[i], g.th[i]);
+  }
+  const double t_next = static_cast<double>(step + 1) * h;
+  for (int k = 0; k < kWallCount; ++k) {
+    if (!has_wall[k]) continue;
+    WallDof& d = wall[k];
+    switch (scene.walls[k]->mode) {
+      case WallMode::kFixed: break;
+      case WallMode::kVelocity: d.x = scene.walls[k]->position + d.v * t_next; break;
+      case WallMode::kStress:
+        if (gear) gear5::predict(d.x, d.v, d.a, d.b, d.c, d.d, h);
+        else {
+          // The wall's predicted velocity is kept in v for the contact loop; the half-step
+          // velocity is recovered in correct().
+          d.v = verlet::predict(d.x, d.v, d.a, h);
+        }
+        break;
+    }
+  }
+  update_planes();
+}
+
+void World::Impl::rebuild_neighbours() {
+  // Carry the memory of every pair that stays a candidate over to its new slot (both lists sorted).
+  std::vector<std::uint64_t> old_keys;
+  std::vector<ContactMemory> old_memory;
+  if (friction) old_keys = nl.keys, old_memory = std::move(memory);
+  std::vector<Vec2> centroid(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) centroid[i] = pose[i].r;
+  nl.build(centroid, radius);
+  pair_out.assign(nl.keys.size(), PairOut{});
+  if (friction) {
+    memory.assign(nl.keys.size(), ContactMemory{});
+    std::size_t o = 0;
+    for (std::size_t p = 0; p < nl.keys.size() && o < old_keys.size(); ++p) {
+      while (o < old_keys.size() && old_keys[o] < nl.keys[p]) ++o;
+      if (o < old_keys.size() && old_keys[o] == nl.keys[p]) memory[p] = old_memory[o];
+    }
+  }
+  ++profile.rebuilds;
+}
+
+void World::Impl::neighbours() {
+  std::vector<Vec2>& centroid = g.x;  // predicted centroids
+  if (nl.skin <= 0.0 || nl.stale(centroid)) rebuild_neighbours();
+}
+
+void World::Impl::evaluate_forces(double dt_memory) {
+  auto t0 = Clock::now();
+  contact_kernel(*this, dt_memory);
+  profile.contacts += seconds_since(t0);
+  profile.pair_checks += static_cast<std::int64_t>(nl.keys.size());
+  profile.contact_updates += active_pairs;
+
+  t0 = Clock::now();
+  wall_kernel(*this, dt_memory);
+  // Per grain: forces in key order (the incidence list), then the wall slots, then gravity.
+  const Vec2 gravity = scene.gravity.value_or(Vec2::Zero());
+  const bool has_gravity = scene.gravity.has_value();
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (int i = 0; i < n; ++i) {
+    Vec2 f = Vec2::Zero();
+    double tau = 0.0;
+    for (std::uint32_t e = nl.offset[i]; e < nl.offset[i + 1]; ++e) {
+      const std::uint32_t code = nl.incidence[e];
+      const PairOut& po = pair_out[code >> 1];
+      if (code & 1u) f -= po.force, tau += po.torque_j;
+      else f += po.force, tau += po.torque_i;
+    }
+    for (int k = 0; k < kWallCount; ++k) {
+      const WallOut& wo = wall_out[static_cast<std::size_t>(i) * kWallCount + k];
+      f += wo.force;
+      tau += wo.torque;
+    }
+    acc_new[i] = f * inv_mass[i];
+    if (has_gravity) acc_new[i] += gravity;
+    alpha_new[i] = tau * inv_inertia[i];
+  }
+  // Walls: the grains' reaction, serially over grains (fixed order), the applied load, damping.
+  std::int64_t wall_contacts = 0;
+  for (int k = 0; k < kWallCount; ++k) {
+    if (!has_wall[k]) continue;
+    const Vec2 axis = k <= 1 ? Vec2(0.0, 1.0) : Vec2(1.0, 0.0);
+    double reaction = 0.0;  // along +axis, on the wall
+    for (int i = 0; i < n; ++i) {
+      const WallOut& wo = wall_out[static_cast<std::size_t>(i) * kWallCount + k];
+      reaction -= wo.force.dot(axis);
+      wall_contacts += wo.area > 0.0;
+    }
+    // Positive when the grains push the wall outwards (into the solid).
+    wall_contact_force[k] = -reaction * plane[k].normal.dot(axis);
+    if (scene.walls[k]->mode != WallMode::kStress) continue;
+    const double length = k <= 1 ? wall[3].x - wall[2].x : wall[1].x - wall[0].x;
+    const double applied = wall[k].stress * length * plane[k].normal.dot(axis);  // into the box
+    double force = reaction + applied;
+    if (viscous) force -= scene.walls[k]->mass * nu * wall[k].v;
+    wall_acc_new[k] = force / scene.walls[k]->mass;
+  }
+  profile.wall_contacts += wall_contacts;
+  profile.walls += seconds_since(t0);
+}
+
+void World::Impl::correct() {
+  const double h = scene.dt;
+  if (gear) {
+    const gear5::Corrector cor(h);
+    for (int i = 0; i < n; ++i) {
+      cor.apply(g.x[i], g.v[i], g.a[i], g.b[i], g.c[i], g.d[i], acc_new[i]);
+      cor.apply(g.th[i], g.w[i], g.al[i], g.tb[i], g.tc[i], g.td[i], alpha_new[i]);
+    }
+  } else {
+    for (int i = 0; i < n; ++i) {
+      verlet::correct(g.v[i], g.a[i], acc_new[i], h);
+      verlet::correct(g.w[i], g.al[i], alpha_new[i], h);
+    }
+  }
+  for (int k = 0; k < kWallCount; ++k) {
+    if (!has_wall[k] || scene.walls[k]->mode != WallMode::kStress) continue;
+    WallDof& d = wall[k];
+    if (gear) {
+      gear5::Corrector(h).apply(d.x, d.v, d.a, d.b, d.c, d.d, wall_acc_new[k]);
+    } else {
+      d.v -= (h / 2.0) * d.a;  // back from the predicted velocity to the half step
+      verlet::correct(d.v, d.a, wall_acc_new[k], h);
+    }
+  }
+  update_planes();
+}
+
+// [SECTION] health
+
+double World::Impl::dt_recommended() const {
+  // The stiffest contact: a face contact between the two lightest grains, k_eff ≈ k_n, m* = m/2;
+  // a twentieth of its period 2π/ω with ω = sqrt(2 k_n / m_min). Viscosity needs ν dt ≪ 1 too.
+  const double m_min = *std::min_element(mass.begin(), mass.end());
+  double dt = 2.0 * M_PI / std::sqrt(2.0 * scene.kn / m_min) / 20.0;
+  if (viscous && nu > 0.0) dt = std::min(dt, 0.1 / nu);
+  return dt;
+}
+
+std::string World::Impl::cause_time_step() const {
+  char buf[200];
+  std::snprintf(buf, sizeof buf,
+                "likely cause: time step too large for k_n and the smallest grain mass: dt <= %.3g recommended, "
+                "dt = %.3g",
+                dt_recommended(), scene.dt);
+  return buf;
+}
+
+bool World::Impl::check_health() {
+  std::ostringstream why;
+  why << "step " << step << " (t = " << static_cast<double>(step) * scene.dt << "): ";
+  if (bad_pair >= 0) {
+    const std::uint32_t i = detail::key_first(nl.keys[bad_pair]), j = detail::key_second(nl.keys[bad_pair]);
+    const double frac = pair_out[bad_pair].area / std::min(area[i], area[j]);
+    if (pair_out[bad_pair].area >= OverlapTolerance::kContainment * std::min(area[i], area[j]))
+      why << "grain " << std::min(i, j) << " lies inside grain " << std::max(i, j) << "; ";
+    else
+      why << "grains " << i << " and " << j << " overlap by " << frac * 100.0 << " % of the smaller grain (limit "
+          << scene.health.max_overlap_fraction * 100.0 << " %); ";
+    why << cause_time_step() << ", or loads too large for k_n";
+    failure = Failure{step, why.str()};
+    return false;
+  }
+  if (bad_wall >= 0) {
+    const auto i = bad_wall / kWallCount;
+    const auto k = static_cast<WallSide>(bad_wall % kWallCount);
+    why << "grain " << i << " is " << wall_out[bad_wall].area / area[i] * 100.0 << " % into the " << to_string(k)
+        << " wall (limit " << scene.health.max_overlap_fraction * 100.0 << " %); " << cause_time_step()
+        << ", or wall loads too large for k_n";
+    failure = Failure{step, why.str()};
+    return false;
+  }
+  if (step % scene.health.check_every != 0) return true;
+  double ke = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const bool finite = std::isfinite(g.x[i].x()) && std::isfinite(g.x[i].y()) && std::isfinite(g.th[i]) &&
+                        std::isfinite(g.v[i].x()) && std::isfinite(g.v[i].y()) && std::isfinite(g.w[i]);
+    if (!finite) {
+      why << "grain " << i << " has a non-finite position or velocity; " << cause_time_step();
+      failure = Failure{step, why.str()};
+      return false;
+    }
+    ke += 0.5 * (mass[i] * g.v[i].squaredNorm() + inertia[i] * g.w[i] * g.w[i]);
+  }
+  for (int k = 0; k < kWallCount; ++k) {
+    if (has_wall[k] && !(std::isfinite(wall[k].x) && std::isfinite(wall[k].v))) {
+      why << "the " << to_string(static_cast<WallSide>(k)) << " wall has a non-finite position; "
+          << cause_time_step() << ", or the wall mass is too small";
+      failure = Failure{step, why.str()};
+      return false;
+    }
+  }
+  if (ke / n > scene.health.max_kinetic_energy) {
+    int fastest = 0;
+    for (int i = 1; i < n; ++i)
+      if (g.v[i].squaredNorm() > g.v[fastest].squaredNorm()) fastest = i;
+    why << "runaway kinetic energy, " << ke / n << " k_n l^2 per grain (limit " << scene.health.max_kinetic_energy
+        << "), fastest grain " << fastest << "; " << cause_time_step();
+    failure = Failure{step, why.str()};
+    return false;
+  }
+  last_good = save();
+  return true;
+}
+
+}  // namespace ratchet

@@ -1,0 +1,259 @@
+// World: construction from a SceneDef (only the effects it names), the step, state accessors.
+#include "ratchet/sim/world/world.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "world/world_impl.h"
+
+namespace ratchet {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+template <class T>
+void resize_all(std::size_t n, std::vector<T>& a, std::vector<T>& b, std::vector<T>& c, const T& zero) {
+  a.assign(n, zero), b.assign(n, zero), c.assign(n, zero);
+}
+}  // namespace
+
+Result<World> World::create(const SceneDef& scene) {
+  if (std::string why = validate(scene); !why.empty()) return Result<World>::failure(why);
+  auto w = std::make_unique<Impl>();
+  w->scene = scene;
+  const int n = static_cast<int>(scene.grains.size());
+  w->n = n;
+  const auto un = static_cast<std::size_t>(n);
+  for (const GrainDef& gd : scene.grains) {
+    w->area.push_back(gd.shape.area());
+    w->mass.push_back(scene.density * gd.shape.area());
+    w->inv_mass.push_back(1.0 / w->mass.back());
+    w->inertia.push_back(gd.shape.inertia(scene.density));
+    w->inv_inertia.push_back(1.0 / w->inertia.back());
+    w->radius.push_back(gd.shape.bounding_radius());
+    w->req.push_back(gd.shape.equivalent_radius());
+  }
+
+  // Effects, decided once. A viscosity of exactly 0 is no viscosity at all.
+  w->gear = scene.integrator == IntegratorKind::kGear5;
+  w->friction = scene.friction.has_value();
+  w->viscous = scene.viscosity.has_value() && scene.viscosity->nu > 0.0;
+  w->nu = w->viscous ? scene.viscosity->nu : 0.0;
+  w->params = {scene.kn, w->friction ? scene.friction->kt : 1.0, w->friction ? scene.friction->mu : 0.0, w->nu};
+  for (int k = 0; k < kWallCount; ++k) {
+    w->has_wall[k] = scene.walls[k].has_value();
+    if (!w->has_wall[k]) continue;
+    const WallDef& d = *scene.walls[k];
+    w->wall_friction = w->wall_friction || d.friction > 0.0;
+    w->wall_params[k] = {scene.kn, w->friction ? scene.friction->kt : 1.0, d.friction, w->nu};
+    w->wall[k].x = d.position;
+    w->wall[k].v = d.mode == WallMode::kFixed ? 0.0 : d.velocity;
+    if (d.mode == WallMode::kStress) w->wall[k].v = 0.0;
+    w->wall[k].stress = d.mode == WallMode::kStress ? d.stress : 0.0;
+  }
+  choose_kernels(*w);
+
+  // State.
+  GrainState& g = w->g;
+  for (const GrainDef& gd : scene.grains) {
+    g.x.push_back(gd.position), g.v.push_back(gd.velocity), g.th.push_back(gd.angle), g.w.push_back(gd.omega);
+  }
+  g.a.assign(un, Vec2::Zero()), g.al.assign(un, 0.0);
+  if (w->gear) resize_all(un, g.b, g.c, g.d, Vec2(Vec2::Zero())), resize_all(un, g.tb, g.tc, g.td, 0.0);
+  w->pose.resize(un), w->vel = g.v, w->omega = g.w;
+  for (int i = 0; i < n; ++i) w->pose[i] = Pose::from(g.x[i], g.th[i]);
+  w->acc_new.assign(un, Vec2::Zero()), w->alpha_new.assign(un, 0.0);
+  w->wall_out.assign(un * kWallCount, WallOut{});
+  if (w->wall_friction) w->wall_memory.assign(un * kWallCount, ContactMemory{});
+  w->nl.skin = scene.skin;
+  w->update_planes();
+  w->rebuild_neighbours();
+
+  // Initial accelerations from the initial state (a zero-length memory step: nothing advances).
+  w->evaluate_forces(0.0);
+  g.a = w->acc_new, g.al = w->alpha_new;
+  for (int k = 0; k < kWallCount; ++k)
+    if (w->has_wall[k] && scene.walls[k]->mode == WallMode::kStress) w->wall[k].a = w->wall_acc_new[k];
+  w->profile = StepProfile{};
+  if (!w->check_health()) return Result<World>::failure("initial state: " + w->failure->message);
+  return World(std::move(w));
+}
+
+World::World(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+World::World(World&&) noexcept = default;
+World& World::operator=(World&&) noexcept = default;
+World::World(const World& o) : impl_(std::make_unique<Impl>(*o.impl_)) {}
+World::~World() = default;
+
+bool World::step() {
+  Impl& w = *impl_;
+  if (w.failure) return false;
+  auto t0 = Clock::now();
+  w.predict();
+  w.profile.predict += seconds_since(t0);
+
+  t0 = Clock::now();
+  w.neighbours();
+  w.profile.neighbours += seconds_since(t0);
+
+  w.evaluate_forces(w.scene.dt);  // times contacts and walls itself
+
+  t0 = Clock::now();
+  w.correct();
+  ++w.step;
+  ++w.profile.steps;
+  const bool healthy = w.check_health();
+  w.profile.integrate += seconds_since(t0);
+  if (!healthy) {
+    Failure f = *w.failure;
+    w.restore(w.last_good);  // back to the last state that passed a check
+    w.failure = std::move(f);
+    return false;
+  }
+  return true;
+}
+
+bool World::advance(std::int64_t steps) {
+  for (std::int64_t s = 0; s < steps; ++s)
+    if (!step()) return false;
+  return true;
+}
+
+const std::optional<Failure>& World::failure() const { return impl_->failure; }
+void World::set_threads(int threads) { impl_->threads = std::max(1, threads); }
+int World::threads() const { return impl_->threads; }
+
+const SceneDef& World::scene() const { return impl_->scene; }
+int World::grain_count() const { return impl_->n; }
+std::int64_t World::step_count() const { return impl_->step; }
+double World::time() const { return static_cast<double>(impl_->step) * impl_->scene.dt; }
+const ConvexPolygon& World::shape(int i) const { return impl_->shape_of(static_cast<std::uint32_t>(i)); }
+double World::mass(int i) const { return impl_->mass[i]; }
+double World::inertia(int i) const { return impl_->inertia[i]; }
+Vec2 World::position(int i) const { return impl_->g.x[i]; }
+double World::angle(int i) const { return impl_->g.th[i]; }
+Vec2 World::velocity(int i) const { return impl_->g.v[i]; }
+double World::omega(int i) const { return impl_->g.w[i]; }
+bool World::has_wall(WallSide side) const { return impl_->has_wall[static_cast<int>(side)]; }
+
+WallView World::wall(WallSide side) const {
+  const int k = static_cast<int>(side);
+  WallView v;
+  v.side = side;
+  if (!impl_->has_wall[k]) return v;
+  v.mode = impl_->scene.walls[k]->mode;
+  v.position = impl_->wall[k].x;
+  v.velocity = impl_->wall[k].v;
+  v.stress = impl_->wall[k].stress;
+  v.contact_force = impl_->wall_contact_force[k];
+  return v;
+}
+
+void World::set_wall_stress(WallSide side, double stress) { impl_->wall[static_cast<int>(side)].stress = stress; }
+
+double World::kinetic_energy() const {
+  const Impl& w = *impl_;
+  double ke = 0.0;
+  for (int i = 0; i < w.n; ++i) ke += 0.5 * (w.mass[i] * w.g.v[i].squaredNorm() + w.inertia[i] * w.g.w[i] * w.g.w[i]);
+  for (int k = 0; k < kWallCount; ++k)
+    if (w.has_wall[k] && w.scene.walls[k]->mode == WallMode::kStress)
+      ke += 0.5 * w.scene.walls[k]->mass * w.wall[k].v * w.wall[k].v;
+  return ke;
+}
+
+double World::potential_energy_gravity() const {
+  const Impl& w = *impl_;
+  if (!w.scene.gravity) return 0.0;
+  double u = 0.0;
+  for (int i = 0; i < w.n; ++i) u -= w.mass[i] * w.scene.gravity->dot(w.g.x[i]);
+  return u;
+}
+
+double World::wall_elastic_energy() const {
+  // U = (k_n / L_c) ∫_0^δ A(s) ds for each grain–wall contact, δ the penetration. A(s) is
+  // piecewise quadratic in s between the depths of the vertices, so Simpson's rule on each piece
+  // is exact.
+  const Impl& w = *impl_;
+  double energy = 0.0;
+  for (int i = 0; i < w.n; ++i) {
+    const Pose pose = Pose::from(w.g.x[i], w.g.th[i]);
+    const ConvexPolygon& shape = w.shape_of(static_cast<std::uint32_t>(i));
+    for (int k = 0; k < kWallCount; ++k) {
+      if (!w.has_wall[k]) continue;
+      const HalfPlane& p = w.plane[k];
+      std::vector<double> depth{0.0};
+      double delta = 0.0;
+      for (const Vec2& v : shape.vertices()) delta = std::max(delta, p.offset - p.normal.dot(pose.to_world(v)));
+      if (delta <= 0.0) continue;
+      for (const Vec2& v : shape.vertices()) {
+        const double s = delta - (p.offset - p.normal.dot(pose.to_world(v)));  // wall depth at which v is reached
+        if (s > 0.0 && s < delta) depth.push_back(s);
+      }
+      depth.push_back(delta);
+      std::sort(depth.begin(), depth.end());
+      auto area_at = [&](double s) { return overlap(shape, pose, HalfPlane{p.normal, p.offset - (delta - s)}).area; };
+      double integral = 0.0;
+      for (std::size_t q = 0; q + 1 < depth.size(); ++q) {
+        const double s0 = depth[q], s1 = depth[q + 1];
+        integral += (s1 - s0) / 6.0 * (area_at(s0) + 4.0 * area_at(0.5 * (s0 + s1)) + area_at(s1));
+      }
+      energy += w.scene.kn / characteristic_length_wall(w.req[i]) * integral;
+    }
+  }
+  return energy;
+}
+
+void World::for_each_contact(const std::function<void(const ContactView&)>& f) const {
+  const Impl& w = *impl_;
+  for (std::size_t p = 0; p < w.pair_out.size(); ++p) {
+    const PairOut& po = w.pair_out[p];
+    if (!(po.area > 0.0)) continue;
+    ContactView c;
+    c.i = static_cast<int>(detail::key_first(w.nl.keys[p]));
+    c.j = static_cast<int>(detail::key_second(w.nl.keys[p]));
+    c.point = w.pose[c.i].r + po.point;
+    c.normal = po.normal;
+    c.area = po.area, c.fn = po.fn, c.ft = po.ft, c.force = po.force;
+    if (w.friction) {
+      c.xi_elastic = w.memory[p].xi_elastic, c.xi_total = w.memory[p].xi_total, c.sliding = w.memory[p].sliding;
+    }
+    f(c);
+  }
+  for (int i = 0; i < w.n; ++i) {
+    for (int k = 0; k < kWallCount; ++k) {
+      const std::size_t slot = static_cast<std::size_t>(i) * kWallCount + k;
+      const WallOut& wo = w.wall_out[slot];
+      if (!(wo.area > 0.0)) continue;
+      ContactView c;
+      c.i = i, c.j = -1 - k, c.wall = k;
+      c.point = w.pose[i].r + wo.point;
+      c.normal = w.plane[k].normal;
+      c.area = wo.area, c.fn = wo.fn, c.ft = wo.ft, c.force = wo.force;
+      if (w.wall_friction) {
+        const ContactMemory& m = w.wall_memory[slot];
+        c.xi_elastic = m.xi_elastic, c.xi_total = m.xi_total, c.sliding = m.sliding;
+      }
+      f(c);
+    }
+  }
+}
+
+int World::contact_count() const { return static_cast<int>(impl_->active_pairs); }
+bool World::has_tangential_memory() const { return impl_->friction || impl_->wall_friction; }
+std::size_t World::tangential_memory_size() const { return impl_->memory.size() + impl_->wall_memory.size(); }
+std::uint64_t World::state_hash() const { return impl_->hash(); }
+const StepProfile& World::profile() const { return impl_->profile; }
+void World::reset_profile() { impl_->profile = StepProfile{}; }
+
+std::vector<std::uint8_t> World::save_state() const { return impl_->save(); }
+std::vector<std::uint8_t> World::save_last_good_state() const { return impl_->last_good; }
+Result<bool> World::restore_state(std::span<const std::uint8_t> bytes) {
+  Result<bool> r = impl_->restore(bytes);
+  if (r) impl_->failure.reset();
+  return r;
+}
+
+}  // namespace ratchet

@@ -1,0 +1,118 @@
+// World's private state (sim/src/world only).
+//
+// [SECTION] index
+//   GrainState  integrator state per grain, as arrays (Gear's higher derivatives only for Gear-5)
+//   WallDof     one wall's coordinate and its derivatives
+//   PairOut     what the contact loop writes per candidate pair
+//   World::Impl everything, plus the kernels chosen once from the scene's effects
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "ratchet/sim/contact/contact_law.h"
+#include "ratchet/sim/geometry/overlap.h"
+#include "ratchet/sim/world/world.h"
+#include "world/neighbours.h"
+
+namespace ratchet {
+
+/// Integrator state of the grains. x, v, a for both integrators; b, c, d (third to fifth
+/// derivatives) are allocated only for Gear-5.
+struct GrainState {
+  std::vector<Vec2> x, v, a, b, c, d;
+  std::vector<double> th, w, al, tb, tc, td;
+};
+
+struct WallDof {
+  double x = 0.0, v = 0.0, a = 0.0, b = 0.0, c = 0.0, d = 0.0;
+  double stress = 0.0;  ///< applied stress (kStress)
+};
+
+/// Written by the contact loop for every candidate pair; all zero when the pair does not touch.
+struct PairOut {
+  Vec2 force = Vec2::Zero();  ///< on the first grain (unit: k_n ℓ)
+  Vec2 point = Vec2::Zero();  ///< overlap centroid relative to the first grain's centroid
+  Vec2 normal = Vec2::Zero();
+  double torque_i = 0.0, torque_j = 0.0;
+  double fn = 0.0, ft = 0.0, area = 0.0;
+};
+
+/// A grain–wall contact result, one slot per grain and wall.
+struct WallOut {
+  Vec2 force = Vec2::Zero();  ///< on the grain
+  Vec2 point = Vec2::Zero();  ///< relative to the grain's centroid
+  double torque = 0.0, fn = 0.0, ft = 0.0, area = 0.0;
+};
+
+struct World::Impl {
+  SceneDef scene;
+  int n = 0;
+  int threads = 1;
+
+  // Constant per grain.
+  std::vector<double> mass, inv_mass, inertia, inv_inertia, radius, req, area;
+
+  // Dynamical state.
+  GrainState g;
+  std::array<WallDof, kWallCount> wall{};
+  std::int64_t step = 0;
+  std::vector<ContactMemory> memory;       ///< per candidate pair, only with friction
+  std::vector<ContactMemory> wall_memory;  ///< per grain × wall, only with wall friction
+
+  // Per step.
+  detail::NeighbourList nl;
+  std::vector<Pose> pose;      ///< predicted poses
+  std::vector<Vec2> vel;       ///< predicted velocities
+  std::vector<double> omega;   ///< predicted angular velocities
+  std::vector<PairOut> pair_out;
+  std::vector<WallOut> wall_out;  ///< n × kWallCount
+  std::vector<Vec2> acc_new;      ///< accelerations from this step's forces
+  std::vector<double> alpha_new;
+  std::array<double, kWallCount> wall_contact_force{};  ///< along the wall's axis, on the wall
+  std::array<double, kWallCount> wall_acc_new{};
+  std::int64_t active_pairs = 0;
+  std::int64_t bad_pair = -1;  ///< first pair deeper than the model allows, this step
+  std::int64_t bad_wall = -1;  ///< first grain×wall slot deeper than the model allows
+
+  // Effects, decided once.
+  bool gear = true;
+  bool friction = false, wall_friction = false, viscous = false;
+  std::array<bool, kWallCount> has_wall{};
+  std::array<HalfPlane, kWallCount> plane{};
+  double nu = 0.0;
+  ContactParams params;
+  std::array<ContactParams, kWallCount> wall_params;
+  void (*contact_kernel)(Impl&, double dt_memory) = nullptr;
+  void (*wall_kernel)(Impl&, double dt_memory) = nullptr;
+
+  std::optional<Failure> failure;
+  std::vector<std::uint8_t> last_good;  ///< save_state() at the last passed health check
+  StepProfile profile;
+
+  const ConvexPolygon& shape_of(std::uint32_t i) const { return scene.grains[i].shape; }
+
+  // The pipeline (step.cpp).
+  void predict();
+  void neighbours();
+  void evaluate_forces(double dt_memory);  ///< contacts + walls + loads → acc_new
+  void correct();
+  bool check_health();
+  void update_planes();
+  void rebuild_neighbours();  ///< rebuild and carry memory over by key
+
+  // Checkpoint helpers (checkpoint.cpp).
+  std::vector<std::uint8_t> save() const;
+  Result<bool> restore(std::span<const std::uint8_t> bytes);
+  std::uint64_t hash() const;
+
+  double dt_recommended() const;
+  std::string cause_time_step() const;
+};
+
+/// Picks the kernel instantiations for the scene's effects (step.cpp).
+void choose_kernels(World::Impl& w);
+
+}  // namespace ratchet

@@ -1,0 +1,419 @@
+// The scene-file loader (app/scene/scene_file.cpp): what a valid file becomes, and the one-line
+// "file:line:column: message" of each class of bad input.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "ratchet/sim/geometry/voronoi.h"
+#include "scene/scene_file.h"
+
+using Catch::Matchers::Contains;
+using Catch::Matchers::StartsWith;
+using ratchet::app::parse_scene;
+using ratchet::app::SceneError;
+using ratchet::app::SceneFile;
+
+namespace {
+
+/// The message of the SceneError that parsing `text` (as "t.toml") throws, or "(no error)".
+std::string error_of(const std::string& text) {
+  try {
+    parse_scene(text, "t.toml");
+  } catch (const SceneError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+// One unit square and a run: five lines, so what a test appends starts on line 6.
+const std::string kBase = R"([[grains.polygon]]
+vertices = [[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]]
+position = [0.0, 0.5]
+[run]
+steps = 10
+)";
+
+}  // namespace
+
+TEST_CASE("a full scene file round-trips into SceneDef", "[app][scene]") {
+  const SceneFile f = parse_scene(R"(name = "full"
+
+[model]
+density = 2.0
+kn = 3
+
+[grains]
+allow_overlap = true
+[[grains.polygon]]
+vertices = [[0, 0], [2, 0], [2, 1], [0, 1]]
+position = [1.0, 2.0]
+angle = 0.5
+velocity = [0.1, -0.2]
+omega = 0.3
+
+[walls.bottom]
+mode = "fixed"
+position = -1.0
+friction = 0.4
+[walls.top]
+mode = "stress"
+position = 10.0
+stress = 0.002
+mass = 5.0
+[walls.left]
+mode = "velocity"
+position = -3.0
+velocity = 0.01
+[walls.right]
+position = 3.0
+
+[effects]
+gravity = [0.0, -1e-4]
+friction = { mu = 0.3, kt = 0.5 }
+[effects.viscosity]
+t_r = 4.0
+
+[integrator]
+kind = "verlet"
+dt = 0.025
+skin = 0.2
+
+[run]
+duration = 10.0
+
+[output]
+states_every = 100
+contacts_every = 7
+
+[health]
+max_overlap_fraction = 0.3
+max_kinetic_energy = 0.25
+check_every = 8
+)",
+                                  "dir/full.toml");
+  const ratchet::SceneDef& s = f.scene;
+  CHECK(f.path == "dir/full.toml");
+  CHECK_THAT(f.text, StartsWith("name = \"full\""));
+  CHECK(s.name == "full");
+  CHECK(s.density == 2.0);
+  CHECK(s.kn == 3.0);  // an integer where a number is expected
+
+  REQUIRE(s.grains.size() == 1);
+  const ratchet::GrainDef& g = s.grains[0];
+  CHECK(g.shape.area() == Approx(2.0));
+  // Re-centred on the centroid (1, 0.5) of the given vertices; `position` is where it goes.
+  CHECK(g.shape.vertex(0).x() == Approx(-1.0));
+  CHECK(g.shape.vertex(0).y() == Approx(-0.5));
+  CHECK(g.position == ratchet::Vec2(1.0, 2.0));
+  CHECK(g.angle == 0.5);
+  CHECK(g.velocity == ratchet::Vec2(0.1, -0.2));
+  CHECK(g.omega == 0.3);
+
+  using ratchet::WallMode;
+  using ratchet::WallSide;
+  const auto& walls = s.walls;
+  REQUIRE(walls[int(WallSide::kBottom)]);
+  REQUIRE(walls[int(WallSide::kTop)]);
+  REQUIRE(walls[int(WallSide::kLeft)]);
+  REQUIRE(walls[int(WallSide::kRight)]);
+  CHECK(walls[int(WallSide::kBottom)]->mode == WallMode::kFixed);
+  CHECK(walls[int(WallSide::kBottom)]->position == -1.0);
+  CHECK(walls[int(WallSide::kBottom)]->friction == 0.4);
+  CHECK(walls[int(WallSide::kTop)]->mode == WallMode::kStress);
+  CHECK(walls[int(WallSide::kTop)]->position == 10.0);
+  CHECK(walls[int(WallSide::kTop)]->stress == 0.002);
+  CHECK(walls[int(WallSide::kTop)]->mass == 5.0);
+  CHECK(walls[int(WallSide::kLeft)]->mode == WallMode::kVelocity);
+  CHECK(walls[int(WallSide::kLeft)]->velocity == 0.01);
+  CHECK(walls[int(WallSide::kRight)]->mode == WallMode::kFixed);  // the default mode
+  CHECK(walls[int(WallSide::kRight)]->position == 3.0);
+
+  REQUIRE(s.gravity);
+  CHECK(*s.gravity == ratchet::Vec2(0.0, -1e-4));
+  REQUIRE(s.friction);
+  CHECK(s.friction->mu == 0.3);
+  CHECK(s.friction->kt == 0.5);
+  REQUIRE(s.viscosity);
+  CHECK(s.viscosity->nu == 0.25);  // 1 / t_r
+
+  CHECK(s.integrator == ratchet::IntegratorKind::kVerlet);
+  CHECK(s.dt == 0.025);
+  CHECK(s.skin == 0.2);
+  CHECK(f.steps == 400);
+  CHECK(f.output.states_every == 100);
+  CHECK(f.output.contacts_every == 7);
+  CHECK(s.health.max_overlap_fraction == 0.3);
+  CHECK(s.health.max_kinetic_energy == 0.25);
+  CHECK(s.health.check_every == 8);
+}
+
+TEST_CASE("absent optional tables give the defaults, absent effects are not simulated", "[app][scene]") {
+  const SceneFile f = parse_scene(kBase, "some/dir/resting.toml");
+  const ratchet::SceneDef& s = f.scene;
+  const ratchet::SceneDef defaults;
+  CHECK(s.name == "resting");  // the file stem
+  CHECK(s.density == 1.0);
+  CHECK(s.kn == 1.0);
+  for (const auto& w : s.walls) CHECK_FALSE(w);
+  CHECK_FALSE(s.gravity);
+  CHECK_FALSE(s.friction);
+  CHECK_FALSE(s.viscosity);
+  CHECK(s.integrator == ratchet::IntegratorKind::kGear5);
+  CHECK(s.dt == defaults.dt);
+  CHECK(s.skin == defaults.skin);
+  CHECK(s.health.check_every == defaults.health.check_every);
+  CHECK(s.health.max_overlap_fraction == defaults.health.max_overlap_fraction);
+  CHECK(f.steps == 10);
+  CHECK(f.output.states_every == 0);
+  CHECK(f.output.contacts_every == 0);
+  const ratchet::GrainDef& g = s.grains.at(0);
+  CHECK(g.angle == 0.0);
+  CHECK(g.velocity == ratchet::Vec2::Zero());
+  CHECK(g.omega == 0.0);
+
+  // An empty effect table turns the effect on with its documented defaults.
+  const SceneFile e = parse_scene(kBase + "[effects]\nfriction = {}\n", "t.toml");
+  REQUIRE(e.scene.friction);
+  CHECK(e.scene.friction->mu == 0.25);
+  CHECK(e.scene.friction->kt == 0.33);
+}
+
+TEST_CASE("the Voronoi generator gives the paper's sample, spread about its centre", "[app][scene]") {
+  const std::string head = "[grains.voronoi]\nnx = 20\nny = 20\nseed = 3\n";
+  const std::string run = "[run]\nsteps = 1\n";
+  const SceneFile plain = parse_scene(head + run, "t.toml");
+  const SceneFile spread = parse_scene(head + "spread = 0.1\norigin = [5, -2]\n" + run, "t.toml");
+  REQUIRE(plain.scene.grains.size() == 400);
+  REQUIRE(spread.scene.grains.size() == 400);
+
+  const auto sample = ratchet::make_voronoi_sample({20, 20, 1.0, 3});
+  REQUIRE(sample.ok());
+  double area = 0.0;
+  ratchet::Vec2 moment = ratchet::Vec2::Zero();
+  double xmin = 1e9, xmax = -1e9;
+  for (std::size_t i = 0; i < 400; ++i) {
+    const ratchet::GrainDef& p = plain.scene.grains[i];
+    const ratchet::GrainDef& q = spread.scene.grains[i];
+    CHECK(p.position == sample.value().centroids[i]);
+    CHECK(q.shape.vertices() == p.shape.vertices());  // shapes unchanged
+    area += q.shape.area();
+    moment += q.shape.area() * q.position;
+    for (const ratchet::Vec2& v : q.shape.vertices()) {
+      xmin = std::min(xmin, q.position.x() + v.x());
+      xmax = std::max(xmax, q.position.x() + v.x());
+    }
+  }
+  CHECK(area / 400 == Approx(1.0).epsilon(1e-12));  // mean area ℓ²
+  // The area-weighted centre stays where the sample's centre goes: origin + (10, 10).
+  CHECK(moment.x() / area == Approx(15.0).epsilon(1e-12));
+  CHECK(moment.y() / area == Approx(8.0).epsilon(1e-12));
+  // Spread by 10 %: the packing reaches at most 1 ℓ beyond the rectangle on each side, and does.
+  CHECK(xmin >= 5.0 - 1.0);
+  CHECK(xmin < 5.0 - 0.9);
+  CHECK(xmax <= 25.0 + 1.0);
+  CHECK(xmax > 25.0 + 0.9);
+}
+
+TEST_CASE("copies and step expand one polygon entry into a row of grains", "[app][scene]") {
+  const SceneFile f = parse_scene(R"([[grains.polygon]]
+vertices = [[0, 0], [1, 0], [1, 1], [0, 1]]
+position = [2.0, 0.5]
+velocity = [0.0, -0.1]
+copies = 3
+step = [0.0, 1.0]
+[run]
+steps = 1
+)",
+                                  "t.toml");
+  REQUIRE(f.scene.grains.size() == 3);
+  for (int k = 0; k < 3; ++k) {
+    CHECK(f.scene.grains[k].position == ratchet::Vec2(2.0, 0.5 + k));
+    CHECK(f.scene.grains[k].velocity == ratchet::Vec2(0.0, -0.1));
+  }
+  // Squares edge to edge touch, they do not overlap.
+  CHECK(f.scene.grains[2].shape.area() == Approx(1.0));
+}
+
+TEST_CASE("run.duration becomes whole steps without rounding up a representation error", "[app][scene]") {
+  const auto steps = [](const std::string& run) {
+    return parse_scene(kBase.substr(0, kBase.find("[run]")) + run, "t.toml").steps;
+  };
+  CHECK(steps("[integrator]\ndt = 0.1\n[run]\nduration = 1\n") == 10);
+  CHECK(steps("[integrator]\ndt = 0.1\n[run]\nduration = 1.1\n") == 11);  // 11.000000000000002
+  CHECK(steps("[integrator]\ndt = 0.1\n[run]\nduration = 0.7\n") == 7);   // 6.999999999999999
+  CHECK(steps("[integrator]\ndt = 0.1\n[run]\nduration = 1.05\n") == 11);
+  CHECK(steps("[integrator]\ndt = 0.05\n[run]\nduration = 2000\n") == 40000);
+  CHECK(steps("[run]\nsteps = 7\n") == 7);
+}
+
+TEST_CASE("bad input: each class is one line at the right file:line:column", "[app][scene]") {
+  SECTION("malformed TOML: toml++'s own position and description") {
+    const std::string e = error_of("[run\nsteps = 1\n");
+    CHECK_THAT(e, StartsWith("t.toml:1:5: Error while parsing table header"));
+    CHECK(e.find('\n') == std::string::npos);
+    CHECK_THAT(error_of("a = 1\na = 2\n"), StartsWith("t.toml:2:5: "));
+  }
+  SECTION("unknown key at the top level, with the allowed keys") {
+    const std::string e = error_of("colour = \"red\"\n" + kBase);
+    CHECK_THAT(
+        e, StartsWith("t.toml:1:1: unknown key \"colour\" in the top level; allowed: \"name\", \"model\""));
+  }
+  SECTION("unknown key in a table, and a mistyped table name") {
+    CHECK_THAT(error_of(kBase + "[integrater]\ndt = 0.1\n"),
+               StartsWith("t.toml:6:2: unknown key \"integrater\""));
+    CHECK_THAT(error_of(kBase + "[effects]\nfriction = { mu = 0.2, k = 1 }\n"),
+               StartsWith("t.toml:7:24: unknown key \"k\" in [effects.friction]"));
+  }
+  SECTION("a missing required key, at the enclosing table") {
+    CHECK(error_of(kBase + "[walls.bottom]\nmode = \"fixed\"\n") ==
+          "t.toml:6:1: [walls.bottom]: missing required key \"position\"");
+    CHECK(error_of(kBase.substr(0, kBase.find("[run]"))) ==
+          "t.toml:1:1: the top level: missing required key \"run\"");
+    CHECK_THAT(error_of(kBase + "[walls.top]\nmode = \"stress\"\nposition = 1\n"),
+               StartsWith("t.toml:6:1: [walls.top]: missing required key \"stress\" (mode = \"stress\")"));
+  }
+  SECTION("a key that only belongs with another mode or kind of grains") {
+    CHECK_THAT(
+        error_of("[grains]\nallow_overlap = true\n[grains.voronoi]\nnx = 2\nny = 2\n[run]\nsteps = 1\n"),
+        StartsWith("t.toml:2:17: grains.allow_overlap: only allowed with [[grains.polygon]]"));
+    CHECK(error_of(kBase + "[walls.bottom]\nposition = 0\nvelocity = 0.1\n") ==
+          "t.toml:8:12: walls.bottom.velocity: only allowed with mode = \"velocity\"");
+  }
+  SECTION("both duration and steps, or neither") {
+    const std::string grain = kBase.substr(0, kBase.find("[run]"));
+    CHECK(error_of(grain + "[run]\nduration = 1.0\nsteps = 10\n") ==
+          "t.toml:6:9: run.steps: give either \"duration\" or \"steps\", not both");
+    CHECK(error_of(grain + "[run]\n") == "t.toml:4:1: [run]: missing \"duration\" or \"steps\"");
+    CHECK_THAT(error_of(kBase + "[effects.viscosity]\nnu = 0.1\nt_r = 10\n"), StartsWith("t.toml:8:7: "));
+  }
+  SECTION("a non-convex polygon, at its vertices, with the polygon's own message") {
+    const std::string e = error_of(R"([[grains.polygon]]
+vertices = [[0, 0], [2, 0], [1, 0.5], [2, 2], [0, 2]]
+position = [0, 0]
+[run]
+steps = 1
+)");
+    CHECK_THAT(e, StartsWith("t.toml:2:12: grains.polygon[0].vertices: "));
+    CHECK_THAT(e, Contains("not convex"));
+  }
+  SECTION("a clockwise polygon") {
+    const std::string e = error_of(R"([[grains.polygon]]
+position = [0, 0]
+vertices = [[-0.5, -0.5], [-0.5, 0.5], [0.5, 0.5], [0.5, -0.5]]
+[run]
+steps = 1
+)");
+    CHECK_THAT(e, StartsWith("t.toml:3:12: grains.polygon[0].vertices: vertices are clockwise"));
+  }
+  SECTION("a vertex that is not a point") {
+    CHECK_THAT(
+        error_of(
+            "[[grains.polygon]]\nposition = [0, 0]\nvertices = [[0, 0], [1, 0], [1]]\n[run]\nsteps = 1\n"),
+        StartsWith("t.toml:3:29: grains.polygon[0].vertices[2]: expected [x, y] (ℓ), got an array of 1"));
+  }
+  SECTION("a stress-controlled wall without the walls across it (SceneDef's validate)") {
+    const std::string e = error_of(
+        kBase +
+        "[walls.bottom]\nposition = 0.0\n[walls.top]\nmode = \"stress\"\nposition = 5.0\nstress = 1e-3\n");
+    CHECK_THAT(e, StartsWith("t.toml:8:1: top wall: a stress-controlled wall needs both walls across it"));
+  }
+  SECTION("wall friction without grain friction (validate, at the wall)") {
+    CHECK_THAT(error_of(kBase + "[walls.bottom]\nposition = 0.0\nfriction = 0.5\n"),
+               StartsWith("t.toml:6:1: bottom wall: wall friction needs [effects.friction]"));
+  }
+}
+
+TEST_CASE("a bad value is one line at the value, saying what was expected", "[app][scene]") {
+  // What is appended to kBase (so it starts on line 6), and the whole message.
+  const std::pair<const char*, const char*> cases[] = {
+      // unknown key in a table
+      {"[integrator]\ndtt = 0.1\n",
+       "t.toml:7:1: unknown key \"dtt\" in [integrator]; allowed: \"kind\", \"dt\", \"skin\""},
+      // wrong type
+      {"[integrator]\ndt = \"fast\"\n", "t.toml:7:6: integrator.dt: expected a number (t_s), got a string"},
+      {"[output]\nstates_every = 1.5\n",
+       "t.toml:7:16: output.states_every: expected an integer (steps), got a float"},
+      {"[effects]\ngravity = [0, -1, 0]\n",
+       "t.toml:7:11: effects.gravity: expected [x, y] (ℓ/t_s²), got an array of 3"},
+      {"[effects]\nfriction = 0.25\n", "t.toml:7:12: effects.friction: expected a table, got a float"},
+      // non-physical values
+      {"[model]\nkn = -1.0\n", "t.toml:7:6: model.kn: must be > 0, got -1"},
+      {"[effects]\nfriction = { mu = -0.1 }\n", "t.toml:7:19: effects.friction.mu: must be ≥ 0, got -0.1"},
+      {"[effects]\nviscosity = { nu = -1 }\n", "t.toml:7:20: effects.viscosity.nu: must be ≥ 0, got -1"},
+      {"[integrator]\ndt = -0.05\n", "t.toml:7:6: integrator.dt: must be > 0, got -0.05"},
+      {"[integrator]\ndt = 0\n", "t.toml:7:6: integrator.dt: must be > 0, got 0"},
+      {"[integrator]\ndt = nan\n", "t.toml:7:6: integrator.dt: must be finite, got nan"},
+      // an unknown enum string
+      {"[integrator]\nkind = \"gear6\"\n",
+       "t.toml:7:8: integrator.kind: unknown value \"gear6\"; expected one of \"gear5\", \"verlet\""},
+  };
+  for (const auto& [tail, message] : cases) {
+    INFO(tail);
+    CHECK(error_of(kBase + tail) == message);
+  }
+}
+
+TEST_CASE("overlapping explicit grains are an error unless allow_overlap = true", "[app][scene]") {
+  const std::string grains = R"([[grains.polygon]]
+vertices = [[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]]
+position = [0.0, 0.5]
+[[grains.polygon]]
+vertices = [[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]]
+position = [0.5, 0.5]
+[run]
+steps = 1
+)";
+  CHECK(
+      error_of(grains) ==
+      "t.toml:4:1: grain 1 (grains.polygon[1]) overlaps grain 0 (grains.polygon[0]) (area 0.5 ℓ²); move them "
+      "apart or set [grains] allow_overlap = true");
+  CHECK(error_of("[grains]\nallow_overlap = false\n" + grains).starts_with("t.toml:6:1: grain 1"));
+  CHECK(parse_scene("[grains]\nallow_overlap = true\n" + grains, "t.toml").scene.grains.size() == 2);
+
+  // Copies of one entry are checked against each other too.
+  const std::string e = error_of(R"([[grains.polygon]]
+vertices = [[0, 0], [1, 0], [1, 1], [0, 1]]
+position = [0, 0]
+copies = 3
+step = [0.0, 1.0]
+[[grains.polygon]]
+vertices = [[0, 0], [1, 0], [1, 1], [0, 1]]
+position = [0, 0.5]
+copies = 2
+step = [0, 5]
+[run]
+steps = 1
+)");
+  CHECK(
+      e.starts_with("t.toml:6:1: grain 3 (grains.polygon[1], copy 0) overlaps grain 0 (grains.polygon[0], "
+                    "copy 0) (area 0.5 ℓ²)"));
+}
+
+TEST_CASE("a file that cannot be read is a SceneError naming it", "[app][scene]") {
+  const std::string missing = "/nonexistent/dir/scene.toml";
+  try {
+    ratchet::app::load_scene_file(missing);
+    FAIL("no error");
+  } catch (const SceneError& e) {
+    CHECK(std::string(e.what()) == missing + ": cannot read file");
+  }
+  CHECK_THROWS_AS(ratchet::app::load_scene_file(RATCHET_SCENES_DIR), SceneError);  // a directory
+}
+
+TEST_CASE("every shipped scene in assets/scenes loads", "[app][scene]") {
+  int count = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(RATCHET_SCENES_DIR)) {
+    if (entry.path().extension() != ".toml") continue;
+    ++count;
+    const std::string path = entry.path().string();
+    INFO(path);
+    std::optional<SceneFile> f;
+    REQUIRE_NOTHROW(f = ratchet::app::load_scene_file(path));  // prints the SceneError's message
+    CHECK(f->scene.name != "");
+    CHECK(f->steps >= 1);
+    CHECK(f->steps <= 200'000);  // each runs in a few seconds
+  }
+  CHECK(count >= 8);
+}
