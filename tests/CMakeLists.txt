@@ -19,6 +19,8 @@ catch_discover_tests(ratchet_tests TEST_PREFIX "unit: ")
 # The engine (sim/world): analytic cases, conservation, integrators, determinism, checkpoints.
 add_executable(ratchet_world_tests
   sim/world/test_analytic.cpp
+  sim/world/test_conservation.cpp
+  sim/world/test_integrators.cpp
 )
 target_include_directories(ratchet_world_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ratchet_world_tests PRIVATE ratchet_sim ratchet_sim_voronoi Catch2::Catch2WithMain)

@@ -5,7 +5,9 @@
 #include <chrono>
 #include <cmath>
 #include <sstream>
+#include <tuple>
 
+#include "ratchet/sim/integrate/gear5.h"
 #include "world/world_impl.h"
 
 namespace ratchet {
@@ -77,9 +79,81 @@ Result<World> World::create(const SceneDef& scene) {
   g.a = w->acc_new, g.al = w->alpha_new;
   for (int k = 0; k < kWallCount; ++k)
     if (w->has_wall[k] && scene.walls[k]->mode == WallMode::kStress) w->wall[k].a = w->wall_acc_new[k];
+  if (w->gear) w->gear_startup();
   w->profile = StepProfile{};
   if (!w->check_health()) return Result<World>::failure("initial state: " + w->failure->message);
   return World(std::move(w));
+}
+
+void World::Impl::gear_startup() {
+  // Gear-5 needs the third to fifth derivatives at t = 0; starting them at zero costs the method
+  // its order (measured: global order 2 instead of 5 with viscous forces). They are estimated by
+  // finite differences of the acceleration at t = h, 2h, 3h along the Taylor path of the current
+  // estimates, twice (the second pass uses the first pass's derivatives for the path). Contact
+  // memory advances along the path and is put back afterwards: nothing of the state changes
+  // except b, c, d.
+  const double h = scene.dt;
+  const GrainState start = g;
+  const auto wall_start = wall;
+  const auto memory_start = memory, wall_memory_start = wall_memory;
+  std::array<std::vector<Vec2>, 4> acc;
+  std::array<std::vector<double>, 4> alpha;
+  std::array<std::array<double, kWallCount>, 4> wacc{};
+  acc[0] = start.a, alpha[0] = start.al;
+  for (int k = 0; k < kWallCount; ++k) wacc[0][k] = wall_start[k].a;
+  auto taylor = [](auto x, auto v, auto a, auto b, auto c, auto d, double t) {
+    gear5::predict(x, v, a, b, c, d, t);
+    return std::pair{x, v};
+  };
+  for (int pass = 0; pass < 2; ++pass) {
+    for (int s = 1; s <= 3; ++s) {
+      const double t = s * h;
+      for (int i = 0; i < n; ++i) {
+        std::tie(g.x[i], g.v[i]) = taylor(start.x[i], start.v[i], start.a[i], g.b[i], g.c[i], g.d[i], t);
+        std::tie(g.th[i], g.w[i]) = taylor(start.th[i], start.w[i], start.al[i], g.tb[i], g.tc[i], g.td[i], t);
+        pose[i] = Pose::from(g.x[i], g.th[i]), vel[i] = g.v[i], omega[i] = g.w[i];
+      }
+      for (int k = 0; k < kWallCount; ++k) {
+        if (!has_wall[k]) continue;
+        const WallDof& d0 = wall_start[k];
+        if (scene.walls[k]->mode == WallMode::kStress)
+          std::tie(wall[k].x, wall[k].v) = taylor(d0.x, d0.v, d0.a, wall[k].b, wall[k].c, wall[k].d, t);
+        else if (scene.walls[k]->mode == WallMode::kVelocity)
+          wall[k].x = d0.x + d0.v * t;
+      }
+      update_planes();
+      evaluate_forces(h);  // memory advances by h per point along the path
+      acc[s] = acc_new, alpha[s] = alpha_new;
+      for (int k = 0; k < kWallCount; ++k) wacc[s][k] = wall_acc_new[k];
+    }
+    // One-sided differences of a at 0, h, 2h, 3h (exact for a cubic in t).
+    auto fit = [h](const auto& a0, const auto& a1, const auto& a2, const auto& a3, auto& b, auto& c, auto& d) {
+      b = (-11.0 * a0 + 18.0 * a1 - 9.0 * a2 + 2.0 * a3) / (6.0 * h);
+      c = (2.0 * a0 - 5.0 * a1 + 4.0 * a2 - a3) / (h * h);
+      d = (-a0 + 3.0 * a1 - 3.0 * a2 + a3) / (h * h * h);
+    };
+    for (int i = 0; i < n; ++i) {
+      fit(acc[0][i], acc[1][i], acc[2][i], acc[3][i], g.b[i], g.c[i], g.d[i]);
+      fit(alpha[0][i], alpha[1][i], alpha[2][i], alpha[3][i], g.tb[i], g.tc[i], g.td[i]);
+    }
+    for (int k = 0; k < kWallCount; ++k)
+      if (has_wall[k] && scene.walls[k]->mode == WallMode::kStress)
+        fit(wacc[0][k], wacc[1][k], wacc[2][k], wacc[3][k], wall[k].b, wall[k].c, wall[k].d);
+    memory = memory_start, wall_memory = wall_memory_start;
+  }
+  // Back to t = 0 with the new derivatives, and the contact views of the initial state.
+  const GrainState fitted = g;
+  g = start;
+  g.b = fitted.b, g.c = fitted.c, g.d = fitted.d, g.tb = fitted.tb, g.tc = fitted.tc, g.td = fitted.td;
+  for (int k = 0; k < kWallCount; ++k) {
+    const WallDof fitted_wall = wall[k];
+    wall[k] = wall_start[k];
+    wall[k].b = fitted_wall.b, wall[k].c = fitted_wall.c, wall[k].d = fitted_wall.d;
+  }
+  for (int i = 0; i < n; ++i) pose[i] = Pose::from(g.x[i], g.th[i]), vel[i] = g.v[i], omega[i] = g.w[i];
+  update_planes();
+  evaluate_forces(0.0);
+  memory = memory_start, wall_memory = wall_memory_start;
 }
 
 World::World(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}

@@ -102,6 +102,7 @@ struct World::Impl {
   bool check_health();
   void update_planes();
   void rebuild_neighbours();  ///< rebuild and carry memory over by key
+  void gear_startup();        ///< Gear-5's higher derivatives at t = 0 (world.cpp)
 
   // Checkpoint helpers (checkpoint.cpp).
   std::vector<std::uint8_t> save() const;
