@@ -21,6 +21,7 @@ add_executable(ratchet_world_tests
   sim/world/test_analytic.cpp
   sim/world/test_conservation.cpp
   sim/world/test_integrators.cpp
+  sim/world/test_world.cpp
 )
 target_include_directories(ratchet_world_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ratchet_world_tests PRIVATE ratchet_sim ratchet_sim_voronoi Catch2::Catch2WithMain)

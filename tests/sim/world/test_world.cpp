@@ -1,0 +1,184 @@
+// The engine's promises beyond physics: results independent of threads and of the neighbour-list
+// skin (bitwise), checkpoints that resume bitwise and refuse what they cannot resume, effects that
+// are absent when the scene does not name them, and numerical failures that stop with a reason.
+#include <catch2/catch.hpp>
+#include <cmath>
+
+#include "ratchet/sim/world/world.h"
+#include "support/scenes.h"
+
+using namespace ratchet;
+using namespace ratchet::testing;
+
+namespace {
+World make(const SceneDef& s) {
+  Result<World> w = World::create(s);
+  INFO(w.error());
+  REQUIRE(w.ok());
+  return std::move(w).value();
+}
+std::uint64_t run_hash(SceneDef s, int threads, std::int64_t steps, double skin) {
+  s.skin = skin;
+  World w = make(s);
+  w.set_threads(threads);
+  REQUIRE(w.advance(steps));
+  REQUIRE(w.contact_count() > 20);  // a packing, not a gas
+  return w.state_hash();
+}
+}  // namespace
+
+TEST_CASE("determinism: the same scene gives bitwise the same state with 1 and 2 threads", "[world][determinism]") {
+  const SceneDef s = voronoi_box(8, 8, 3);
+  const auto h1 = run_hash(s, 1, 1500, 0.1);
+  CHECK(run_hash(s, 2, 1500, 0.1) == h1);
+  CHECK(run_hash(s, 1, 1500, 0.1) == h1);  // and run to run
+  SceneDef other = s;
+  other.grains[5].velocity.x() += 1e-12;  // the hash does see a change
+  CHECK(run_hash(other, 1, 1500, 0.1) != h1);
+}
+
+TEST_CASE("neighbours: results do not depend on the skin (bitwise)", "[world][neighbours]") {
+  const SceneDef s = voronoi_box(8, 8, 4);
+  const auto h = run_hash(s, 1, 1500, 0.1);
+  CHECK(run_hash(s, 1, 1500, 0.0) == h);  // rebuilt every step
+  CHECK(run_hash(s, 1, 1500, 0.02) == h);
+  CHECK(run_hash(s, 2, 1500, 0.5) == h);
+}
+
+TEST_CASE("neighbours: the list is rebuilt when grains have moved by the skin", "[world][neighbours]") {
+  SceneDef s;
+  s.grains.push_back(grain(rectangle(1.0, 1.0), Vec2(0.0, 0.0), Vec2(0.1, 0.0)));
+  s.grains.push_back(grain(rectangle(1.0, 1.0), Vec2(3.0, 0.0)));
+  s.skin = 0.2;
+  s.dt = 0.1;
+  World w = make(s);
+  REQUIRE(w.advance(30));  // moved 0.3: at least one rebuild after 0.2
+  CHECK(w.profile().rebuilds >= 1);
+  CHECK(w.profile().rebuilds <= 2);
+  REQUIRE(w.advance(200));  // the grains collide: the pair must have been found
+  CHECK(w.velocity(1).x() > 0.05);
+}
+
+TEST_CASE("checkpoint: resuming gives bitwise the same trajectory", "[world][checkpoint]") {
+  for (IntegratorKind integrator : {IntegratorKind::kGear5, IntegratorKind::kVerlet}) {
+    SceneDef s = voronoi_box(6, 6, 8);
+    s.integrator = integrator;
+    World a = make(s);
+    REQUIRE(a.advance(1200));
+    const std::uint64_t expected = a.state_hash();
+
+    World b = make(s);
+    REQUIRE(b.advance(700));
+    const std::vector<std::uint8_t> bytes = b.save_state();
+    World c = make(s);  // a new process, as it were
+    const Result<bool> r = c.restore_state(bytes);
+    INFO(r.error());
+    REQUIRE(r.ok());
+    CHECK(c.step_count() == 700);
+    CHECK(c.state_hash() == b.state_hash());
+    REQUIRE(c.advance(500));
+    CHECK(c.state_hash() == expected);
+  }
+}
+
+TEST_CASE("checkpoint: truncated, corrupt, other-scene and other-version data are refused", "[world][checkpoint]") {
+  const SceneDef s = voronoi_box(4, 4, 2);
+  World w = make(s);
+  REQUIRE(w.advance(100));
+  const std::vector<std::uint8_t> good = w.save_state();
+  World target = make(s);
+  const std::uint64_t before = target.state_hash();
+
+  std::vector<std::uint8_t> truncated(good.begin(), good.begin() + static_cast<long>(good.size() / 2));
+  Result<bool> r = target.restore_state(truncated);
+  CHECK(!r.ok());
+  CHECK_THAT(r.error(), Catch::Contains("truncated") || Catch::Contains("corrupt"));
+
+  std::vector<std::uint8_t> corrupt = good;
+  corrupt[good.size() / 2] ^= 0x40;
+  r = target.restore_state(corrupt);
+  CHECK(!r.ok());
+  CHECK_THAT(r.error(), Catch::Contains("corrupt"));
+
+  std::vector<std::uint8_t> other_version = good;
+  other_version[8] = 99;  // format field
+  r = target.restore_state(other_version);
+  CHECK(!r.ok());
+  CHECK_THAT(r.error(), Catch::Contains("format 99"));
+
+  SceneDef other = s;
+  other.friction->mu = 0.3;
+  World w2 = make(other);
+  r = w2.restore_state(good);
+  CHECK(!r.ok());
+  CHECK_THAT(r.error(), Catch::Contains("another scene"));
+
+  r = target.restore_state(std::vector<std::uint8_t>{'x', 'y'});
+  CHECK(!r.ok());
+  CHECK(target.state_hash() == before);  // nothing was half-restored
+}
+
+TEST_CASE("effects: a frictionless scene carries no tangential memory; friction allocates it", "[world][effects]") {
+  SceneDef s = voronoi_box(5, 5, 1);
+  s.friction.reset();
+  World w = make(s);
+  REQUIRE(w.advance(200));
+  CHECK(!w.has_tangential_memory());
+  CHECK(w.tangential_memory_size() == 0);
+  w.for_each_contact([](const ContactView& c) {
+    CHECK(c.ft == 0.0);
+    CHECK(c.xi_total == 0.0);
+  });
+
+  SceneDef f = voronoi_box(5, 5, 1);
+  World wf = make(f);
+  REQUIRE(wf.advance(200));
+  CHECK(wf.has_tangential_memory());
+  CHECK(wf.tangential_memory_size() > 0);
+  double max_ft = 0.0;
+  wf.for_each_contact([&](const ContactView& c) { max_ft = std::max(max_ft, std::abs(c.ft)); });
+  CHECK(max_ft > 0.0);
+}
+
+TEST_CASE("effects: without viscosity nothing damps; an absent gravity pulls nothing", "[world][effects]") {
+  SceneDef s;
+  s.grains.push_back(grain(rectangle(1.0, 1.0), Vec2(0.0, 5.0), Vec2(0.01, 0.0), 0.0, 0.001));
+  World w = make(s);
+  REQUIRE(w.advance(1000));
+  CHECK(w.velocity(0) == Vec2(0.01, 0.0));
+  CHECK(w.omega(0) == 0.001);
+  CHECK(w.potential_energy_gravity() == 0.0);
+}
+
+TEST_CASE("health: a time step far too large stops the run with the step, the grains and the cause",
+          "[world][health]") {
+  // A loaded packing at dt = 1: ω dt ≈ 1.4 for its stiffest contacts, far outside Gear-5's
+  // stability (≈ 0.35); the stress-controlled walls drive the grains into each other.
+  SceneDef s = voronoi_box(4, 4, 1);
+  s.dt = 1.0;
+  World w = make(s);
+  bool ok = true;
+  for (int k = 0; k < 100 && ok; ++k) ok = w.step();
+  REQUIRE(!ok);
+  REQUIRE(w.failure().has_value());
+  const std::string& m = w.failure()->message;
+  INFO(m);
+  CHECK_THAT(m, Catch::StartsWith("step "));
+  CHECK_THAT(m, Catch::Contains("grain"));
+  CHECK_THAT(m, Catch::Contains("time step too large"));
+  CHECK_THAT(m, Catch::Contains("dt <="));
+  // The state is the last one that passed a check: finite, and a later step refuses to run.
+  CHECK(std::isfinite(w.position(0).x()));
+  CHECK(!w.step());
+  CHECK(!w.save_last_good_state().empty());
+}
+
+TEST_CASE("health: an invalid scene is refused at creation with one line", "[world][health]") {
+  SceneDef s;
+  s.grains.push_back(grain(rectangle(1.0, 1.0), Vec2(0.0, 0.0)));
+  s.dt = -1.0;
+  Result<World> w = World::create(s);
+  REQUIRE(!w.ok());
+  CHECK(w.error().find('\n') == std::string::npos);
+  CHECK_THAT(w.error(), Catch::Contains("dt"));
+}
