@@ -9,7 +9,9 @@ add_executable(ratchet
   main.cpp
   io/atomic_file.cpp
   commands/sample.cpp
+  commands/run.cpp
   commands/bench_contacts.cpp
+  commands/bench_step.cpp
 )
 target_include_directories(ratchet PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ratchet PRIVATE ratchet_scene ratchet_sim ratchet_sim_voronoi CLI11::CLI11)
