@@ -35,8 +35,9 @@ catch_discover_tests(ratchet_app_tests TEST_PREFIX "unit: ")
 
 # The command line, as a user calls it.
 set(_cli ${CMAKE_CURRENT_SOURCE_DIR}/app/cli_checks.sh)
-foreach(check sample_writes_polygons sample_statistics_beside_paper bad_usage_exits_2 version bench_contacts_prints_all)
-  add_test(NAME "cli: ${check}" COMMAND bash ${_cli} ${check} $<TARGET_FILE:ratchet> ${CMAKE_CURRENT_BINARY_DIR}/cli_${check})
+foreach(check sample_writes_polygons sample_statistics_beside_paper bad_usage_exits_2 version bench_contacts_prints_all bench_step_prints_all
+              run_analytic_scenes run_bad_scene_exits_2 run_resume_identical run_numerical_failure_exits_1 run_threads_identical)
+  add_test(NAME "cli: ${check}" COMMAND bash ${_cli} ${check} $<TARGET_FILE:ratchet> ${CMAKE_CURRENT_BINARY_DIR}/cli_${check} ${CMAKE_SOURCE_DIR})
 endforeach()
 
 # libFuzzer needs clang: the fuzz target is a separate CMake build with clang++, driven from here.

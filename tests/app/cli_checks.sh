@@ -1,9 +1,25 @@
 #!/usr/bin/env bash
-# One check of the `ratchet` command line per call: cli_checks.sh CHECK RATCHET WORKDIR
+# One check of the `ratchet` command line per call: cli_checks.sh CHECK RATCHET WORKDIR [SOURCE_DIR]
 set -u
-check=$1 ratchet=$2 work=$3
+check=$1 ratchet=$2 work=$3 src=${4:-}
+scenes=$src/assets/scenes
 rm -rf "$work" && mkdir -p "$work"
 fail() { echo "FAIL: $*" >&2; exit 1; }
+# One line on stderr (file $1), for command $2.
+one_line() { [ "$(wc -l <"$1")" -eq 1 ] || fail "$2 printed $(wc -l <"$1") lines on stderr, expected 1: $(cat "$1")"; }
+# The value of a one-line field of run.json: json_field DIR KEY
+json_field() { sed -n "s/^  \"$2\": \(.*\),\$/\1/p" "$1/run.json"; }
+# No temporary or working file left in a run directory.
+no_leftovers() { [ -z "$(find "$1" -name '*.tmp.*' -o -name '*.partial')" ] || fail "$1: temporary file left behind"; }
+# The same CSVs and the same final state in two run directories.
+same_run() {
+  for f in states.csv contacts.csv; do
+    [ -e "$1/$f" ] || [ -e "$2/$f" ] || continue
+    cmp -s "$1/$f" "$2/$f" || fail "$f differs between $1 and $2"
+  done
+  [ -n "$(json_field "$1" state_hash)" ] && [ "$(json_field "$1" state_hash)" = "$(json_field "$2" state_hash)" ] ||
+    fail "state hash differs between $1 and $2"
+}
 case $check in
   sample_writes_polygons)
     "$ratchet" sample -o "$work/s" >"$work/out.txt" || fail "sample exited $?"
@@ -20,7 +36,8 @@ case $check in
     grep -Eq "area std dev \(l\^2\) +0\.2[0-9]+" "$work/out.txt" || fail "area std missing"
     exit 0 ;;
   bad_usage_exits_2)
-    for args in "sample --nx 0" "sample --bogus" "frobnicate" "bench" "sample --nx abc" "bench contacts --pairs 1"; do
+    for args in "sample --nx 0" "sample --bogus" "frobnicate" "bench" "sample --nx abc" "bench contacts --pairs 1" \
+                "run" "run --threads 0 s.toml" "run --checkpoint-every 0 s.toml" "run --bogus s.toml"; do
       # shellcheck disable=SC2086
       "$ratchet" $args >"$work/out.txt" 2>"$work/err.txt"
       rc=$?
@@ -31,6 +48,9 @@ case $check in
     touch "$work/file"
     "$ratchet" sample -o "$work/file/sub" >/dev/null 2>&1
     [ $? -eq 1 ] || fail "unwritable output should exit 1"
+    "$ratchet" run "$scenes/impact.toml" -o "$work/file/sub" >/dev/null 2>"$work/err.txt"
+    [ $? -eq 1 ] || fail "run: unwritable output should exit 1"
+    one_line "$work/err.txt" "run into an unwritable directory"
     exit 0 ;;
   version)
     "$ratchet" --version | grep -Eq '^ratchet [0-9]+\.[0-9]+\.[0-9]+$' || fail "no version line"
@@ -39,6 +59,120 @@ case $check in
     "$ratchet" bench contacts --pairs 200 --reps 3 >"$work/out.txt" || fail "bench exited $?"
     grep -q "(a) ratchet clipper" "$work/out.txt" && grep -q "(b) world-frame" "$work/out.txt" || fail "rows missing"
     grep -q "(c) Box2D" "$work/out.txt" || fail "Box2D row missing"
+    exit 0 ;;
+  bench_step_prints_all)
+    # A short preparation of a small scene: the rows and phases must all be there, and the
+    # prepared state must be cached and reused on the second call.
+    "$ratchet" bench step --scene "$scenes/lattice.toml" --prepare-steps 200 --steps 50 --cache "$work/cache" >"$work/out.txt" || fail "bench step exited $?"
+    for v in "full model" frictionless undamped; do
+      [ "$(grep -c "^$v " "$work/out.txt")" -eq 2 ] || fail "rows for '$v' missing"
+    done
+    grep -q "phases (us/step): predict neighbours contacts walls integrate" "$work/out.txt" || fail "phase header missing"
+    [ -s "$work/cache/step-compressed.bin" ] || fail "compressed state not cached"
+    "$ratchet" bench step --scene "$scenes/lattice.toml" --prepare-steps 200 --steps 50 --cache "$work/cache" >"$work/out2.txt" || fail "second bench step exited $?"
+    grep -q "preparing" "$work/out2.txt" && fail "cached state not reused"
+    exit 0 ;;
+  run_analytic_scenes)
+    for s in resting_grain column impact wall_bounce incline tipping lattice; do
+      t0=$(date +%s%N)
+      "$ratchet" run "$scenes/$s.toml" -o "$work/$s" >"$work/$s.out" 2>"$work/$s.err" || fail "run $s exited $?: $(cat "$work/$s.err")"
+      echo "$s: $((($(date +%s%N) - t0) / 1000000)) ms"
+      [ -s "$work/$s/states.csv" ] && [ -s "$work/$s/run.json" ] && [ -s "$work/$s/checkpoint.bin" ] || fail "$s: missing output files"
+      grep -qx 'step,t,kind,id,x,y,angle,vx,vy,omega,stress,force' "$work/$s/states.csv" || fail "$s: no states.csv header"
+      grep -q '^0,0,grain,0,' "$work/$s/states.csv" || fail "$s: no row of step 0"
+      [ "$(json_field "$work/$s" status)" = '"completed"' ] || fail "$s: run.json status $(json_field "$work/$s" status)"
+      grep -q '^  "state_hash": "0x[0-9a-f]\{16\}",$' "$work/$s/run.json" || fail "$s: no state hash in run.json"
+      grep -q 'state hash  *0x' "$work/$s.out" || fail "$s: no summary"
+      [ -s "$work/$s.err" ] && fail "$s: printed on stderr: $(cat "$work/$s.err")"
+      no_leftovers "$work/$s"
+    done
+    grep -qx 'step,t,i,j,x,y,nx,ny,area,fn,ft,xi_elastic,xi_total,sliding' "$work/impact/contacts.csv" || fail "no contacts.csv header"
+    [ "$(grep -c '^[0-9]' "$work/impact/contacts.csv")" -ge 1 ] || fail "impact: no contact rows"
+    # lattice: 16 grains and 4 walls every 100 of 40000 steps
+    [ "$(grep -c '^[0-9]' "$work/lattice/states.csv")" -eq $((401 * 20)) ] || fail "lattice: wrong number of state rows"
+    grep -q '^40000,2000,wall,top,,3\.4' "$work/lattice/states.csv" || fail "lattice: no top wall row at the end"
+    # The default run directory is out/<scene file stem>, relative to where ratchet runs.
+    (cd "$work" && "$ratchet" run "$scenes/resting_grain.toml" >/dev/null) || fail "run without -o exited $?"
+    [ -s "$work/out/resting_grain/states.csv" ] || fail "no default run directory out/resting_grain"
+    exit 0 ;;
+  run_bad_scene_exits_2)
+    printf '[run\nsteps = 10\n' >"$work/malformed.toml"
+    sed 's/^dt = 0.02$/dt = 0.02\ntimestep = 0.01/' "$scenes/impact.toml" >"$work/unknown_key.toml"
+    grep -q timestep "$work/unknown_key.toml" || fail "could not write the unknown-key scene"
+    for f in malformed unknown_key missing; do
+      "$ratchet" run "$work/$f.toml" -o "$work/out_$f" >"$work/out.txt" 2>"$work/err.txt"
+      rc=$?
+      [ $rc -eq 2 ] || fail "$f.toml exited $rc, expected 2"
+      one_line "$work/err.txt" "$f.toml"
+      [ $f = missing ] || grep -Eq "$f\.toml:[0-9]+:[0-9]+: " "$work/err.txt" || fail "$f.toml: no file:line:column in $(cat "$work/err.txt")"
+      [ -e "$work/out_$f" ] && fail "$f.toml: a run directory was created"
+    done
+    exit 0 ;;
+  run_resume_identical)
+    "$ratchet" run "$scenes/impact.toml" -o "$work/A" --checkpoint-every 2500 >/dev/null || fail "run A exited $?"
+    # B stops after step 6000 as if killed there: checkpoint.bin at step 5000, rows past it, a torn last line.
+    "$ratchet" run "$scenes/impact.toml" -o "$work/B" --checkpoint-every 2500 --stop-after 6000 >/dev/null || fail "run B exited $?"
+    [ "$(json_field "$work/B" status)" = '"running"' ] || fail "B: run.json status $(json_field "$work/B" status)"
+    [ "$(json_field "$work/B" checkpoint_step)" = 5000 ] || fail "B: checkpoint not at step 5000"
+    tail -1 "$work/B/states.csv" | grep -q '^5000,' || fail "B: states.csv does not end at the checkpoint"
+    printf '6010,120.2,grain,0,-1.2' >>"$work/B/states.csv.partial"
+    "$ratchet" run --resume "$scenes/impact.toml" -o "$work/B" >"$work/out.txt" 2>"$work/err.txt" || fail "resume exited $?: $(cat "$work/err.txt")"
+    grep -q 'resumed at step 5000' "$work/out.txt" || fail "resume did not start at step 5000"
+    same_run "$work/A" "$work/B"
+    no_leftovers "$work/B"
+    # Resuming a completed run does nothing.
+    "$ratchet" run --resume "$scenes/impact.toml" -o "$work/B" >"$work/out.txt" || fail "second resume exited $?"
+    grep -q 'already complete' "$work/out.txt" || fail "second resume did not say the run is complete"
+    same_run "$work/A" "$work/B"
+    # C stops during the collision (contacts from step 510 on), its checkpoint at step 550.
+    "$ratchet" run "$scenes/impact.toml" -o "$work/C" --checkpoint-every 25 --stop-after 560 >/dev/null || fail "run C exited $?"
+    "$ratchet" run --resume "$scenes/impact.toml" -o "$work/C" >/dev/null || fail "resume C exited $?"
+    same_run "$work/A" "$work/C"
+    # D is killed for real, at some moment after its first checkpoint (or after its end).
+    "$ratchet" run "$scenes/tipping.toml" -o "$work/T" >/dev/null || fail "run T exited $?"
+    "$ratchet" run "$scenes/tipping.toml" -o "$work/D" --checkpoint-every 1000 >/dev/null &
+    pid=$!
+    while [ ! -e "$work/D/checkpoint.bin" ] && kill -0 $pid 2>/dev/null; do sleep 0.01; done
+    sleep 0.05
+    kill -9 $pid 2>/dev/null
+    wait $pid 2>/dev/null
+    "$ratchet" run --resume "$scenes/tipping.toml" -o "$work/D" >/dev/null || fail "resume D exited $?"
+    same_run "$work/T" "$work/D"
+    no_leftovers "$work/D"
+    # A corrupt checkpoint, another scene, nothing to resume: one line, exit 2.
+    "$ratchet" run "$scenes/impact.toml" -o "$work/E" --checkpoint-every 2500 --stop-after 6000 >/dev/null || fail "run E exited $?"
+    head -c 300 "$work/E/checkpoint.bin" >"$work/cut.bin" && mv "$work/cut.bin" "$work/E/checkpoint.bin"
+    for args in "$scenes/impact.toml -o $work/E" "$scenes/column.toml -o $work/B" "$scenes/impact.toml -o $work/none"; do
+      # shellcheck disable=SC2086
+      "$ratchet" run --resume $args >"$work/out.txt" 2>"$work/err.txt"
+      rc=$?
+      [ $rc -eq 2 ] || fail "'run --resume $args' exited $rc, expected 2"
+      one_line "$work/err.txt" "'run --resume $args'"
+      case $args in *E) grep -q 'checkpoint.bin: checkpoint is truncated' "$work/err.txt" || fail "E: $(cat "$work/err.txt")" ;; esac
+    done
+    [ -e "$work/none" ] && fail "resume created a run directory"
+    exit 0 ;;
+  run_numerical_failure_exits_1)
+    # impact with 25 times its time step and 50 times its velocity: the grains overlap by 28 % at step 1.
+    sed -e 's/^dt = .*/dt = 0.5/' -e 's/^velocity = \[0.01, 0.0\]/velocity = [0.5, 0.0]/' \
+        -e 's/^velocity = \[-0.01, 0.0\]/velocity = [-0.5, 0.0]/' -e 's/^duration = .*/steps = 100/' \
+        "$scenes/impact.toml" >"$work/big_dt.toml"
+    "$ratchet" run "$work/big_dt.toml" -o "$work/f" >"$work/out.txt" 2>"$work/err.txt"
+    rc=$?
+    [ $rc -eq 1 ] || fail "exited $rc, expected 1"
+    one_line "$work/err.txt" "the failed run"
+    grep -q "^ratchet: $work/big_dt.toml: step 1 .*time step" "$work/err.txt" || fail "message names no step or time step: $(cat "$work/err.txt")"
+    [ -s "$work/f/checkpoint-last-good.bin" ] || fail "no checkpoint-last-good.bin"
+    json_field "$work/f" status | grep -q '^"failed: step 1 ' || fail "run.json status $(json_field "$work/f" status)"
+    exit 0 ;;
+  run_threads_identical)
+    for s in lattice column; do
+      for n in 1 2; do
+        "$ratchet" run "$scenes/$s.toml" -o "$work/$s-$n" --threads $n >/dev/null || fail "$s --threads $n exited $?"
+      done
+      [ "$(json_field "$work/$s-2" threads)" = 2 ] || fail "$s: run.json does not say 2 threads"
+      same_run "$work/$s-1" "$work/$s-2"
+    done
     exit 0 ;;
   *) fail "unknown check $check" ;;
 esac
