@@ -11,7 +11,13 @@ add_library(ratchet_sim
   src/world/checkpoint.cpp
 )
 target_include_directories(ratchet_sim PUBLIC include PRIVATE src)
-target_link_libraries(ratchet_sim PUBLIC Eigen3::Eigen PRIVATE OpenMP::OpenMP_CXX)
+target_link_libraries(ratchet_sim PUBLIC Eigen3::Eigen)
+# The contact loop runs on all cores with OpenMP (required by the main build). The clang fuzz build
+# has no OpenMP runtime: there the pragmas are ignored and the loops run serially, with the same
+# results (the reductions have a fixed order either way).
+if(TARGET OpenMP::OpenMP_CXX)
+  target_link_libraries(ratchet_sim PRIVATE OpenMP::OpenMP_CXX)
+endif()
 # Checkpoints carry the version: trajectories are bitwise reproducible within one version only.
 target_compile_definitions(ratchet_sim PRIVATE RATCHET_VERSION="${PROJECT_VERSION}")
 
