@@ -70,6 +70,22 @@ void put_memory(Writer& w, std::uint64_t key, const ContactMemory& m) {
   w.put(key), w.put(m.xi_elastic), w.put(m.xi_total), w.put(static_cast<std::uint8_t>(m.sliding));
 }
 
+/// Reads a count and that many (key, memory) entries; false if the buffer ends first.
+bool get_memories(Reader& r, std::vector<std::uint64_t>& keys, std::vector<ContactMemory>& mems) {
+  std::uint64_t count = 0;
+  r.get(count);
+  if (!r.ok || count > r.in.size()) return false;
+  for (std::uint64_t c = 0; c < count && r.ok; ++c) {
+    std::uint64_t key = 0;
+    ContactMemory m;
+    std::uint8_t sliding = 0;
+    r.get(key), r.get(m.xi_elastic), r.get(m.xi_total), r.get(sliding);
+    m.sliding = sliding != 0;
+    keys.push_back(key), mems.push_back(m);
+  }
+  return r.ok;
+}
+
 bool is_zero(const ContactMemory& m) { return m.xi_elastic == 0.0 && m.xi_total == 0.0 && !m.sliding; }
 
 }  // namespace
@@ -133,29 +149,13 @@ Result<bool> World::Impl::restore(std::span<const std::uint8_t> bytes) {
   if (gear) r.all(s.g.b), r.all(s.g.c), r.all(s.g.d), r.all(s.g.tb), r.all(s.g.tc), r.all(s.g.td);
   for (WallDof& d : s.wall) r.get(d.x), r.get(d.v), r.get(d.a), r.get(d.b), r.get(d.c), r.get(d.d), r.get(d.stress);
 
-  std::vector<std::uint64_t> keys;
-  std::vector<ContactMemory> mems;
-  std::uint64_t count = 0;
-  r.get(count);
-  if (!r.ok || count > r.in.size()) return R::failure("checkpoint is truncated");
-  for (std::uint64_t c = 0; c < count && r.ok; ++c) {
-    std::uint64_t key = 0;
-    ContactMemory m;
-    std::uint8_t sliding = 0;
-    r.get(key), r.get(m.xi_elastic), r.get(m.xi_total), r.get(sliding);
-    m.sliding = sliding != 0;
-    keys.push_back(key), mems.push_back(m);
-  }
-  r.get(count);
-  if (!r.ok || count > r.in.size()) return R::failure("checkpoint is truncated");
-  for (std::uint64_t c = 0; c < count && r.ok; ++c) {
-    std::uint64_t slot = 0;
-    ContactMemory m;
-    std::uint8_t sliding = 0;
-    r.get(slot), r.get(m.xi_elastic), r.get(m.xi_total), r.get(sliding);
-    m.sliding = sliding != 0;
-    if (slot >= s.wall_memory.size()) return R::failure("checkpoint holds wall memory this scene has no room for");
-    s.wall_memory[slot] = m;
+  // Two keyed lists: grain–grain memory by pair key, grain–wall memory by slot.
+  std::vector<std::uint64_t> keys, slots;
+  std::vector<ContactMemory> mems, wall_mems;
+  if (!get_memories(r, keys, mems) || !get_memories(r, slots, wall_mems)) return R::failure("checkpoint is truncated");
+  for (std::size_t c = 0; c < slots.size(); ++c) {
+    if (slots[c] >= s.wall_memory.size()) return R::failure("checkpoint holds wall memory this scene has no room for");
+    s.wall_memory[slots[c]] = wall_mems[c];
   }
   if (!r.ok || r.at != r.in.size()) return R::failure("checkpoint is truncated or has trailing data");
   if ((!keys.empty() && !friction)) return R::failure("checkpoint holds tangential memory but the scene has no friction");

@@ -5,18 +5,12 @@
 #include "ratchet/sim/world/world.h"
 #include "support/fpe.h"
 #include "support/scenes.h"
+#include "support/world.h"
 
 using namespace ratchet;
 using namespace ratchet::testing;
 
 namespace {
-
-World make(const SceneDef& s) {
-  Result<World> w = World::create(s);
-  INFO(w.error());
-  REQUIRE(w.ok());
-  return std::move(w).value();
-}
 
 void run(World& w, double duration) {
   const auto steps = static_cast<std::int64_t>(std::llround(duration / w.scene().dt));
@@ -52,7 +46,7 @@ TEST_CASE("analytic 1: a grain at rest on a wall has overlap m g L_c / k_n below
     s.viscosity = ViscosityDef{0.5};
     s.integrator = integrator;
     s.dt = 0.05;
-    World w = make(s);
+    World w = make_world(s);
     run(w, 300.0);  // the oscillation decays as exp(−ν t / 2) = e^−75: far below round-off
     const WallContact c = wall_contact(w, 0);
     REQUIRE(c.count == 1);
@@ -75,7 +69,7 @@ TEST_CASE("analytic 2: the k-th overlap from the top of a column is k m g L_c / 
   s.gravity = Vec2(0.0, -g);
   s.viscosity = ViscosityDef{0.5};
   s.dt = 0.02;
-  World w = make(s);
+  World w = make_world(s);
   run(w, 2500.0);  // the slowest (rocking) mode needs ~2000 t_s to fall below 1e-9
   std::vector<double> area(n + 1, 0.0);  // area[k]: contact below the k-th grain from the top
   w.for_each_contact([&](const ContactView& v) {
@@ -103,7 +97,7 @@ TEST_CASE("analytic 3: face-on impact of two squares, contact time and restituti
   const double restitution = std::exp(-zeta * M_PI / std::sqrt(1.0 - zeta * zeta));
   for (IntegratorKind integrator : {IntegratorKind::kGear5, IntegratorKind::kVerlet}) {
     s.integrator = integrator;
-    World w = make(s);
+    World w = make_world(s);
     double t_start = -1.0, t_end = -1.0;
     for (int k = 0; k < 4000 && t_end < 0.0; ++k) {
       REQUIRE(w.step());
@@ -129,7 +123,7 @@ TEST_CASE("analytic 3: without viscosity a grain leaves a wall as fast as it cam
   wall(s, WallSide::kBottom) = fixed_wall(0.0);
   s.integrator = IntegratorKind::kVerlet;
   s.dt = 0.01;
-  World w = make(s);
+  World w = make_world(s);
   run(w, 20.0);
   // Against a straight wall the law is conservative and Verlet symplectic: the only error is the
   // O((ω dt)²) ≈ 5e-5 energy wobble of a discontinuous force onset; 1e-4 bounds it.
@@ -145,7 +139,7 @@ TEST_CASE("analytic 4: below the friction angle a block sticks with ξ_e = m g s
   s.gravity = Vec2(g * std::sin(beta), -g * std::cos(beta));
   s.friction = FrictionDef{mu, kt};
   s.viscosity = ViscosityDef{0.5};
-  World w = make(s);
+  World w = make_world(s);
   run(w, 1500.0);  // the slowest mode (rocking on the tangential spring) decays by e^-30
   const WallContact c = wall_contact(w, 0);
   REQUIRE(c.count == 1);
@@ -162,7 +156,7 @@ TEST_CASE("analytic 4: above the friction angle a block reaches v∞ = g (sin β
   s.gravity = Vec2(g * std::sin(beta), -g * std::cos(beta));
   s.friction = FrictionDef{mu, 0.33};
   s.viscosity = ViscosityDef{nu};
-  World w = make(s);
+  World w = make_world(s);
   const double v_inf = g * (std::sin(beta) - mu * std::cos(beta)) / nu;
   run(w, 150.0);
   // v(t) = v∞ (1 − e^{−ν t}) for a sliding point mass; the block first sticks on the spring and
@@ -190,7 +184,7 @@ TEST_CASE("analytic 5: a b × h block with large friction tips at tan β = b / h
     s.gravity = Vec2(g * std::sin(beta), -g * std::cos(beta));
     s.friction = FrictionDef{mu, 0.33};
     s.viscosity = ViscosityDef{0.2};
-    World w = make(s);
+    World w = make_world(s);
     run(w, 6000.0);
     INFO("tan beta = " << ratio << " b/h, angle " << w.angle(0));
     if (ratio < 1.0) CHECK(std::abs(w.angle(0)) < 0.02);
@@ -212,7 +206,7 @@ TEST_CASE("analytic 6: an aligned lattice of squares under stress has modulus k_
   // Gear-5 is only stable for damping rates γ dt ≲ 0.15; the rotational damping of a square with
   // four contacts is ≈ 9 ν, so dt = 0.02 (see World's time-step advice).
   s.dt = 0.02;
-  World w = make(s);
+  World w = make_world(s);
   run(w, 1500.0);
   // Each row carries σ H / n; interior face contacts: strain ε = 1 − spacing / a.
   const double height = w.wall(WallSide::kTop).position - w.wall(WallSide::kBottom).position;

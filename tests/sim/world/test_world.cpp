@@ -6,20 +6,15 @@
 
 #include "ratchet/sim/world/world.h"
 #include "support/scenes.h"
+#include "support/world.h"
 
 using namespace ratchet;
 using namespace ratchet::testing;
 
 namespace {
-World make(const SceneDef& s) {
-  Result<World> w = World::create(s);
-  INFO(w.error());
-  REQUIRE(w.ok());
-  return std::move(w).value();
-}
 std::uint64_t run_hash(SceneDef s, int threads, std::int64_t steps, double skin) {
   s.skin = skin;
-  World w = make(s);
+  World w = make_world(s);
   w.set_threads(threads);
   REQUIRE(w.advance(steps));
   REQUIRE(w.contact_count() > 20);  // a packing, not a gas
@@ -51,7 +46,7 @@ TEST_CASE("neighbours: the list is rebuilt when grains have moved by the skin", 
   s.grains.push_back(grain(rectangle(1.0, 1.0), Vec2(3.0, 0.0)));
   s.skin = 0.2;
   s.dt = 0.1;
-  World w = make(s);
+  World w = make_world(s);
   REQUIRE(w.advance(30));  // moved 0.3: at least one rebuild after 0.2
   CHECK(w.profile().rebuilds >= 1);
   CHECK(w.profile().rebuilds <= 2);
@@ -63,14 +58,14 @@ TEST_CASE("checkpoint: resuming gives bitwise the same trajectory", "[world][che
   for (IntegratorKind integrator : {IntegratorKind::kGear5, IntegratorKind::kVerlet}) {
     SceneDef s = voronoi_box(6, 6, 8);
     s.integrator = integrator;
-    World a = make(s);
+    World a = make_world(s);
     REQUIRE(a.advance(1200));
     const std::uint64_t expected = a.state_hash();
 
-    World b = make(s);
+    World b = make_world(s);
     REQUIRE(b.advance(700));
     const std::vector<std::uint8_t> bytes = b.save_state();
-    World c = make(s);  // a new process, as it were
+    World c = make_world(s);  // a new process, as it were
     const Result<bool> r = c.restore_state(bytes);
     INFO(r.error());
     REQUIRE(r.ok());
@@ -83,10 +78,10 @@ TEST_CASE("checkpoint: resuming gives bitwise the same trajectory", "[world][che
 
 TEST_CASE("checkpoint: truncated, corrupt, other-scene and other-version data are refused", "[world][checkpoint]") {
   const SceneDef s = voronoi_box(4, 4, 2);
-  World w = make(s);
+  World w = make_world(s);
   REQUIRE(w.advance(100));
   const std::vector<std::uint8_t> good = w.save_state();
-  World target = make(s);
+  World target = make_world(s);
   const std::uint64_t before = target.state_hash();
 
   std::vector<std::uint8_t> truncated(good.begin(), good.begin() + static_cast<long>(good.size() / 2));
@@ -108,7 +103,7 @@ TEST_CASE("checkpoint: truncated, corrupt, other-scene and other-version data ar
 
   SceneDef other = s;
   other.friction->mu = 0.3;
-  World w2 = make(other);
+  World w2 = make_world(other);
   r = w2.restore_state(good);
   CHECK(!r.ok());
   CHECK_THAT(r.error(), Catch::Contains("another scene"));
@@ -121,7 +116,7 @@ TEST_CASE("checkpoint: truncated, corrupt, other-scene and other-version data ar
 TEST_CASE("effects: a frictionless scene carries no tangential memory; friction allocates it", "[world][effects]") {
   SceneDef s = voronoi_box(5, 5, 1);
   s.friction.reset();
-  World w = make(s);
+  World w = make_world(s);
   REQUIRE(w.advance(200));
   CHECK(!w.has_tangential_memory());
   CHECK(w.tangential_memory_size() == 0);
@@ -131,7 +126,7 @@ TEST_CASE("effects: a frictionless scene carries no tangential memory; friction 
   });
 
   SceneDef f = voronoi_box(5, 5, 1);
-  World wf = make(f);
+  World wf = make_world(f);
   REQUIRE(wf.advance(200));
   CHECK(wf.has_tangential_memory());
   CHECK(wf.tangential_memory_size() > 0);
@@ -143,7 +138,7 @@ TEST_CASE("effects: a frictionless scene carries no tangential memory; friction 
 TEST_CASE("effects: without viscosity nothing damps; an absent gravity pulls nothing", "[world][effects]") {
   SceneDef s;
   s.grains.push_back(grain(rectangle(1.0, 1.0), Vec2(0.0, 5.0), Vec2(0.01, 0.0), 0.0, 0.001));
-  World w = make(s);
+  World w = make_world(s);
   REQUIRE(w.advance(1000));
   CHECK(w.velocity(0) == Vec2(0.01, 0.0));
   CHECK(w.omega(0) == 0.001);
@@ -156,7 +151,7 @@ TEST_CASE("health: a time step far too large stops the run with the step, the gr
   // stability (≈ 0.35); the stress-controlled walls drive the grains into each other.
   SceneDef s = voronoi_box(4, 4, 1);
   s.dt = 1.0;
-  World w = make(s);
+  World w = make_world(s);
   bool ok = true;
   for (int k = 0; k < 100 && ok; ++k) ok = w.step();
   REQUIRE(!ok);
