@@ -23,9 +23,6 @@ namespace ratchet {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
 // [SECTION] kernels
 
 /// Grain–grain contacts. Per overlapping pair (FLOPS: the overlap, ~1500 instructions, dominates;
@@ -100,16 +97,15 @@ void wall_loop(World::Impl& w, double dt_memory) {
       if (o.kind == OverlapKind::kContainment || o.area > max_fraction * w.area[i])
         bad = std::min<std::int64_t>(bad, static_cast<std::int64_t>(slot));
       const WallDof& wd = w.wall[k];
-      const bool stress = w.scene.walls[k]->mode == WallMode::kStress;
+      const bool stress = w.is_stress_wall(k);
       const double wall_mass = w.scene.walls[k]->mass;
-      const Vec2 axis = k <= 1 ? Vec2(0.0, 1.0) : Vec2(1.0, 0.0);
       ContactState s;
       s.normal = o.normal;
       s.tangent = o.tangent;
       s.area = o.area;
       s.length = characteristic_length_wall(w.req[i]);
       s.reduced_mass = stress ? w.mass[i] * wall_mass / (w.mass[i] + wall_mass) : w.mass[i];
-      s.velocity = w.vel[i] + w.omega[i] * perp(o.centroid) - wd.v * axis;
+      s.velocity = w.vel[i] + w.omega[i] * perp(o.centroid) - wd.v * wall_axis(k);
       const ContactLaw<kWallFriction, kViscous> law{w.wall_params[k]};
       ContactMemory scratch;
       ContactMemory& mem = kWallFriction ? w.wall_memory[slot] : scratch;
@@ -188,9 +184,7 @@ void World::Impl::rebuild_neighbours() {
   std::vector<std::uint64_t> old_keys;
   std::vector<ContactMemory> old_memory;
   if (friction) old_keys = nl.keys, old_memory = std::move(memory);
-  std::vector<Vec2> centroid(static_cast<std::size_t>(n));
-  for (int i = 0; i < n; ++i) centroid[i] = pose[i].r;
-  nl.build(centroid, radius);
+  nl.build(g.x, radius);  // the (predicted) centroids
   pair_out.assign(nl.keys.size(), PairOut{});
   if (friction) {
     memory.assign(nl.keys.size(), ContactMemory{});
@@ -204,8 +198,7 @@ void World::Impl::rebuild_neighbours() {
 }
 
 void World::Impl::neighbours() {
-  std::vector<Vec2>& centroid = g.x;  // predicted centroids
-  if (nl.skin <= 0.0 || nl.stale(centroid)) rebuild_neighbours();
+  if (nl.skin <= 0.0 || nl.stale(g.x)) rebuild_neighbours();  // g.x: the predicted centroids
 }
 
 void World::Impl::evaluate_forces(double dt_memory) {
@@ -243,7 +236,7 @@ void World::Impl::evaluate_forces(double dt_memory) {
   std::int64_t wall_contacts = 0;
   for (int k = 0; k < kWallCount; ++k) {
     if (!has_wall[k]) continue;
-    const Vec2 axis = k <= 1 ? Vec2(0.0, 1.0) : Vec2(1.0, 0.0);
+    const Vec2 axis = wall_axis(k);
     double reaction = 0.0;  // along +axis, on the wall
     for (int i = 0; i < n; ++i) {
       const WallOut& wo = wall_out[static_cast<std::size_t>(i) * kWallCount + k];
@@ -265,8 +258,8 @@ void World::Impl::evaluate_forces(double dt_memory) {
 
 void World::Impl::correct() {
   const double h = scene.dt;
+  const gear5::Corrector cor(h);
   if (gear) {
-    const gear5::Corrector cor(h);
     for (int i = 0; i < n; ++i) {
       cor.apply(g.x[i], g.v[i], g.a[i], g.b[i], g.c[i], g.d[i], acc_new[i]);
       cor.apply(g.th[i], g.w[i], g.al[i], g.tb[i], g.tc[i], g.td[i], alpha_new[i]);
@@ -278,10 +271,10 @@ void World::Impl::correct() {
     }
   }
   for (int k = 0; k < kWallCount; ++k) {
-    if (!has_wall[k] || scene.walls[k]->mode != WallMode::kStress) continue;
+    if (!is_stress_wall(k)) continue;
     WallDof& d = wall[k];
     if (gear) {
-      gear5::Corrector(h).apply(d.x, d.v, d.a, d.b, d.c, d.d, wall_acc_new[k]);
+      cor.apply(d.x, d.v, d.a, d.b, d.c, d.d, wall_acc_new[k]);
     } else {
       d.v -= (h / 2.0) * d.a;  // back from the predicted velocity to the half step
       verlet::correct(d.v, d.a, wall_acc_new[k], h);

@@ -13,9 +13,6 @@
 namespace ratchet {
 
 namespace {
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
 template <class T>
 void resize_all(std::size_t n, std::vector<T>& a, std::vector<T>& b, std::vector<T>& c, const T& zero) {
   a.assign(n, zero), b.assign(n, zero), c.assign(n, zero);
@@ -52,8 +49,7 @@ Result<World> World::create(const SceneDef& scene) {
     w->wall_friction = w->wall_friction || d.friction > 0.0;
     w->wall_params[k] = {scene.kn, w->friction ? scene.friction->kt : 1.0, d.friction, w->nu};
     w->wall[k].x = d.position;
-    w->wall[k].v = d.mode == WallMode::kFixed ? 0.0 : d.velocity;
-    if (d.mode == WallMode::kStress) w->wall[k].v = 0.0;
+    w->wall[k].v = d.mode == WallMode::kVelocity ? d.velocity : 0.0;  // stress walls start at rest
     w->wall[k].stress = d.mode == WallMode::kStress ? d.stress : 0.0;
   }
   choose_kernels(*w);
@@ -78,7 +74,7 @@ Result<World> World::create(const SceneDef& scene) {
   w->evaluate_forces(0.0);
   g.a = w->acc_new, g.al = w->alpha_new;
   for (int k = 0; k < kWallCount; ++k)
-    if (w->has_wall[k] && scene.walls[k]->mode == WallMode::kStress) w->wall[k].a = w->wall_acc_new[k];
+    if (w->is_stress_wall(k)) w->wall[k].a = w->wall_acc_new[k];
   if (w->gear) w->gear_startup();
   w->profile = StepProfile{};
   if (!w->check_health()) return Result<World>::failure("initial state: " + w->failure->message);
@@ -137,7 +133,7 @@ void World::Impl::gear_startup() {
       fit(alpha[0][i], alpha[1][i], alpha[2][i], alpha[3][i], g.tb[i], g.tc[i], g.td[i]);
     }
     for (int k = 0; k < kWallCount; ++k)
-      if (has_wall[k] && scene.walls[k]->mode == WallMode::kStress)
+      if (is_stress_wall(k))
         fit(wacc[0][k], wacc[1][k], wacc[2][k], wacc[3][k], wall[k].b, wall[k].c, wall[k].d);
     memory = memory_start, wall_memory = wall_memory_start;
   }
@@ -233,7 +229,7 @@ double World::kinetic_energy() const {
   double ke = 0.0;
   for (int i = 0; i < w.n; ++i) ke += 0.5 * (w.mass[i] * w.g.v[i].squaredNorm() + w.inertia[i] * w.g.w[i] * w.g.w[i]);
   for (int k = 0; k < kWallCount; ++k)
-    if (w.has_wall[k] && w.scene.walls[k]->mode == WallMode::kStress)
+    if (w.is_stress_wall(k))
       ke += 0.5 * w.scene.walls[k]->mass * w.wall[k].v * w.wall[k].v;
   return ke;
 }

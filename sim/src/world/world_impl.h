@@ -8,6 +8,7 @@
 #pragma once
 
 #include <array>
+#include <chrono>
 #include <cstdint>
 #include <optional>
 #include <vector>
@@ -18,6 +19,12 @@
 #include "world/neighbours.h"
 
 namespace ratchet {
+
+using Clock = std::chrono::steady_clock;
+inline double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+/// The axis a wall moves along: +y for bottom and top, +x for left and right.
+inline Vec2 wall_axis(int k) { return k <= static_cast<int>(WallSide::kTop) ? Vec2(0.0, 1.0) : Vec2(1.0, 0.0); }
 
 /// Integrator state of the grains. x, v, a for both integrators; b, c, d (third to fifth
 /// derivatives) are allocated only for Gear-5.
@@ -93,6 +100,7 @@ struct World::Impl {
   StepProfile profile;
 
   const ConvexPolygon& shape_of(std::uint32_t i) const { return scene.grains[i].shape; }
+  bool is_stress_wall(int k) const { return has_wall[k] && scene.walls[k]->mode == WallMode::kStress; }
 
   // The pipeline (step.cpp).
   void predict();
