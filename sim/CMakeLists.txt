@@ -9,6 +9,7 @@ add_library(ratchet_sim
   src/world/step.cpp
   src/world/world.cpp
   src/world/checkpoint.cpp
+  src/frame/frame.cpp
 )
 target_include_directories(ratchet_sim PUBLIC include PRIVATE src)
 target_link_libraries(ratchet_sim PUBLIC Eigen3::Eigen)

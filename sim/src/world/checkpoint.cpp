@@ -20,7 +20,7 @@ namespace ratchet {
 namespace {
 
 constexpr char kMagic[8] = {'R', 'A', 'T', 'C', 'H', 'E', 'T', 'C'};
-constexpr std::uint32_t kFormat = 1;
+constexpr std::uint32_t kFormat = 2;  // 2: gravity switch
 
 std::uint64_t fnv1a(const std::uint8_t* p, std::size_t n) {
   std::uint64_t h = 1469598103934665603ull;
@@ -102,6 +102,8 @@ std::vector<std::uint8_t> World::Impl::save() const {
   w.all(g.x), w.all(g.v), w.all(g.a), w.all(g.th), w.all(g.w), w.all(g.al);
   if (gear) w.all(g.b), w.all(g.c), w.all(g.d), w.all(g.tb), w.all(g.tc), w.all(g.td);
   for (const WallDof& d : wall) w.put(d.x), w.put(d.v), w.put(d.a), w.put(d.b), w.put(d.c), w.put(d.d), w.put(d.stress);
+  w.put(static_cast<std::uint8_t>(gravity.has_value()));
+  w.put(gravity ? gravity->x() : 0.0), w.put(gravity ? gravity->y() : 0.0);
 
   std::uint64_t count = 0;
   for (const ContactMemory& m : memory) count += !is_zero(m);
@@ -148,6 +150,10 @@ Result<bool> World::Impl::restore(std::span<const std::uint8_t> bytes) {
   r.all(s.g.x), r.all(s.g.v), r.all(s.g.a), r.all(s.g.th), r.all(s.g.w), r.all(s.g.al);
   if (gear) r.all(s.g.b), r.all(s.g.c), r.all(s.g.d), r.all(s.g.tb), r.all(s.g.tc), r.all(s.g.td);
   for (WallDof& d : s.wall) r.get(d.x), r.get(d.v), r.get(d.a), r.get(d.b), r.get(d.c), r.get(d.d), r.get(d.stress);
+  std::uint8_t has_gravity = 0;
+  double gx = 0.0, gy = 0.0;
+  r.get(has_gravity), r.get(gx), r.get(gy);
+  s.gravity = has_gravity ? std::optional<Vec2>(Vec2(gx, gy)) : std::nullopt;
 
   // Two keyed lists: grain–grain memory by pair key, grain–wall memory by slot.
   std::vector<std::uint64_t> keys, slots;

@@ -211,8 +211,8 @@ void World::Impl::evaluate_forces(double dt_memory) {
   t0 = Clock::now();
   wall_kernel(*this, dt_memory);
   // Per grain: forces in key order (the incidence list), then the wall slots, then gravity.
-  const Vec2 gravity = scene.gravity.value_or(Vec2::Zero());
-  const bool has_gravity = scene.gravity.has_value();
+  const Vec2 g_acc = gravity.value_or(Vec2::Zero());
+  const bool has_gravity = gravity.has_value();
 #pragma omp parallel for schedule(static) num_threads(threads)
   for (int i = 0; i < n; ++i) {
     Vec2 f = Vec2::Zero();
@@ -229,7 +229,7 @@ void World::Impl::evaluate_forces(double dt_memory) {
       tau += wo.torque;
     }
     acc_new[i] = f * inv_mass[i];
-    if (has_gravity) acc_new[i] += gravity;
+    if (has_gravity) acc_new[i] += g_acc;
     alpha_new[i] = tau * inv_inertia[i];
   }
   // Walls: the grains' reaction, serially over grains (fixed order), the applied load, damping.

@@ -23,6 +23,7 @@ Result<World> World::create(const SceneDef& scene) {
   if (std::string why = validate(scene); !why.empty()) return Result<World>::failure(why);
   auto w = std::make_unique<Impl>();
   w->scene = scene;
+  w->gravity = scene.gravity;
   const int n = static_cast<int>(scene.grains.size());
   w->n = n;
   const auto un = static_cast<std::size_t>(n);
@@ -223,6 +224,8 @@ WallView World::wall(WallSide side) const {
 }
 
 void World::set_wall_stress(WallSide side, double stress) { impl_->wall[static_cast<int>(side)].stress = stress; }
+void World::set_gravity(std::optional<Vec2> gravity) { impl_->gravity = gravity; }
+const std::optional<Vec2>& World::gravity() const { return impl_->gravity; }
 
 double World::kinetic_energy() const {
   const Impl& w = *impl_;
@@ -236,9 +239,9 @@ double World::kinetic_energy() const {
 
 double World::potential_energy_gravity() const {
   const Impl& w = *impl_;
-  if (!w.scene.gravity) return 0.0;
+  if (!w.gravity) return 0.0;
   double u = 0.0;
-  for (int i = 0; i < w.n; ++i) u -= w.mass[i] * w.scene.gravity->dot(w.g.x[i]);
+  for (int i = 0; i < w.n; ++i) u -= w.mass[i] * w.gravity->dot(w.g.x[i]);
   return u;
 }
 

@@ -68,6 +68,7 @@ struct World::Impl {
   std::int64_t step = 0;
   std::vector<ContactMemory> memory;       ///< per candidate pair, only with friction
   std::vector<ContactMemory> wall_memory;  ///< per grain × wall, only with wall friction
+  std::optional<Vec2> gravity;  ///< the scene's gravity, switched by the protocol (set_gravity)
 
   // Per step.
   detail::NeighbourList nl;

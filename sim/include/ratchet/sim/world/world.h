@@ -103,6 +103,10 @@ class World {
   WallView wall(WallSide side) const;
   /// Changes the applied stress of a stress-controlled wall (the protocol's loads).
   void set_wall_stress(WallSide side, double stress);
+  /// Switches gravity (the protocol turns it off after settling). Starts as the scene's; saved in
+  /// checkpoints. Absent = no gravity term at all.
+  void set_gravity(std::optional<Vec2> gravity);
+  const std::optional<Vec2>& gravity() const;
 
   double kinetic_energy() const;  ///< translational + rotational (unit: k_n ℓ²)
   /// Gravitational potential energy −Σ m g·r (0 without gravity).
