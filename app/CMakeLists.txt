@@ -10,6 +10,7 @@ add_executable(ratchet
   io/atomic_file.cpp
   commands/sample.cpp
   commands/run.cpp
+  commands/experiment.cpp
   commands/bench_contacts.cpp
   commands/bench_step.cpp
 )

@@ -10,6 +10,8 @@ add_library(ratchet_sim
   src/world/world.cpp
   src/world/checkpoint.cpp
   src/frame/frame.cpp
+  src/protocol/protocol.cpp
+  src/measure/packing.cpp
 )
 target_include_directories(ratchet_sim PUBLIC include PRIVATE src)
 target_link_libraries(ratchet_sim PUBLIC Eigen3::Eigen)
@@ -23,7 +25,8 @@ endif()
 target_compile_definitions(ratchet_sim PRIVATE RATCHET_VERSION="${PROJECT_VERSION}")
 
 # CGAL lives in as few translation units as possible (compile time, and -frounding-math which CGAL
-# adds to everything that links it): the Voronoi generator is its own small library.
-add_library(ratchet_sim_voronoi src/geometry/voronoi.cpp)
+# adds to everything that links it): the Voronoi generator and the strain set's Delaunay
+# triangulation are their own small library.
+add_library(ratchet_sim_voronoi src/geometry/voronoi.cpp src/measure/strain.cpp)
 target_include_directories(ratchet_sim_voronoi PUBLIC include PRIVATE src)
 target_link_libraries(ratchet_sim_voronoi PUBLIC ratchet_sim PRIVATE CGAL::CGAL)

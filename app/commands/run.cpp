@@ -17,6 +17,7 @@
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <memory>
@@ -28,12 +29,16 @@
 
 #include "commands/commands.h"
 #include "io/atomic_file.h"
+#include "io/text.h"
+#include "commands/experiment.h"
 #include "ratchet/sim/world/world.h"
 #include "scene/scene_file.h"
 
 namespace ratchet::app {
 
 namespace {
+
+using namespace io::text;
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
@@ -45,11 +50,14 @@ struct RunOptions {
   bool resume = false;
   std::int64_t checkpoint_every = 10000;
   std::int64_t stop_after = 0;  ///< testing aid: stop after this step as if killed (0 = never)
+  std::string stop_after_stage;  ///< end the run when this protocol stage is done
+  std::string start_from;        ///< a stage checkpoint (stage-<name>.bin) of another run to start from
 };
 
 constexpr const char* kCheckpoint = "checkpoint.bin";
 constexpr const char* kLastGood = "checkpoint-last-good.bin";
 constexpr const char* kRunJson = "run.json";
+constexpr char kRunMagic[9] = "RATCHETR";  // a run checkpoint: World bytes + experiment state
 constexpr const char* kStatesHeader = "step,t,kind,id,x,y,angle,vx,vy,omega,stress,force\n";
 constexpr const char* kContactsHeader = "step,t,i,j,x,y,nx,ny,area,fn,ft,xi_elastic,xi_total,sliding\n";
 constexpr const char* kStatesNotes =
@@ -63,58 +71,6 @@ constexpr const char* kContactsNotes =
     "# i: grain id; j: the other grain's id or the wall's side; x, y: overlap centroid; (nx, ny): unit "
     "normal, the "
     "force on i along +n; ft along ẑ × n; sliding: 1 at the Coulomb limit\n";
-
-// [SECTION] formatting
-
-/// Appends `v` with 17 significant digits, enough to read back the same double.
-void append17(std::string& s, double v) {
-  char buf[32];
-  const int n = std::snprintf(buf, sizeof buf, "%.17g", v);
-  s.append(buf, static_cast<std::size_t>(n));
-}
-
-std::string format(const char* f, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, v);
-  return buf;
-}
-
-/// A JSON number: %.17g, or null where JSON has no number (NaN, infinity).
-std::string json_number(double v) {
-  std::string s;
-  if (!std::isfinite(v)) return "null";
-  append17(s, v);
-  return s;
-}
-
-std::string json_string(std::string_view text) {
-  std::string s = "\"";
-  for (const char ch : text) {
-    const auto c = static_cast<unsigned char>(ch);
-    if (c == '"' || c == '\\') {
-      s += '\\', s += ch;
-    } else if (c == '\n') {
-      s += "\\n";
-    } else if (c == '\t') {
-      s += "\\t";
-    } else if (c == '\r') {
-      s += "\\r";
-    } else if (c < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", c);
-      s += buf;
-    } else {
-      s += ch;
-    }
-  }
-  return s + '"';
-}
-
-std::string hex(std::uint64_t h) {
-  char buf[24];
-  std::snprintf(buf, sizeof buf, "0x%016" PRIx64, h);
-  return buf;
-}
 
 std::string utc_now() {
   const std::time_t now = std::time(nullptr);
@@ -132,13 +88,6 @@ std::string clock_time(double seconds) {
   return buf;
 }
 
-/// The scene name for a CSV comment line: control characters (a name may hold a newline) as spaces.
-std::string one_line(std::string_view text) {
-  std::string s(text);
-  for (char& c : s)
-    if (static_cast<unsigned char>(c) < 0x20) c = ' ';
-  return s;
-}
 
 // [SECTION] rows
 
@@ -191,12 +140,58 @@ void append_contacts(const World& w, std::string& out) {
 /// One CSV of the run: written every `every` steps under `<name>.partial`, `<name>` when published.
 struct Csv {
   std::string name;
-  std::int64_t every = 0;
+  std::int64_t every = 0;            ///< cadence in steps; 0 = not written
   std::string header;                ///< comment lines and the column line
   bool rows_at_every_output = true;  ///< states: every output step has rows (what resume checks)
-  void (*rows)(const World&, std::string&) = nullptr;
+  void (*rows)(const World&, std::string&) = nullptr;  ///< null: rows come from the Experiment
   std::unique_ptr<io::AppendFile> file;
 };
+
+// [SECTION] run checkpoints
+
+/// World bytes alone (a scene without a protocol), or kRunMagic, the World's bytes, the
+/// experiment's state and a checksum.
+std::string pack_checkpoint(const std::vector<std::uint8_t>& world, const std::vector<std::uint8_t>* experiment) {
+  if (!experiment) return std::string(reinterpret_cast<const char*>(world.data()), world.size());
+  std::string out(kRunMagic, 8);
+  const auto put64 = [&out](std::uint64_t v) { out.append(reinterpret_cast<const char*>(&v), 8); };
+  put64(world.size());
+  out.append(reinterpret_cast<const char*>(world.data()), world.size());
+  put64(experiment->size());
+  out.append(reinterpret_cast<const char*>(experiment->data()), experiment->size());
+  std::uint64_t h = 1469598103934665603ull;
+  for (const char c : out) h = (h ^ static_cast<unsigned char>(c)) * 1099511628211ull;
+  put64(h);
+  return out;
+}
+
+struct Unpacked {
+  std::span<const std::uint8_t> world, experiment;
+};
+/// Splits a run checkpoint; `experiment` is empty for a World-only checkpoint. Throws UsageError.
+Unpacked unpack_checkpoint(const std::string& bytes, const std::string& path, bool want_experiment) {
+  const auto* data = reinterpret_cast<const std::uint8_t*>(bytes.data());
+  const bool run = bytes.size() >= 8 && std::memcmp(bytes.data(), kRunMagic, 8) == 0;
+  if (!run) {
+    if (want_experiment) throw UsageError(path + ": not a checkpoint of a run with a [protocol]");
+    return {std::span(data, bytes.size()), {}};
+  }
+  if (!want_experiment) throw UsageError(path + ": a checkpoint of a run with a [protocol]; this scene has none");
+  const auto get64 = [&](std::size_t at) {
+    std::uint64_t v = 0;
+    if (at + 8 <= bytes.size()) std::memcpy(&v, bytes.data() + at, 8);
+    return v;
+  };
+  std::uint64_t h = 1469598103934665603ull;
+  if (bytes.size() < 8 + 8 + 8 + 8) throw UsageError(path + ": checkpoint is truncated");
+  for (std::size_t k = 0; k + 8 < bytes.size(); ++k) h = (h ^ data[k]) * 1099511628211ull;
+  if (h != get64(bytes.size() - 8)) throw UsageError(path + ": checkpoint is truncated or corrupt (checksum)");
+  const std::uint64_t wn = get64(8);
+  if (wn > bytes.size() - 32) throw UsageError(path + ": checkpoint is corrupt");
+  const std::uint64_t en = get64(16 + wn);
+  if (16 + wn + 8 + en + 8 != bytes.size()) throw UsageError(path + ": checkpoint is corrupt");
+  return {std::span(data + 16, wn), std::span(data + 24 + wn, en)};
+}
 
 /// The part of `text` that a run stopped at `step` had written: the lines before the first data
 /// row past `step`, without a torn last line. `last_row` is the step of the last row kept (−1: none).
@@ -224,18 +219,36 @@ class Progress {
   Progress(std::string name, std::int64_t first, std::int64_t total)
       : name_(std::move(name)), tty_(::isatty(STDERR_FILENO) == 1), first_(first), total_(total) {}
 
-  void tick(const World& w) {
+  /// `what` replaces the step count for a protocol run (stage, cycle, rates).
+  void tick(const World& w, const Experiment* exp) {
     const Clock::time_point now = Clock::now();
     if (now - last_ < (tty_ ? std::chrono::milliseconds(250) : std::chrono::milliseconds(10000))) return;
     last_ = now;
     const double elapsed = std::chrono::duration<double>(now - start_).count();
     const std::int64_t step = w.step_count();
     const double rate = elapsed > 0.0 ? static_cast<double>(step - first_) / elapsed : 0.0;
-    const std::string left = rate > 0.0 ? clock_time(static_cast<double>(total_ - step) / rate) : "?";
-    std::fprintf(stderr, "%s%s: step %lld/%lld, t = %s, %s steps/s, %s left%s", tty_ ? "\r" : "",
-                 name_.c_str(), static_cast<long long>(step), static_cast<long long>(total_),
-                 format("%g", w.time()).c_str(), format("%.0f", rate).c_str(), left.c_str(),
-                 tty_ ? "\033[K" : "\n");
+    std::string line;
+    if (exp && !exp->protocol().done()) {
+      const Protocol& p = exp->protocol();
+      const StageDef& st = p.stage();
+      line = "stage " + st.name + " (" + to_string(st.kind) + ")";
+      if (st.kind == StageKind::kCycle) {
+        const double spc = static_cast<double>(p.steps_per_cycle());
+        const double cycles_per_min = rate * 60.0 / spc;
+        const double left = (static_cast<double>(st.cycles) * spc - static_cast<double>(p.stage_steps(w))) / rate;
+        line += ", cycle " + std::to_string(p.cycle(w) + 1) + "/" + std::to_string(st.cycles) + ", " +
+                format("%.3g", cycles_per_min) + " cycles/min, " + (rate > 0.0 ? clock_time(left) : "?") + " left";
+      } else {
+        line += ", t = " + format("%.6g", p.stage_time(w)) + " t_s, kinetic energy per grain " +
+                format("%.3g", Protocol::ke_per_grain(w)) + " (at rest below " + format("%.3g", st.rest_ke) + ")";
+      }
+      line += ", " + format("%.0f", rate) + " steps/s";
+    } else {
+      const std::string left = rate > 0.0 ? clock_time(static_cast<double>(total_ - step) / rate) : "?";
+      line = "step " + std::to_string(step) + "/" + std::to_string(total_) + ", t = " + format("%g", w.time()) +
+             ", " + format("%.0f", rate) + " steps/s, " + left + " left";
+    }
+    std::fprintf(stderr, "%s%s: %s%s", tty_ ? "\r" : "", name_.c_str(), line.c_str(), tty_ ? "\033[K" : "\n");
     std::fflush(stderr);
     shown_ = tty_;
   }
@@ -263,21 +276,51 @@ class Run {
         file_(std::move(file)),
         world_(std::move(world)),
         dir_(o.out.empty() ? fs::path("out") / fs::path(o.scene).stem() : fs::path(o.out)) {
-    csvs_[0] = make_csv("states.csv", file_.output.states_every, "one row per grain and per wall",
-                        kStatesNotes, kStatesHeader, append_states);
-    csvs_[1] = make_csv("contacts.csv", file_.output.contacts_every, "one row per active contact",
-                        kContactsNotes, kContactsHeader, append_contacts);
+    const OutputDef& out = file_.output;
+    csvs_[0] = make_csv("states.csv", out.states_every, "one row per grain and per wall every " +
+                        std::to_string(out.states_every) + " steps", kStatesNotes, kStatesHeader, append_states);
+    csvs_[1] = make_csv("contacts.csv", out.contacts_every, "one row per active contact every " +
+                        std::to_string(out.contacts_every) + " steps", kContactsNotes, kContactsHeader, append_contacts);
     csvs_[1].rows_at_every_output = false;  // a step may have no contact
+    csvs_[2] = make_csv("series.csv", out.series_every, "the experiment's readings every " +
+                        std::to_string(out.series_every) + " steps", "", kSeriesHeader, nullptr);
+    csvs_[3] = make_csv("cycles.csv", out.cycles ? 1 : 0, "one row per load cycle", "", kCyclesHeader, nullptr);
+    csvs_[4] = make_csv("cycle_contacts.csv", out.cycle_contacts ? 1 : 0, "every contact at each cycle's end", "",
+                        kCycleContactsHeader, nullptr);
+    csvs_[5] = make_csv("tracked.csv", out.track.empty() && out.track_auto == 0 ? 0 : 1,
+                        "tracked contacts, " + std::to_string(out.track_samples_per_cycle) + " samples a cycle", "",
+                        kTrackedHeader, nullptr);
+    for (std::size_t k = 2; k < csvs_.size(); ++k) csvs_[k].rows_at_every_output = false;
+    if (file_.protocol) {
+      Result<Protocol> p = Protocol::create(*file_.protocol, file_.scene);
+      if (!p) throw UsageError(o_.scene + ": " + p.error());
+      exp_.emplace(file_, std::move(p).value());
+    }
+    if (!exp_ && !o_.stop_after_stage.empty())
+      throw UsageError("--stop-after-stage: " + o_.scene + " has no [protocol] stages");
+    if (!exp_ && !o_.start_from.empty()) throw UsageError("--start-from: " + o_.scene + " has no [protocol] stages");
+    if (exp_ && !o_.stop_after_stage.empty() && exp_->protocol().find_stage(o_.stop_after_stage) < 0)
+      throw UsageError("--stop-after-stage: " + o_.scene + " has no stage '" + o_.stop_after_stage + "'");
   }
 
   int start() { return o_.resume ? resume() : fresh(); }
 
  private:
+  bool finished() const {
+    if (!exp_) return world_.step_count() >= file_.steps;
+    if (exp_->protocol().done()) return true;
+    return !o_.stop_after_stage.empty() && exp_->last_completed_stage() == o_.stop_after_stage &&
+           stopped_at_stage_;
+  }
+
   int fresh() {
+    if (!o_.start_from.empty()) start_from_checkpoint();
     // Nothing of an earlier run in this directory may be taken for part of this one.
     io::ensure_directory(dir_);
     std::error_code ec;
     for (const std::string& name : run_files()) fs::remove(dir_ / name, ec);
+    for (const fs::directory_entry& e : fs::directory_iterator(dir_, ec))
+      if (is_stage_checkpoint(e.path().filename().string())) fs::remove(e.path(), ec);
     remove_temporaries();
     write_json("running");
     for (Csv& c : csvs_) {
@@ -285,9 +328,32 @@ class Run {
       io::write_atomic(partial(c), c.header);
       c.file = std::make_unique<io::AppendFile>(partial(c));
     }
+    first_step_ = world_.step_count();
+    if (exp_) {
+      rows_exp_.clear();
+      exp_->start(world_, rows_exp_);
+    }
     write_rows();
     checkpoint();
     return advance();
+  }
+
+  /// --start-from: the World and the measurement state of another run's stage checkpoint; the
+  /// protocol continues with the stage after the one the checkpoint ended.
+  void start_from_checkpoint() {
+    const std::string bytes = io::read_file(o_.start_from);
+    const Unpacked u = unpack_checkpoint(bytes, o_.start_from, true);
+    const auto restored = world_.restore_state(u.world);
+    if (!restored) throw UsageError(o_.start_from + ": " + restored.error());
+    const auto r = exp_->restore(u.experiment, world_);
+    if (!r) throw UsageError(o_.start_from + ": " + r.error());
+    if (exp_->last_completed_stage().empty())
+      throw UsageError(o_.start_from + ": not taken at the end of a stage (use a stage-<name>.bin)");
+    const auto c = exp_->continue_after(exp_->last_completed_stage(), world_);
+    if (!c) throw UsageError(o_.start_from + ": " + c.error());
+    started_from_ = o_.start_from + " (after stage '" + exp_->last_completed_stage() + "', step " +
+                    std::to_string(world_.step_count()) + ")";
+    std::printf("starting from %s\n", started_from_.c_str());
   }
 
   int resume() {
@@ -301,15 +367,25 @@ class Run {
       throw UsageError(dir_.string() + ": " + o_.scene + " is not the scene this run was started from (" +
                        kRunJson + " holds another text)");
     const std::string bytes = io::read_file(cp_path);
-    const auto restored =
-        world_.restore_state(std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()));
+    const Unpacked u = unpack_checkpoint(bytes, cp_path.string(), exp_.has_value());
+    const auto restored = world_.restore_state(u.world);
     if (!restored) throw UsageError(cp_path.string() + ": " + restored.error());
+    if (exp_) {
+      const auto r = exp_->restore(u.experiment, world_);
+      if (!r) throw UsageError(cp_path.string() + ": " + r.error());
+      started_from_ = json_field(json, "started_from");
+      if (started_from_ == "null") started_from_.clear();
+      else if (started_from_.size() >= 2) started_from_ = started_from_.substr(1, started_from_.size() - 2);
+      const std::string first = json_field(json, "first_step");
+      if (!first.empty() && first != "null") first_step_ = std::strtoll(first.c_str(), nullptr, 10);
+    }
     const std::int64_t step = world_.step_count();
-    if (step > file_.steps)
+    if (!exp_ && step > file_.steps)
       throw UsageError(cp_path.string() + ": checkpoint at step " + std::to_string(step) +
                        ", past the scene's " + std::to_string(file_.steps) + " steps");
     resumed_from_ = checkpoint_step_ = step;
-    if (step == file_.steps && json_field(json, "status") == "\"completed\"") {
+    stopped_at_stage_ = json_field(json, "status") == "\"stopped after stage\"";
+    if (json_field(json, "status") == "\"completed\"" && (exp_ ? exp_->protocol().done() : step == file_.steps)) {
       std::printf("%s: the run is already complete (%lld steps, state hash %s); nothing to do\n",
                   dir_.c_str(), static_cast<long long>(step), hex(world_.state_hash()).c_str());
       return 0;
@@ -330,86 +406,158 @@ class Run {
     std::error_code ec;
     fs::remove(dir_ / kLastGood, ec);
     remove_temporaries();
+    stopped_at_stage_ = false;  // a resumed run goes on past the stage it stopped after
     return advance();
   }
 
   /// Steps to the end, writing rows and checkpoints on the way.
   int advance() {
     Progress progress(one_line(file_.scene.name), world_.step_count(), file_.steps);
-    while (world_.step_count() < file_.steps) {
+    progress_ = &progress;
+    while (!finished()) {
+      if (exp_) exp_->protocol().prepare(world_);
       if (!world_.step()) {
         progress.clear();
-        return failed(progress.elapsed());
+        return failed(progress.elapsed(), world_.failure()->message, world_.failure()->step);
       }
       const std::int64_t step = world_.step_count();
+      bool want_checkpoint = step % o_.checkpoint_every == 0;
+      if (exp_) {
+        rows_exp_.clear();
+        const ProtocolEvents ev = exp_->after_step(world_, rows_exp_);
+        if (ev.failed) {
+          progress.clear();
+          return failed(progress.elapsed(), "step " + std::to_string(step) + ": " + exp_->protocol().failure(), step);
+        }
+        if (exp_->cycling()) want_checkpoint = false;  // while cycling: at cycle ends only
+        if (ev.cycle_end && ev.cycles_done % file_.checkpoint_cycles == 0) want_checkpoint = true;
+        if (ev.stage_done) {
+          progress.clear();
+          report_stage(ev);
+          want_checkpoint = true;
+          if (exp_->last_completed_stage() == o_.stop_after_stage) stopped_at_stage_ = true;
+        }
+        want_checkpoint = want_checkpoint && exp_->can_checkpoint();
+      }
       write_rows();
-      if (step % o_.checkpoint_every == 0 && step < file_.steps) {
+      if (exp_ && rows_exp_stage_done_ && exp_->can_checkpoint()) {
+        // stage-<name>.bin: where a later run can start from (--start-from).
+        write_checkpoint(("stage-" + exp_->last_completed_stage() + ".bin").c_str(), exp_state_bytes());
+        rows_exp_stage_done_ = false;
+      }
+      if (want_checkpoint && !finished()) {
         wall_seconds_ = progress.elapsed();
         checkpoint();
       }
-      if (step == o_.stop_after && step < file_.steps) {
+      if (step == o_.stop_after && !finished()) {
         progress.clear();
         std::printf("stopped after step %lld, as if killed (--stop-after)\n", static_cast<long long>(step));
         return 0;
       }
-      progress.tick(world_);
+      progress.tick(world_, exp_ ? &*exp_ : nullptr);
     }
     progress.clear();
+    progress_ = nullptr;
     wall_seconds_ = progress.elapsed();
     for (Csv& c : csvs_)
       if (c.file) c.file->finish(dir_ / c.name), c.file.reset();
-    write_checkpoint(kCheckpoint, world_.save_state());
+    write_checkpoint(kCheckpoint, exp_state_bytes());
     checkpoint_step_ = world_.step_count();
-    write_json("completed");
+    write_json(exp_ && !exp_->protocol().done() ? "stopped after stage" : "completed");
     summary();
     return 0;
   }
 
-  int failed(double wall_seconds) {
+  void report_stage(const ProtocolEvents& ev) {
+    const StageDef& st = exp_->protocol().def().stages[static_cast<std::size_t>(ev.completed_stage)];
+    rows_exp_stage_done_ = true;
+    std::string line = "stage " + st.name + " (" + to_string(st.kind) + ") done at step " +
+                       std::to_string(world_.step_count()) + ", t = " + format("%.6g", world_.time()) + " t_s";
+    if (st.kind == StageKind::kCycle) {
+      line += ": " + std::to_string(st.cycles) + " cycles, gamma = " + format("%.6g", exp_->last_gamma()) +
+              ", phi = " + format("%.6g", exp_->last_phi());
+    } else {
+      line += ": kinetic energy per grain " + format("%.3g", Protocol::ke_per_grain(world_)) + " k_n l^2 (limit " +
+              format("%.3g", st.rest_ke) + ")";
+      const double p0 = exp_->protocol().def().p0;
+      line += ", wall stresses/p0";
+      for (int k = 0; k < kWallCount; ++k)
+        if (world_.has_wall(static_cast<WallSide>(k)))
+          line += std::string(" ") + to_string(static_cast<WallSide>(k)) + " " +
+                  format("%.4f", Protocol::wall_stress(world_, static_cast<WallSide>(k)) / p0);
+    }
+    const double wall = progress_ ? progress_->elapsed() : 0.0;
+    line += " [" + format("%.1f", wall - stage_wall_start_) + " s]";
+    stage_wall_start_ = wall;
+    stage_log_ += (stage_log_.empty() ? "" : ", ") + json_string(line);
+    std::printf("%s\n", line.c_str());
+    std::fflush(stdout);
+  }
+
+  std::vector<std::uint8_t> exp_state_vec_;
+  std::string exp_state_bytes() {
+    const std::vector<std::uint8_t> w = world_.save_state();
+    if (!exp_) return pack_checkpoint(w, nullptr);
+    exp_state_vec_ = exp_->save();
+    return pack_checkpoint(w, &exp_state_vec_);
+  }
+
+  int failed(double wall_seconds, const std::string& why, std::int64_t at_step) {
     wall_seconds_ = wall_seconds;
-    const Failure& f = *world_.failure();
     for (Csv& c : csvs_)
       if (c.file) c.file->finish(dir_ / c.name), c.file.reset();
-    write_checkpoint(kLastGood, world_.save_last_good_state());
-    std::string message = f.message;
+    const bool numerical = world_.failure().has_value();
+    if (numerical) {
+      const std::vector<std::uint8_t> w = world_.save_last_good_state();
+      std::vector<std::uint8_t> e;
+      if (exp_) e = exp_->save();
+      write_checkpoint(kLastGood, pack_checkpoint(w, exp_ ? &e : nullptr));
+    }
+    std::string message = why;
     for (char& ch : message)
       if (ch == '\n') ch = ' ';
-    write_json("failed: " + message, f.step - 1);
+    write_json("failed: " + message, numerical ? at_step - 1 : at_step);
     std::fprintf(stderr, "ratchet: %s: %s\n", o_.scene.c_str(), message.c_str());
-    std::printf("stopped at step %lld; wrote %s (state of step %lld) and %s\n",
-                static_cast<long long>(f.step), (dir_ / kLastGood).c_str(),
-                static_cast<long long>(world_.step_count()), (dir_ / kRunJson).c_str());
+    if (numerical)
+      std::printf("stopped at step %lld; wrote %s (state of step %lld) and %s\n", static_cast<long long>(at_step),
+                  (dir_ / kLastGood).c_str(), static_cast<long long>(world_.step_count()), (dir_ / kRunJson).c_str());
     return 1;
   }
 
   void write_rows() {
     const std::int64_t step = world_.step_count();
-    for (Csv& c : csvs_) {
-      if (!c.file || step % c.every != 0) continue;
-      rows_.clear();
-      c.rows(world_, rows_);
-      c.file->append(rows_);
+    for (std::size_t k = 0; k < csvs_.size(); ++k) {
+      Csv& c = csvs_[k];
+      if (!c.file) continue;
+      if (c.rows) {
+        if (step % c.every != 0) continue;
+        rows_.clear();
+        c.rows(world_, rows_);
+        c.file->append(rows_);
+      } else {
+        const std::string* rows[] = {&rows_exp_.series, &rows_exp_.cycles, &rows_exp_.cycle_contacts,
+                                     &rows_exp_.tracked};
+        if (!rows[k - 2]->empty()) c.file->append(*rows[k - 2]);
+      }
     }
+    rows_exp_.clear();
   }
 
   /// The CSVs up to now made durable and published, then checkpoint.bin, then run.json.
   void checkpoint() {
     for (Csv& c : csvs_)
       if (c.file) io::copy_atomic(partial(c), dir_ / c.name, c.file->sync());
-    write_checkpoint(kCheckpoint, world_.save_state());
+    write_checkpoint(kCheckpoint, exp_state_bytes());
     checkpoint_step_ = world_.step_count();
     write_json("running");
   }
 
-  void write_checkpoint(const char* name, const std::vector<std::uint8_t>& bytes) {
-    io::write_atomic(dir_ / name,
-                     std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
-  }
+  void write_checkpoint(const char* name, const std::string& bytes) { io::write_atomic(dir_ / name, bytes); }
 
   /// run.json, one field a line (resume reads `status` and `scene_text` back with json_field).
   void write_json(const std::string& status, std::optional<std::int64_t> steps_done = std::nullopt) {
     const std::int64_t done = steps_done.value_or(world_.step_count());
-    const std::int64_t this_run = done - resumed_from_.value_or(0);
+    const std::int64_t this_run = done - resumed_from_.value_or(first_step_);
     int wall_contacts = 0;
     world_.for_each_contact([&](const ContactView& c) { wall_contacts += c.wall >= 0; });
     const StepProfile& p = world_.profile();
@@ -425,18 +573,38 @@ class Run {
     field("grains", std::to_string(world_.grain_count()));
     field("threads", std::to_string(world_.threads()));
     field("dt", json_number(file_.scene.dt));
-    field("steps_total", std::to_string(file_.steps));
+    field("steps_total", exp_ ? std::string("null") : std::to_string(file_.steps));
     field("steps_done", std::to_string(done));
+    field("first_step", std::to_string(first_step_));
     field("simulated_time", json_number(static_cast<double>(done) * file_.scene.dt));
     field("checkpoint_step", checkpoint_step_ < 0 ? "null" : std::to_string(checkpoint_step_));
     field("checkpoint_every", std::to_string(o_.checkpoint_every));
     field("resumed_from_step", resumed_from_ ? std::to_string(*resumed_from_) : "null");
+    field("started_from", started_from_.empty() ? std::string("null") : json_string(started_from_));
     field("started_utc", json_string(started_utc_));
     field("ended_utc", running ? "null" : json_string(utc_now()));
     field("wall_seconds", format("%.6g", wall_seconds_));
     field("steps_per_second", wall_seconds_ > 0.0
                                   ? format("%.6g", static_cast<double>(this_run) / wall_seconds_)
                                   : std::string("null"));
+    if (exp_) {
+      const Protocol& pr = exp_->protocol();
+      field("p0", json_number(pr.def().p0));
+      field("stage", pr.done() ? std::string("null") : json_string(pr.stage().name));
+      field("stages_done", "[" + stage_log_ + "]");
+      field("cycles_done", std::to_string(exp_->cycle()));
+      double spc = 0.0;
+      for (const StageDef& st : pr.def().stages)
+        if (st.kind == StageKind::kCycle) spc = 2.0 * st.t0 / file_.scene.dt;
+      const double sps = wall_seconds_ > 0.0 ? static_cast<double>(this_run) / wall_seconds_ : 0.0;
+      field("wall_seconds_per_cycle", spc > 0.0 && sps > 0.0 ? format("%.6g", spc / sps) : std::string("null"));
+      field("gamma", json_number(exp_->last_gamma()));
+      field("phi", json_number(exp_->last_phi()));
+      std::string tracked;
+      for (const auto& [i, jj] : exp_->tracked())
+        tracked += (tracked.empty() ? "" : ", ") + ("[" + std::to_string(i) + ", " + std::to_string(jj) + "]");
+      field("tracked", "[" + tracked + "]");
+    }
     field("kinetic_energy", json_number(world_.kinetic_energy()));
     field("contacts", "{\"grain_grain\": " + std::to_string(world_.contact_count()) +
                           ", \"grain_wall\": " + std::to_string(wall_contacts) + "}");
@@ -452,6 +620,7 @@ class Run {
               std::to_string(p.wall_contacts) + ", \"rebuilds\": " + std::to_string(p.rebuilds) + "}");
     field("states_every", std::to_string(file_.output.states_every));
     field("contacts_every", std::to_string(file_.output.contacts_every));
+    field("series_every", std::to_string(file_.output.series_every));
     j += "  \"scene_text\": " + json_string(file_.text) + "\n}\n";
     io::write_atomic(dir_ / kRunJson, j);
   }
@@ -470,14 +639,18 @@ class Run {
   void summary() const {
     int contacts = 0, wall_contacts = 0;
     world_.for_each_contact([&](const ContactView& c) { ++contacts, wall_contacts += c.wall >= 0; });
-    const std::int64_t steps = world_.step_count(), this_run = steps - resumed_from_.value_or(0);
+    const std::int64_t steps = world_.step_count(), this_run = steps - resumed_from_.value_or(first_step_);
     std::printf("%s: %lld steps", one_line(file_.scene.name).c_str(), static_cast<long long>(steps));
     if (resumed_from_) std::printf(" (resumed at step %lld)", static_cast<long long>(*resumed_from_));
+    else if (first_step_ > 0) std::printf(" (started from step %lld)", static_cast<long long>(first_step_));
     std::printf(
         ", t = %s t_s, wall time %s s, %s steps/s, %d thread%s\n", format("%g", world_.time()).c_str(),
         format("%.3g", wall_seconds_).c_str(),
         format("%.0f", wall_seconds_ > 0.0 ? static_cast<double>(this_run) / wall_seconds_ : 0.0).c_str(),
         world_.threads(), world_.threads() == 1 ? "" : "s");
+    if (exp_ && exp_->cycle() > 0)
+      std::printf("  cycles                %d, gamma_N %s, phi_N %s\n", exp_->cycle(),
+                  format("%.6g", exp_->last_gamma()).c_str(), format("%.6g", exp_->last_phi()).c_str());
     std::printf("  final kinetic energy  %s k_n l^2\n", format("%.6g", world_.kinetic_energy()).c_str());
     std::printf("  final contacts        %d (%d grain-grain, %d grain-wall)\n", contacts,
                 contacts - wall_contacts, wall_contacts);
@@ -488,18 +661,21 @@ class Run {
     std::printf("  wrote %s/{%s%s, %s}\n", dir_.c_str(), files.c_str(), kRunJson, kCheckpoint);
   }
 
-  /// A CSV and its header: a line naming the scene and the cadence, `notes`, the column line.
-  Csv make_csv(std::string name, std::int64_t every, const char* what, const char* notes, const char* columns,
+  /// A CSV and its header: a line naming the scene and what it holds, `notes`, the column line.
+  Csv make_csv(std::string name, std::int64_t every, const std::string& what, const char* notes, const char* columns,
                void (*rows)(const World&, std::string&)) const {
     std::string header = "# ratchet " + name + ": scene \"" + one_line(file_.scene.name) + "\", " + what +
-                         " every " + std::to_string(every) + " steps (dt = " + format("%g", file_.scene.dt) +
-                         " t_s)\n" + notes + columns;
+                         " (dt = " + format("%g", file_.scene.dt) + " t_s)\n" + notes + columns;
     return {std::move(name), every, std::move(header), true, rows, nullptr};
   }
 
   fs::path partial(const Csv& c) const { return dir_ / (c.name + ".partial"); }
 
-  /// Every file name a run writes into its directory.
+  static bool is_stage_checkpoint(const std::string& name) {
+    return name.starts_with("stage-") && name.find(".bin") != std::string::npos;
+  }
+
+  /// Every file name a run writes into its directory (stage checkpoints aside).
   std::vector<std::string> run_files() const {
     std::vector<std::string> names = {kCheckpoint, kLastGood, kRunJson};
     for (const Csv& c : csvs_) names.push_back(c.name), names.push_back(c.name + ".partial");
@@ -510,9 +686,12 @@ class Run {
   void remove_temporaries() const {
     std::error_code ec;
     std::vector<fs::path> stale;
-    for (const fs::directory_entry& e : fs::directory_iterator(dir_, ec))
+    for (const fs::directory_entry& e : fs::directory_iterator(dir_, ec)) {
+      const std::string f = e.path().filename().string();
+      if (is_stage_checkpoint(f) && f.find(".tmp.") != std::string::npos) stale.push_back(e.path());
       for (const std::string& name : run_files())
-        if (e.path().filename().string().starts_with(name + ".tmp.")) stale.push_back(e.path());
+        if (f.starts_with(name + ".tmp.")) stale.push_back(e.path());
+    }
     for (const fs::path& p : stale) fs::remove(p, ec);
   }
 
@@ -520,10 +699,19 @@ class Run {
   SceneFile file_;
   World world_;
   fs::path dir_;
-  std::array<Csv, 2> csvs_;
+  std::array<Csv, 6> csvs_;
+  std::optional<Experiment> exp_;
+  ExperimentRows rows_exp_;
+  bool rows_exp_stage_done_ = false;
+  bool stopped_at_stage_ = false;
   std::string rows_;
   std::string started_utc_ = utc_now();
+  std::string started_from_;
+  std::string stage_log_;
+  double stage_wall_start_ = 0.0;
+  Progress* progress_ = nullptr;
   std::optional<std::int64_t> resumed_from_;
+  std::int64_t first_step_ = 0;
   std::int64_t checkpoint_step_ = -1;
   double wall_seconds_ = 0.0;
 };
@@ -553,6 +741,11 @@ void add_run_command(CLI::App& app, Runner& run) {
   sub->add_option("--checkpoint-every", opts->checkpoint_every, "write checkpoint.bin every this many steps")
       ->check(CLI::Range(std::int64_t{1}, std::int64_t{1} << 62))
       ->capture_default_str();
+  sub->add_option("--stop-after-stage", opts->stop_after_stage,
+                  "end the run when this protocol stage is done (its stage-<name>.bin is written)");
+  sub->add_option("--start-from", opts->start_from,
+                  "start from another run's stage checkpoint (RUN_DIR/stage-<name>.bin) of the same sample: "
+                  "the protocol goes on with the stage after <name>");
   sub->add_option("--stop-after", opts->stop_after, "testing aid: stop after this step as if killed")
       ->check(CLI::Range(std::int64_t{1}, std::int64_t{1} << 62))
       ->group("");

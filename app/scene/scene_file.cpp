@@ -462,8 +462,19 @@ void read_health(const Table& top, HealthDef& h) {
 
 /// run.steps, or ceil(run.duration / dt). A ratio within a relative 1e-9 of an integer is that
 /// integer, so that duration = 1.1, dt = 0.1 (11.000000000000002 in doubles) is 11 steps, not 12.
-std::int64_t read_run(const Table& top, double dt) {
-  const Table run = *top.table("run", {"duration", "steps"});
+std::int64_t read_run(const Table& top, double dt, bool protocol, int& checkpoint_cycles) {
+  const std::optional<Table> t = top.table("run", {"duration", "steps", "checkpoint_cycles"});
+  if (!t) {
+    if (!protocol) top.fail_here("missing required table [run] (or a [protocol])");
+    return 0;
+  }
+  const Table& run = *t;
+  checkpoint_cycles = static_cast<int>(run.integer("checkpoint_cycles", "cycles", 1, INT_MAX).value_or(checkpoint_cycles));
+  if (protocol) {
+    if (run.has("steps")) run.fail("steps", "a scene with a [protocol] runs until its stages are done");
+    if (run.has("duration")) run.fail("duration", "a scene with a [protocol] runs until its stages are done");
+    return 0;
+  }
   if (run.one_of("duration", "steps") == "steps") return *run.integer("steps", "", 1);
   const double ratio = *run.number("duration", "t_s", Bound::kPositive) / dt;
   const double nearest = std::round(ratio);
@@ -473,11 +484,82 @@ std::int64_t read_run(const Table& top, double dt) {
   return std::max<std::int64_t>(1, static_cast<std::int64_t>(steps));
 }
 
-void read_output(const Table& top, OutputDef& o) {
-  const std::optional<Table> t = top.table("output", {"states_every", "contacts_every"});
+void read_output(const Table& top, OutputDef& o, bool protocol, int grains) {
+  const std::optional<Table> t =
+      top.table("output", {"states_every", "contacts_every", "series_every", "cycles", "cycle_contacts", "track",
+                           "track_auto", "track_select_cycles", "track_samples_per_cycle"});
   if (!t) return;
   o.states_every = t->integer("states_every", "steps", 0).value_or(o.states_every);
   o.contacts_every = t->integer("contacts_every", "steps", 0).value_or(o.contacts_every);
+  for (const char* key : {"series_every", "cycles", "cycle_contacts", "track", "track_auto"})
+    t->only_if(key, protocol, "a [protocol] (it is a measurement of the experiment)");
+  o.series_every = t->integer("series_every", "steps", 0).value_or(o.series_every);
+  o.cycles = t->boolean("cycles").value_or(o.cycles);
+  o.cycle_contacts = t->boolean("cycle_contacts").value_or(o.cycle_contacts);
+  o.track_auto = static_cast<int>(t->integer("track_auto", "contacts", 0, 10000).value_or(o.track_auto));
+  o.track_select_cycles =
+      static_cast<int>(t->integer("track_select_cycles", "cycles", 1, 1000000).value_or(o.track_select_cycles));
+  o.track_samples_per_cycle = static_cast<int>(
+      t->integer("track_samples_per_cycle", "rows per cycle", 1, 1000000).value_or(o.track_samples_per_cycle));
+  if (const toml::node* n = t->get("track")) {
+    const toml::array* list = n->as_array();
+    if (!list) t->fail("track", std::string("expected an array of [i, j] grain pairs, got ") + type_name(*n));
+    for (std::size_t k = 0; k < list->size(); ++k) {
+      const toml::node& e = *list->get(k);
+      const toml::array* pair = e.as_array();
+      const std::string what = t->path("track") + "[" + std::to_string(k) + "]";
+      if (!pair || pair->size() != 2 || !pair->get(0)->is_integer() || !pair->get(1)->is_integer())
+        t->fail_at(e, what + ": expected a pair of grain ids [i, j]");
+      const auto i = pair->get(0)->value<std::int64_t>().value(), j = pair->get(1)->value<std::int64_t>().value();
+      if (i < 0 || j < 0 || i >= grains || j >= grains || i == j)
+        t->fail_at(e, what + ": grain ids must be two different ids in [0, " + std::to_string(grains) + ")");
+      o.track.emplace_back(static_cast<int>(std::min(i, j)), static_cast<int>(std::max(i, j)));
+    }
+  }
+}
+
+void read_measure(const Table& top, MeasureDef& m, bool protocol) {
+  const std::optional<Table> t = top.table("measure", {"strain_radius"});
+  if (!t) return;
+  t->only_if("strain_radius", protocol, "a [protocol]");
+  m.strain_radius = t->number("strain_radius", "ℓ", Bound::kPositive).value_or(m.strain_radius);
+}
+
+StageDef read_stage(const Table& t) {
+  StageDef st;
+  st.name = *t.string("name");
+  st.kind = *t.choice<StageKind>(
+      "kind", {{"settle", StageKind::kSettle}, {"compress", StageKind::kCompress}, {"cycle", StageKind::kCycle}});
+  const bool cycle = st.kind == StageKind::kCycle;
+  const bool rest = !cycle;
+  for (const char* key : {"rest_ke", "hold", "max_duration", "check_every"})
+    t.only_if(key, rest, "kind = \"settle\" or \"compress\" (a rest criterion)");
+  t.only_if("stress_tolerance", st.kind == StageKind::kCompress, "kind = \"compress\"");
+  for (const char* key : {"cycles", "t0", "amplitude", "phase"}) t.only_if(key, cycle, "kind = \"cycle\"");
+  if (cycle) t.require("cycles", " (kind = \"cycle\")");
+  st.gravity = t.boolean("gravity").value_or(false);
+  st.rest_ke = t.number("rest_ke", "k_n ℓ²", Bound::kPositive).value_or(st.rest_ke);
+  st.stress_tolerance = t.number("stress_tolerance", "p0", Bound::kPositive).value_or(st.stress_tolerance);
+  st.hold = t.number("hold", "t_s", Bound::kNonNegative).value_or(st.hold);
+  st.max_duration = t.number("max_duration", "t_s", Bound::kPositive).value_or(st.max_duration);
+  st.check_every = static_cast<int>(t.integer("check_every", "steps", 1, INT_MAX).value_or(st.check_every));
+  st.cycles = static_cast<int>(t.integer("cycles", "", 1, INT_MAX).value_or(0));
+  st.t0 = t.number("t0", "t_s", Bound::kPositive).value_or(st.t0);
+  st.amplitude = t.number("amplitude", "p0", Bound::kNonNegative).value_or(st.amplitude);
+  st.phase = t.number("phase", "rad").value_or(st.phase);
+  return st;
+}
+
+std::optional<ProtocolDef> read_protocol(const Table& top) {
+  const std::optional<Table> t = top.table("protocol", {"p0", "stage"}, {"p0", "stage"});
+  if (!t) return std::nullopt;
+  ProtocolDef p;
+  p.p0 = *t->number("p0", "k_n", Bound::kPositive);
+  for (const Table& st : t->tables("stage", {"name", "kind", "gravity", "rest_ke", "stress_tolerance", "hold",
+                                             "max_duration", "check_every", "cycles", "t0", "amplitude", "phase"},
+                                   {"name", "kind"}))
+    p.stages.push_back(read_stage(st));
+  return p;
 }
 
 /// The TOML path that a validate() message is about, from the words it starts with.
@@ -528,8 +610,9 @@ toml::table parse_toml(std::string_view text, const std::string& path) {
 SceneFile parse_scene(std::string_view text, const std::string& path) {
   const toml::table root = parse_toml(text, path);
   const Table top(root, "", path,
-                  {"name", "model", "grains", "walls", "effects", "integrator", "run", "output", "health"},
-                  {"grains", "run"});
+                  {"name", "model", "grains", "walls", "effects", "integrator", "run", "output", "health",
+                   "protocol", "measure"},
+                  {"grains"});
   SceneFile file;
   file.path = path;
   file.text = std::string(text);
@@ -541,11 +624,24 @@ SceneFile parse_scene(std::string_view text, const std::string& path) {
   read_effects(top, s);
   read_integrator(top, s);
   read_health(top, s.health);
-  file.steps = read_run(top, s.dt);
-  read_output(top, file.output);
+  file.protocol = read_protocol(top);
+  const bool protocol = file.protocol.has_value();
+  file.steps = read_run(top, s.dt, protocol, file.checkpoint_cycles);
+  read_output(top, file.output, protocol, static_cast<int>(s.grains.size()));
+  read_measure(top, file.measure, protocol);
   // What needs more than one field at a time (walls that need their neighbours, …).
   if (const std::string why = validate(s); !why.empty())
     throw SceneError(location(path, nearest_node(root, subject_of(why)).source()) + why);
+  if (protocol) {
+    const Result<Protocol> p = Protocol::create(*file.protocol, s);
+    if (!p) {
+      std::string at = "protocol";  // the stage the message names, if it names one
+      for (std::size_t k = 0; k < file.protocol->stages.size(); ++k)
+        if (p.error().starts_with("protocol stage '" + file.protocol->stages[k].name + "'"))
+          at = "protocol.stage[" + std::to_string(k) + "]";
+      throw SceneError(location(path, nearest_node(root, at).source()) + p.error());
+    }
+  }
   return file;
 }
 

@@ -6,10 +6,14 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 #include <string_view>
 
 #include "commands/commands.h"
+#include "ratchet/sim/protocol/protocol.h"
 #include "ratchet/sim/world/scene_def.h"
 
 namespace ratchet::app {
@@ -19,10 +23,24 @@ struct SceneError : UsageError {
   using UsageError::UsageError;
 };
 
-/// What the run writes, at a cadence in steps (0 = not written).
+/// What the run writes, at a cadence in steps (0 = not written). Measurements are computed only
+/// for the outputs that ask for them.
 struct OutputDef {
   std::int64_t states_every = 0;    ///< states.csv: every grain and wall state
   std::int64_t contacts_every = 0;  ///< contacts.csv: every active contact
+  std::int64_t series_every = 0;    ///< series.csv: stresses, strain, Φ, Z, n_s (needs [protocol])
+  bool cycles = false;              ///< cycles.csv: one row per cycle at the unloaded state
+  bool cycle_contacts = false;      ///< cycle_contacts.csv: every contact at each cycle's end
+  /// tracked.csv: contacts followed through the cycles, by pair (i < j) ...
+  std::vector<std::pair<int, int>> track;
+  int track_auto = 0;                ///< ... and/or the k that slid most in the first cycles
+  int track_select_cycles = 1;       ///< cycles the automatic choice looks at
+  int track_samples_per_cycle = 200; ///< rows per tracked contact per cycle
+};
+
+/// What the measurements need.
+struct MeasureDef {
+  double strain_radius = 10.0;  ///< the strain set: centroids within this of the centre (unit: ℓ)
 };
 
 /// A loaded scene: the model for sim, and the run's length and outputs for app.
@@ -30,8 +48,11 @@ struct SceneFile {
   std::string path;   ///< as given (used in messages)
   std::string text;   ///< the file's text, recorded in run.json as the scene as run
   SceneDef scene;
-  std::int64_t steps = 0;  ///< how many steps to run: run.steps, or ceil(run.duration / dt)
+  std::int64_t steps = 0;  ///< without a protocol: run.steps, or ceil(run.duration / dt); 0 with one
+  std::optional<ProtocolDef> protocol;  ///< the experiment's stages ([protocol])
+  int checkpoint_cycles = 1;            ///< run.checkpoint_cycles: a checkpoint every this many cycles
   OutputDef output;
+  MeasureDef measure;
 };
 
 /// Parses scene text; `path` is only used in messages. Throws SceneError.

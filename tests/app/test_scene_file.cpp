@@ -270,7 +270,7 @@ TEST_CASE("bad input: each class is one line at the right file:line:column", "[a
     CHECK(error_of(kBase + "[walls.bottom]\nmode = \"fixed\"\n") ==
           "t.toml:6:1: [walls.bottom]: missing required key \"position\"");
     CHECK(error_of(kBase.substr(0, kBase.find("[run]"))) ==
-          "t.toml:1:1: the top level: missing required key \"run\"");
+          "t.toml:1:1: the top level: missing required table [run] (or a [protocol])");
     CHECK_THAT(error_of(kBase + "[walls.top]\nmode = \"stress\"\nposition = 1\n"),
                StartsWith("t.toml:6:1: [walls.top]: missing required key \"stress\" (mode = \"stress\")"));
   }
@@ -412,6 +412,7 @@ TEST_CASE("every shipped scene in assets/scenes loads", "[app][scene]") {
     std::optional<SceneFile> f;
     REQUIRE_NOTHROW(f = ratchet::app::load_scene_file(path));  // prints the SceneError's message
     CHECK(f->scene.name != "");
+    if (f->protocol) continue;  // runs until its stages are done
     CHECK(f->steps >= 1);
     CHECK(f->steps <= 200'000);  // each runs in a few seconds
   }
