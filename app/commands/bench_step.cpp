@@ -15,6 +15,7 @@
 
 #include "commands/commands.h"
 #include "io/atomic_file.h"
+#include "ratchet/sim/protocol/protocol.h"
 #include "ratchet/sim/world/world.h"
 #include "scene/scene_file.h"
 
@@ -86,16 +87,32 @@ int run_step_bench(const StepBenchOptions& o) {
     const std::string bytes = io::read_file(cache);
     const auto* p = reinterpret_cast<const std::uint8_t*>(bytes.data());
     cached = prepared.restore_state(std::span<const std::uint8_t>(p, bytes.size())).ok() &&
-             prepared.step_count() == o.prepare_steps;
+             (file.protocol ? prepared.step_count() > 0 : prepared.step_count() == o.prepare_steps);
   }
   if (!cached) {
     prepared = create_or_throw(scene);
     prepared.set_threads(2);
-    std::printf("preparing the compressed state: %lld steps of %s (cached in %s) ...\n",
-                static_cast<long long>(o.prepare_steps), o.scene.c_str(), cache.string().c_str());
-    std::fflush(stdout);
     const auto t0 = std::chrono::steady_clock::now();
-    if (!prepared.advance(o.prepare_steps)) throw std::runtime_error("bench step: " + prepared.failure()->message);
+    if (file.protocol) {
+      // The scene's own preparation: its stages up to the first cycling stage (settle, compress).
+      std::printf("preparing the compressed state: the stages of %s before cycling (cached in %s) ...\n",
+                  o.scene.c_str(), cache.string().c_str());
+      std::fflush(stdout);
+      Result<Protocol> made = Protocol::create(*file.protocol, scene);
+      if (!made) throw std::runtime_error("bench step: " + made.error());
+      Protocol protocol = std::move(made).value();
+      while (!protocol.done() && protocol.stage().kind != StageKind::kCycle) {
+        protocol.prepare(prepared);
+        if (!prepared.step()) throw std::runtime_error("bench step: " + prepared.failure()->message);
+        if (protocol.after_step(prepared).failed) throw std::runtime_error("bench step: " + protocol.failure());
+      }
+      protocol.prepare(prepared);  // the loads of the measured steps: the start of cycling
+    } else {
+      std::printf("preparing the compressed state: %lld steps of %s (cached in %s) ...\n",
+                  static_cast<long long>(o.prepare_steps), o.scene.c_str(), cache.string().c_str());
+      std::fflush(stdout);
+      if (!prepared.advance(o.prepare_steps)) throw std::runtime_error("bench step: " + prepared.failure()->message);
+    }
     std::printf("  prepared in %.1f s\n",
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     io::ensure_directory(o.cache);
@@ -143,7 +160,9 @@ void add_bench_step_command(CLI::App& bench, Runner& run) {
   auto o = std::make_shared<StepBenchOptions>();
   CLI::App* cmd = bench.add_subcommand("step", "Cost of one engine step on the compressed paper sample, per phase");
   cmd->add_option("--scene", o->scene, "Scene to benchmark (its grains, walls and effects)")->capture_default_str();
-  cmd->add_option("--prepare-steps", o->prepare_steps, "Steps that compress the sample before measuring")
+  cmd->add_option("--prepare-steps", o->prepare_steps,
+                  "Steps that compress the sample before measuring (a scene with a [protocol] runs its stages "
+                  "before cycling instead)")
       ->capture_default_str()
       ->check(CLI::Range(std::int64_t{0}, std::int64_t{10000000}));
   cmd->add_option("--steps", o->steps, "Measured steps per variant and thread count")

@@ -147,6 +147,7 @@ void Experiment::begin_cycling(const World& world, ExperimentRows& out) {
   tracked_ = file_->output.track;
   tracked_chosen_ = file_->output.track_auto == 0;
   window_.clear(), slip_score_.clear(), last_xi_.clear();
+  xi_cycle_start_.clear();  // no dξ at N = 0
   cycle_end(world, 0, out);
   sample_tracked(world, out);
 }

@@ -52,6 +52,7 @@ struct RunOptions {
   std::int64_t stop_after = 0;  ///< testing aid: stop after this step as if killed (0 = never)
   std::string stop_after_stage;  ///< end the run when this protocol stage is done
   std::string start_from;        ///< a stage checkpoint (stage-<name>.bin) of another run to start from
+  int cycles = 0;                ///< > 0: cycles of every cycling stage, instead of the scene's
 };
 
 constexpr const char* kCheckpoint = "checkpoint.bin";
@@ -291,6 +292,10 @@ class Run {
                         "tracked contacts, " + std::to_string(out.track_samples_per_cycle) + " samples a cycle", "",
                         kTrackedHeader, nullptr);
     for (std::size_t k = 2; k < csvs_.size(); ++k) csvs_[k].rows_at_every_output = false;
+    if (o_.cycles > 0 && !file_.protocol) throw UsageError("--cycles: " + o_.scene + " has no [protocol] stages");
+    if (file_.protocol && o_.cycles > 0)
+      for (StageDef& st : file_.protocol->stages)
+        if (st.kind == StageKind::kCycle) st.cycles = o_.cycles;
     if (file_.protocol) {
       Result<Protocol> p = Protocol::create(*file_.protocol, file_.scene);
       if (!p) throw UsageError(o_.scene + ": " + p.error());
@@ -366,6 +371,9 @@ class Run {
     if (json_field(json, "scene_text") != json_string(file_.text))
       throw UsageError(dir_.string() + ": " + o_.scene + " is not the scene this run was started from (" +
                        kRunJson + " holds another text)");
+    if (exp_ && json_field(json, "cycles_override") != (o_.cycles > 0 ? std::to_string(o_.cycles) : std::string("null")))
+      throw UsageError(dir_.string() + ": resume with the --cycles this run was started with (run.json: cycles_override " +
+                       json_field(json, "cycles_override") + ")");
     const std::string bytes = io::read_file(cp_path);
     const Unpacked u = unpack_checkpoint(bytes, cp_path.string(), exp_.has_value());
     const auto restored = world_.restore_state(u.world);
@@ -590,6 +598,7 @@ class Run {
     if (exp_) {
       const Protocol& pr = exp_->protocol();
       field("p0", json_number(pr.def().p0));
+      field("cycles_override", o_.cycles > 0 ? std::to_string(o_.cycles) : std::string("null"));
       field("stage", pr.done() ? std::string("null") : json_string(pr.stage().name));
       field("stages_done", "[" + stage_log_ + "]");
       field("cycles_done", std::to_string(exp_->cycle()));
@@ -746,6 +755,8 @@ void add_run_command(CLI::App& app, Runner& run) {
   sub->add_option("--start-from", opts->start_from,
                   "start from another run's stage checkpoint (RUN_DIR/stage-<name>.bin) of the same sample: "
                   "the protocol goes on with the stage after <name>");
+  sub->add_option("--cycles", opts->cycles, "load cycles of the cycling stage, instead of the scene's")
+      ->check(CLI::Range(1, 100000000));
   sub->add_option("--stop-after", opts->stop_after, "testing aid: stop after this step as if killed")
       ->check(CLI::Range(std::int64_t{1}, std::int64_t{1} << 62))
       ->group("");

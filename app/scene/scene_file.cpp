@@ -22,6 +22,7 @@
 #include <utility>
 #include <vector>
 
+#include "ratchet/sim/core/random.h"
 #include "ratchet/sim/geometry/overlap.h"
 #include "ratchet/sim/geometry/voronoi.h"
 
@@ -290,9 +291,34 @@ void read_voronoi(const Table& v, std::vector<GrainDef>& grains) {
   if (!made) v.fail_here(made.error());
   const VoronoiSample& sample = made.value();
   const Vec2 centre(0.5 * sample.width, 0.5 * sample.height);
+  const std::size_t first = grains.size();
   for (std::size_t i = 0; i < sample.grains.size(); ++i)
     grains.push_back(
         {sample.grains[i], origin + sample.centroids[i] + spread * (sample.centroids[i] - centre)});
+  // Random orientations break the tessellation: without them the grains settle back into it (Φ → 1).
+  // Each grain's angle is drawn uniformly in [−rotation, rotation] from a stream of the seed, and
+  // drawn again (up to 64 times) while it overlaps a grain placed before it.
+  const double rotation = v.number("rotation", "rad", Bound::kNonNegative).value_or(0.0);
+  if (rotation <= 0.0) return;
+  Rng rng(def.seed ^ 0x726f746174696f6eull);  // "rotation"
+  for (std::size_t i = first; i < grains.size(); ++i) {
+    bool placed = false;
+    for (int attempt = 0; attempt < 64 && !placed; ++attempt) {
+      grains[i].angle = rng.uniform(-rotation, rotation);
+      placed = true;
+      const Pose pi = Pose::from(grains[i].position, grains[i].angle);
+      for (std::size_t j = first; j < i && placed; ++j) {
+        if ((grains[i].position - grains[j].position).norm() >
+            grains[i].shape.bounding_radius() + grains[j].shape.bounding_radius())
+          continue;
+        const Overlap o = overlap(grains[i].shape, pi, grains[j].shape, Pose::from(grains[j].position, grains[j].angle));
+        placed = o.kind == OverlapKind::kSeparate || o.kind == OverlapKind::kTouching;
+      }
+    }
+    if (!placed)
+      v.fail("rotation", "grain " + std::to_string(i - first) +
+                             " overlaps a neighbour at every one of 64 random angles; raise spread or lower rotation");
+  }
 }
 
 /// Where an explicit grain comes from, for messages.
@@ -380,7 +406,7 @@ void read_grains(const Table& top, SceneDef& s) {
   if (explicit_grains)
     read_polygons(g, allow_overlap, s.grains);
   else
-    read_voronoi(*g.table("voronoi", {"nx", "ny", "cell", "seed", "spread", "origin"}, {"nx", "ny"}),
+    read_voronoi(*g.table("voronoi", {"nx", "ny", "cell", "seed", "spread", "origin", "rotation"}, {"nx", "ny"}),
                  s.grains);
 }
 

@@ -6,6 +6,7 @@
 //   u64 FNV-1a of everything before                                      — trailer
 // Only contacts whose memory is not zero are stored, keyed by pair: the neighbour list is rebuilt
 // on restore, which does not change the trajectory (results do not depend on the list).
+#include <algorithm>
 #include <cstring>
 #include <string>
 
@@ -20,7 +21,7 @@ namespace ratchet {
 namespace {
 
 constexpr char kMagic[8] = {'R', 'A', 'T', 'C', 'H', 'E', 'T', 'C'};
-constexpr std::uint32_t kFormat = 2;  // 2: gravity switch
+constexpr std::uint32_t kFormat = 3;  // 2: gravity switch; 3: the last step's reported contacts
 
 std::uint64_t fnv1a(const std::uint8_t* p, std::size_t n) {
   std::uint64_t h = 1469598103934665603ull;
@@ -88,6 +89,19 @@ bool get_memories(Reader& r, std::vector<std::uint64_t>& keys, std::vector<Conta
 
 bool is_zero(const ContactMemory& m) { return m.xi_elastic == 0.0 && m.xi_total == 0.0 && !m.sliding; }
 
+// The last step's contact results, as for_each_contact reports them: they were evaluated at the
+// predicted poses, which the corrected state does not hold, so they are saved rather than redone.
+void put_out(Writer& w, const PairOut& o) {
+  w.put(o.force.x()), w.put(o.force.y()), w.put(o.point.x()), w.put(o.point.y()), w.put(o.normal.x()),
+      w.put(o.normal.y()), w.put(o.torque_i), w.put(o.torque_j), w.put(o.fn), w.put(o.ft), w.put(o.area);
+}
+void get_out(Reader& r, PairOut& o) { r.get(o.force), r.get(o.point), r.get(o.normal), r.get(o.torque_i), r.get(o.torque_j), r.get(o.fn), r.get(o.ft), r.get(o.area); }
+void put_out(Writer& w, const WallOut& o) {
+  w.put(o.force.x()), w.put(o.force.y()), w.put(o.point.x()), w.put(o.point.y()), w.put(o.torque), w.put(o.fn),
+      w.put(o.ft), w.put(o.area);
+}
+void get_out(Reader& r, WallOut& o) { r.get(o.force), r.get(o.point), r.get(o.torque), r.get(o.fn), r.get(o.ft), r.get(o.area); }
+
 }  // namespace
 
 std::vector<std::uint8_t> World::Impl::save() const {
@@ -115,6 +129,20 @@ std::vector<std::uint8_t> World::Impl::save() const {
   w.put(count);
   for (std::size_t s = 0; s < wall_memory.size(); ++s)
     if (!is_zero(wall_memory[s])) put_memory(w, s, wall_memory[s]);
+
+  // The last step's reported contacts and the predicted poses they were evaluated at.
+  for (const Pose& p : pose) w.put(p.r.x()), w.put(p.r.y()), w.put(p.q.c), w.put(p.q.s);
+  count = 0;
+  for (const PairOut& o : pair_out) count += o.area > 0.0;
+  w.put(count);
+  for (std::size_t p = 0; p < pair_out.size(); ++p)
+    if (pair_out[p].area > 0.0) w.put(nl.keys[p]), put_out(w, pair_out[p]);
+  count = 0;
+  for (const WallOut& o : wall_out) count += o.area > 0.0;
+  w.put(count);
+  for (std::size_t q = 0; q < wall_out.size(); ++q)
+    if (wall_out[q].area > 0.0) w.put(static_cast<std::uint64_t>(q)), put_out(w, wall_out[q]);
+  for (const double f : wall_contact_force) w.put(f);
 
   w.put(fnv1a(w.out.data(), w.out.size()));
   return std::move(w.out);
@@ -163,7 +191,6 @@ Result<bool> World::Impl::restore(std::span<const std::uint8_t> bytes) {
     if (slots[c] >= s.wall_memory.size()) return R::failure("checkpoint holds wall memory this scene has no room for");
     s.wall_memory[slots[c]] = wall_mems[c];
   }
-  if (!r.ok || r.at != r.in.size()) return R::failure("checkpoint is truncated or has trailing data");
   if ((!keys.empty() && !friction)) return R::failure("checkpoint holds tangential memory but the scene has no friction");
 
   // Rebuild the neighbour list at the restored positions and put the memory back by key.
@@ -172,21 +199,44 @@ Result<bool> World::Impl::restore(std::span<const std::uint8_t> bytes) {
   s.nl.keys.clear();
   s.memory.clear();
   s.rebuild_neighbours();
+  const auto slot_of = [&s](std::uint64_t key) -> std::int64_t {
+    const auto it = std::lower_bound(s.nl.keys.begin(), s.nl.keys.end(), key);
+    return it != s.nl.keys.end() && *it == key ? it - s.nl.keys.begin() : -1;
+  };
   if (friction) {
-    std::size_t p = 0;
     for (std::size_t c = 0; c < keys.size(); ++c) {
-      while (p < s.nl.keys.size() && s.nl.keys[p] < keys[c]) ++p;
-      if (p == s.nl.keys.size() || s.nl.keys[p] != keys[c])
-        return R::failure("checkpoint holds memory of a pair that cannot be in contact (corrupt)");
-      s.memory[p] = mems[c];
+      const std::int64_t p = slot_of(keys[c]);
+      if (p < 0) return R::failure("checkpoint holds memory of a pair that cannot be in contact (corrupt)");
+      s.memory[static_cast<std::size_t>(p)] = mems[c];
     }
   }
-  // Refresh the contact views (forces of the restored state) without advancing any memory.
-  const auto memory_copy = s.memory;
-  const auto wall_memory_copy = s.wall_memory;
-  s.evaluate_forces(0.0);
-  s.memory = memory_copy;
-  s.wall_memory = wall_memory_copy;
+  // The last step's reported contacts, at the predicted poses.
+  for (Pose& p : s.pose) r.get(p.r), r.get(p.q.c), r.get(p.q.s);
+  std::fill(s.pair_out.begin(), s.pair_out.end(), PairOut{});
+  std::fill(s.wall_out.begin(), s.wall_out.end(), WallOut{});
+  std::uint64_t count = 0;
+  r.get(count);
+  if (!r.ok || count > r.in.size()) return R::failure("checkpoint is truncated");
+  s.active_pairs = static_cast<std::int64_t>(count);
+  for (std::uint64_t c = 0; c < count && r.ok; ++c) {
+    std::uint64_t key = 0;
+    PairOut o;
+    r.get(key), get_out(r, o);
+    const std::int64_t p = slot_of(key);
+    if (!r.ok || p < 0) return R::failure("checkpoint holds a contact of a pair that cannot touch (corrupt)");
+    s.pair_out[static_cast<std::size_t>(p)] = o;
+  }
+  r.get(count);
+  if (!r.ok || count > r.in.size()) return R::failure("checkpoint is truncated");
+  for (std::uint64_t c = 0; c < count && r.ok; ++c) {
+    std::uint64_t q = 0;
+    WallOut o;
+    r.get(q), get_out(r, o);
+    if (!r.ok || q >= s.wall_out.size()) return R::failure("checkpoint holds a wall contact out of range (corrupt)");
+    s.wall_out[q] = o;
+  }
+  for (double& f : s.wall_contact_force) r.get(f);
+  if (!r.ok || r.at != r.in.size()) return R::failure("checkpoint is truncated or has trailing data");
   s.profile = profile;
   s.failure.reset();
   s.last_good.assign(bytes.begin(), bytes.end());

@@ -1,0 +1,63 @@
+// Small hand-built Frames and pixel counting for the renderer tests. Including this file unsets
+// DISPLAY before main(): nothing in the renderer may need an X server.
+#pragma once
+
+#include <cstdlib>
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "ratchet/render/canvas.h"
+#include "ratchet/sim/frame.h"
+
+namespace ratchet::testing {
+
+inline const bool kDisplayUnset = [] {
+  ::unsetenv("DISPLAY");
+  ::unsetenv("WAYLAND_DISPLAY");
+  return true;
+}();
+
+inline ConvexPolygon square(double side) {
+  const double h = side / 2;
+  const std::vector<Vec2> v{{-h, -h}, {h, -h}, {h, h}, {-h, h}};
+  return ConvexPolygon::from_vertices(v).value();
+}
+
+/// Grains of one shape at the given centroids, no walls, no contacts.
+inline Frame grains_frame(const std::vector<Vec2>& centres, double side = 1.0) {
+  Frame f;
+  auto shapes = std::make_shared<std::vector<ConvexPolygon>>();
+  for (const Vec2& c : centres) {
+    shapes->push_back(square(side));
+    FrameGrain g;
+    g.position = c;
+    f.grains.push_back(g);
+  }
+  f.shapes = shapes;
+  return f;
+}
+
+inline FrameContact contact(int i, int j, Vec2 point, Vec2 normal, double fn) {
+  FrameContact c;
+  c.i = i, c.j = j, c.point = point, c.normal = normal.normalized(), c.fn = fn;
+  return c;
+}
+
+/// Pixels of `img` inside [x0, x1) × [y0, y1) for which `pred` holds.
+inline int count(const render::Image& img, const std::function<bool(render::Color)>& pred, int x0 = 0, int y0 = 0,
+                 int x1 = -1, int y1 = -1) {
+  if (x1 < 0) x1 = img.width;
+  if (y1 < 0) y1 = img.height;
+  int n = 0;
+  for (int y = y0; y < y1; ++y)
+    for (int x = x0; x < x1; ++x) n += pred(img.at(x, y));
+  return n;
+}
+
+/// Within `tol` per channel.
+inline bool near(render::Color a, render::Color b, int tol = 2) {
+  return std::abs(a.r - b.r) <= tol && std::abs(a.g - b.g) <= tol && std::abs(a.b - b.b) <= tol;
+}
+
+}  // namespace ratchet::testing
