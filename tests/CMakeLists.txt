@@ -22,6 +22,8 @@ add_executable(ratchet_world_tests
   sim/world/test_conservation.cpp
   sim/world/test_integrators.cpp
   sim/world/test_world.cpp
+  sim/measure/test_measure.cpp
+  sim/protocol/test_protocol.cpp
 )
 target_include_directories(ratchet_world_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ratchet_world_tests PRIVATE ratchet_sim ratchet_sim_voronoi Catch2::Catch2WithMain)
@@ -38,6 +40,12 @@ set(_cli ${CMAKE_CURRENT_SOURCE_DIR}/app/cli_checks.sh)
 foreach(check sample_writes_polygons sample_statistics_beside_paper bad_usage_exits_2 version bench_contacts_prints_all bench_step_prints_all
               run_analytic_scenes run_bad_scene_exits_2 run_resume_identical run_numerical_failure_exits_1 run_threads_identical)
   add_test(NAME "cli: ${check}" COMMAND bash ${_cli} ${check} $<TARGET_FILE:ratchet> ${CMAKE_CURRENT_BINARY_DIR}/cli_${check} ${CMAKE_SOURCE_DIR})
+endforeach()
+
+# The experiment (issue 4) on the small paper scene: stages, tables, tracking, resume, stage checkpoints.
+set(_exp ${CMAKE_CURRENT_SOURCE_DIR}/app/experiment_checks.sh)
+foreach(check experiment_stages_and_tables experiment_auto_tracked_slid experiment_resume_identical experiment_start_from_stage)
+  add_test(NAME "cli: ${check}" COMMAND bash ${_exp} ${check} $<TARGET_FILE:ratchet> ${CMAKE_CURRENT_BINARY_DIR}/cli_${check} ${CMAKE_SOURCE_DIR})
 endforeach()
 
 # libFuzzer needs clang: the fuzz target is a separate CMake build with clang++, driven from here.

@@ -22,7 +22,7 @@ const char* const kSeriesHeader =
 const char* const kCyclesHeader =
     "# one row per cycle at the unloaded state (sigma1 = p0); N = 0 is the start of cycling. gamma_N, eps_v: "
     "strain of the central set since then; dgamma = gamma_N - gamma_(N-1); n_s_mean: n_s averaged over the cycle\n"
-    "step,N,t,gamma,dgamma,eps_v,phi,Z,n_s,n_s_mean,width,height\n";
+    "step,N,t,sigma1,gamma,dgamma,eps_v,phi,Z,n_s,n_s_mean,width,height\n";
 const char* const kCycleContactsHeader =
     "# every contact at the end of cycle N (N = 0: start of cycling). j: the other grain or the wall's side; x, y "
     "in l; fn, ft in k_n l; xi = xi_total - xi_elastic, the plastic slip (l); dxi = xi - xi at the end of cycle "
@@ -163,6 +163,8 @@ void Experiment::cycle_end(const World& world, int n, ExperimentRows& out) {
     if (file_->output.cycles) {
       out.cycles += std::to_string(step) + ',' + std::to_string(n);
       put_num(out.cycles, world.time());
+      // The applied σ1 of this state: the end of cycle n is the start of cycle n + 1 (σ1 = p0).
+      put_num(out.cycles, protocol_.done() ? protocol_.def().p0 : protocol_.sigma1_at(protocol_.stage_time(world)));
       for (const double v : {sr.gamma, n == 0 ? std::nan("") : dgamma, sr.volumetric, pk.phi, pk.coordination,
                              pk.sliding_fraction, ns_count_ > 0 ? ns_sum_ / ns_count_ : std::nan(""), pk.width,
                              pk.height})

@@ -1,0 +1,93 @@
+#!/usr/bin/env bash
+# Checks of the experiment as `ratchet run` runs it (issue 4), on assets/scenes/paper_small.toml:
+#   experiment_checks.sh CHECK RATCHET WORKDIR SOURCE_DIR
+set -u
+check=$1 ratchet=$2 work=$3 src=$4
+scene=$src/assets/scenes/paper_small.toml
+rm -rf "$work" && mkdir -p "$work"
+fail() { echo "FAIL: $*" >&2; exit 1; }
+json_field() { sed -n "s/^  \"$2\": \(.*\),\$/\1/p" "$1/run.json"; }
+rows() { grep -v '^#' "$1" | tail -n +2; }  # data rows of a CSV
+p0=0.001 t0=200 dt=0.1 spc=4000            # paper_small.toml: a cycle is 2 t0 / dt steps
+case $check in
+  experiment_stages_and_tables)
+    "$ratchet" run "$scene" -o "$work/A" >"$work/out.txt" 2>"$work/err.txt" || fail "run exited $?: $(cat "$work/err.txt")"
+    for st in settle compress cycle; do grep -q "^stage $st ($st) done at step" "$work/out.txt" || fail "stage $st not reported"; done
+    for f in series cycles cycle_contacts tracked; do [ -s "$work/A/$f.csv" ] || fail "$f.csv missing"; done
+    [ -z "$(find "$work/A" -name '*.partial' -o -name '*.tmp.*')" ] || fail "working files left behind"
+    # The compressed state: the last row of the compress stage has every wall within 1 % of p0.
+    rows "$work/A/series.csv" | awk -F, -v p0=$p0 '$3=="compress" {last=$0} END {
+      n=split(last, f, ","); for (k=9; k<=12; k++) { r=f[k]/p0; if (r<0.99 || r>1.01) { print "wall stress " f[k]; exit 1 } } }' ||
+      fail "compressed state not within 1 % of p0"
+    # The applied σ1 is the loading formula at the row's time in the stage, σ2 = p0; the measured top-wall
+    # stress follows it within 10 % of the amplitude √2 Δσ (a quasi-static wall).
+    start=$(rows "$work/A/cycles.csv" | head -1 | cut -d, -f1)
+    rows "$work/A/series.csv" | awk -F, -v p0=$p0 -v t0=$t0 -v dt=$dt -v s0="$start" '$3=="cycle" {
+        t=($1-s0)*dt; f=p0 + sqrt(2)/2*0.6*p0*(1-cos(3.141592653589793*t/t0));
+        if ((d=$5-f) < 0) d=-d; if (d > 1e-15) { print "sigma1 " $5 " formula " f; bad=1 }
+        if ($6 != p0) { print "sigma2 " $6; bad=1 }
+        if ((m=$10-$5) < 0) m=-m; if (m > 0.1*sqrt(2)*0.6*p0) { print "measured " $10 " applied " $5; bad=1 } }
+      END { exit bad }' || fail "loading does not follow the formula"
+    # cycles.csv: N = 0..3, each row at the stage start + N cycles, where the series says σ1 = p0.
+    [ "$(rows "$work/A/cycles.csv" | cut -d, -f2 | tr '\n' ' ')" = "0 1 2 3 " ] || fail "cycles.csv rows are not N = 0..3"
+    rows "$work/A/cycles.csv" | while IFS=, read -r step n t s1 rest; do
+      [ "$step" -eq $((start + n * spc)) ] || fail "cycle $n at step $step, expected $((start + n * spc))"
+      awk -v s="$s1" -v p0=$p0 'BEGIN {d=s-p0; exit !(d < 1e-15 && d > -1e-15)}' || fail "cycle $n row not at the unloaded state (sigma1 = $s1)"
+    done || exit 1
+    # Δγ_N = γ_N − γ_{N−1}; Φ between 0.5 and 1.
+    rows "$work/A/cycles.csv" | awk -F, 'NR>1 { d=$5-g-$6; if (d<0) d=-d; if (d>1e-12) exit 1 } { g=$5; if ($8<0.5 || $8>1) exit 1 }' ||
+      fail "cycles.csv: dgamma is not the difference of gamma, or phi out of range"
+    exit 0 ;;
+  experiment_auto_tracked_slid)
+    "$ratchet" run "$scene" -o "$work/A" >/dev/null 2>&1 || fail "run exited $?"
+    tracked=$(json_field "$work/A" tracked)
+    [ "$tracked" != "[]" ] && [ -n "$tracked" ] || fail "no tracked contacts"
+    # ≥ 100 samples per cycle of every tracked contact that lasted the cycle.
+    n=$(rows "$work/A/tracked.csv" | awk -F, '$3==1' | cut -d, -f5,6 | sort | uniq -c | awk '{print $1}' | sort -n | tail -1)
+    [ "${n:-0}" -ge 100 ] || fail "only $n samples in cycle 1"
+    # Their slip over the first cycle, Σ|Δξ| between samples, is at least the net |Δξ| over that cycle
+    # (cycle_contacts.csv, N = 1) of every contact that was not chosen: they are the ones that slid most.
+    min_chosen=$(rows "$work/A/tracked.csv" | awk -F, '$3==0 || ($3==1 && $4==2) {k=$5":"$6; if (k in x) s[k]+=($12>x[k]?$12-x[k]:x[k]-$12); x[k]=$12}
+      END {m=1e300; for (k in s) if (s[k]<m) m=s[k]; print m}')
+    chosen=$(rows "$work/A/tracked.csv" | cut -d, -f5,6 | sort -u | tr '\n' ' ')
+    max_other=$(rows "$work/A/cycle_contacts.csv" | awk -F, -v c="$chosen" '$2==1 && $4 ~ /^[0-9]+$/ && $12!="" {
+      if (index(" " c, " " $3 "," $4 " ")) next; d=$12<0?-$12:$12; if (d>m) m=d } END {print m+0}')
+    awk -v a="$min_chosen" -v b="$max_other" 'BEGIN {exit !(a > 0 && a >= b)}' ||
+      fail "tracked contacts slid $min_chosen, another contact $max_other"
+    exit 0 ;;
+  experiment_resume_identical)
+    "$ratchet" run "$scene" -o "$work/A" >/dev/null 2>&1 || fail "run A exited $?"
+    start=$(rows "$work/A/cycles.csv" | head -1 | cut -d, -f1)
+    # B is killed half-way through cycle 2 (after the tracking window), then resumed; C is killed
+    # inside the window of cycle 1, before any checkpoint of the cycling stage.
+    "$ratchet" run "$scene" -o "$work/B" --stop-after $((start + spc + spc / 2)) >/dev/null 2>&1 || fail "run B exited $?"
+    "$ratchet" run "$scene" -o "$work/C" --stop-after $((start + spc / 3)) >/dev/null 2>&1 || fail "run C exited $?"
+    for r in B C; do
+      printf '99999999,1,2,3' >>"$work/$r/tracked.csv.partial"  # a torn line of a killed run
+      "$ratchet" run --resume "$scene" -o "$work/$r" >"$work/$r.out" 2>&1 || fail "resume $r exited $?: $(cat "$work/$r.out")"
+      for f in series cycles cycle_contacts tracked; do cmp -s "$work/A/$f.csv" "$work/$r/$f.csv" || fail "$r: $f.csv differs after resume"; done
+      [ "$(json_field "$work/A" state_hash)" = "$(json_field "$work/$r" state_hash)" ] || fail "$r: state hash differs"
+    done
+    exit 0 ;;
+  experiment_start_from_stage)
+    # Prepare once, stop after compress; cycle from that stage checkpoint in another directory: the same
+    # cycles as a run of the whole protocol.
+    "$ratchet" run "$scene" -o "$work/A" >/dev/null 2>&1 || fail "run A exited $?"
+    "$ratchet" run "$scene" -o "$work/P" --stop-after-stage compress >"$work/P.out" 2>&1 || fail "prepare exited $?"
+    [ "$(json_field "$work/P" status)" = '"stopped after stage"' ] || fail "status $(json_field "$work/P" status)"
+    [ -s "$work/P/stage-compress.bin" ] || fail "no stage-compress.bin"
+    grep -q 'stage cycle' "$work/P.out" && fail "the prepare run cycled"
+    "$ratchet" run "$scene" -o "$work/B" --start-from "$work/P/stage-compress.bin" >"$work/B.out" 2>&1 || fail "cycle run exited $?: $(cat "$work/B.out")"
+    for f in cycles cycle_contacts tracked; do
+      cmp -s <(rows "$work/A/$f.csv") <(rows "$work/B/$f.csv") || fail "$f.csv differs from the whole run's"
+    done
+    # A stage checkpoint of another sample (scene hash) is refused with one line and exit code 2.
+    sed 's/^seed = 1/seed = 2/' "$scene" >"$work/other.toml"
+    "$ratchet" run "$work/other.toml" -o "$work/X" --start-from "$work/P/stage-compress.bin" >/dev/null 2>"$work/err.txt"
+    [ $? -eq 2 ] || fail "another sample's checkpoint: exit code not 2"
+    [ "$(wc -l <"$work/err.txt")" -eq 1 ] && grep -q 'another scene' "$work/err.txt" || fail "message: $(cat "$work/err.txt")"
+    "$ratchet" run "$scene" -o "$work/Y" --stop-after-stage nosuch >/dev/null 2>"$work/err.txt"
+    [ $? -eq 2 ] && grep -q "no stage 'nosuch'" "$work/err.txt" || fail "unknown stage not refused"
+    exit 0 ;;
+  *) fail "unknown check $check" ;;
+esac
