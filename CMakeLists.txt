@@ -38,6 +38,7 @@ find_package(tomlplusplus 3.3 REQUIRED)  # scene files
 find_package(box2d QUIET)  # optional: only `ratchet bench contacts` uses it, as a speed reference
 
 add_subdirectory(sim)
+add_subdirectory(render)  # the off-screen renderer (OSMesa + Dear ImGui + stb_image_write)
 add_subdirectory(app)
 if(RATCHET_TESTS)
   enable_testing()

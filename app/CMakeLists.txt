@@ -11,11 +11,14 @@ add_executable(ratchet
   commands/sample.cpp
   commands/run.cpp
   commands/experiment.cpp
+  commands/sweep.cpp
   commands/bench_contacts.cpp
   commands/bench_step.cpp
+  commands/bench_render.cpp
 )
 target_include_directories(ratchet PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ratchet PRIVATE ratchet_scene ratchet_sim ratchet_sim_voronoi CLI11::CLI11)
+target_link_libraries(ratchet PRIVATE ratchet_render)  # `ratchet bench render`
 target_compile_definitions(ratchet PRIVATE RATCHET_VERSION="${PROJECT_VERSION}")
 if(box2d_FOUND)
   target_link_libraries(ratchet PRIVATE box2d::box2d)

@@ -15,11 +15,13 @@ int main(int argc, char** argv) {
   ratchet::app::Runner run;
   ratchet::app::add_sample_command(app, run);
   ratchet::app::add_run_command(app, run);
+  ratchet::app::add_sweep_command(app, run);
   CLI::App* bench = app.add_subcommand("bench", "Benchmarks: print what a part of Ratchet costs");
   bench->require_subcommand(1);
   bench->footer("Example: ratchet bench contacts --pairs 2000 --reps 15");
   ratchet::app::add_bench_contacts_command(*bench, run);
   ratchet::app::add_bench_step_command(*bench, run);
+  ratchet::app::add_bench_render_command(*bench, run);
 
   try {
     app.parse(argc, argv);

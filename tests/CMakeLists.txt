@@ -29,6 +29,19 @@ target_include_directories(ratchet_world_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DI
 target_link_libraries(ratchet_world_tests PRIVATE ratchet_sim ratchet_sim_voronoi Catch2::Catch2WithMain)
 catch_discover_tests(ratchet_world_tests TEST_PREFIX "unit: ")
 
+# The renderer (render/): pixels of small known frames, PNG bytes, plots, sequences. No display.
+add_executable(ratchet_render_tests
+  render/test_canvas.cpp
+  render/test_layers.cpp
+  render/test_png.cpp
+  render/test_plot.cpp
+  render/test_sequence.cpp
+)
+target_include_directories(ratchet_render_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(ratchet_render_tests SYSTEM PRIVATE /usr/include/stb)  # stb_image, to decode PNGs
+target_link_libraries(ratchet_render_tests PRIVATE ratchet_render ratchet_sim ratchet_sim_voronoi Catch2::Catch2WithMain)
+catch_discover_tests(ratchet_render_tests TEST_PREFIX "unit: ")
+
 # The app's own code: the scene-file loader and the shipped scenes.
 add_executable(ratchet_app_tests app/test_scene_file.cpp)
 target_link_libraries(ratchet_app_tests PRIVATE ratchet_scene Catch2::Catch2WithMain)
@@ -44,7 +57,8 @@ endforeach()
 
 # The experiment (issue 4) on the small paper scene: stages, tables, tracking, resume, stage checkpoints.
 set(_exp ${CMAKE_CURRENT_SOURCE_DIR}/app/experiment_checks.sh)
-foreach(check experiment_stages_and_tables experiment_auto_tracked_slid experiment_resume_identical experiment_start_from_stage)
+foreach(check experiment_stages_and_tables experiment_auto_tracked_slid experiment_resume_identical experiment_start_from_stage
+              sweep_rates_and_restart)
   add_test(NAME "cli: ${check}" COMMAND bash ${_exp} ${check} $<TARGET_FILE:ratchet> ${CMAKE_CURRENT_BINARY_DIR}/cli_${check} ${CMAKE_SOURCE_DIR})
 endforeach()
 

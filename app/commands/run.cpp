@@ -82,12 +82,6 @@ std::string utc_now() {
   return buf;
 }
 
-std::string clock_time(double seconds) {
-  const auto s = static_cast<long long>(std::max(0.0, seconds) + 0.5);
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%lld:%02lld:%02lld", s / 3600, s / 60 % 60, s % 60);
-  return buf;
-}
 
 
 // [SECTION] rows

@@ -55,6 +55,17 @@ struct SceneFile {
   MeasureDef measure;
 };
 
+/// Changes to a scene, for sweeps: the Voronoi seed, and the cycling stages' amplitude, t0, cycles.
+struct SceneVariant {
+  std::optional<std::int64_t> seed;
+  std::optional<double> amplitude, t0;
+  std::optional<std::int64_t> cycles;
+};
+/// The scene text with the variant applied (as TOML written by toml++: comments are not kept, a
+/// first comment line says where it came from). Throws SceneError if the scene has no Voronoi
+/// grains (for a seed) or no cycling stage (for the others), or if the result does not load.
+std::string scene_variant(std::string_view text, const std::string& path, const SceneVariant& v);
+
 /// Parses scene text; `path` is only used in messages. Throws SceneError.
 SceneFile parse_scene(std::string_view text, const std::string& path);
 /// Reads and parses a scene file. Throws SceneError (also for a file that cannot be read).

@@ -89,5 +89,30 @@ case $check in
     "$ratchet" run "$scene" -o "$work/Y" --stop-after-stage nosuch >/dev/null 2>"$work/err.txt"
     [ $? -eq 2 ] && grep -q "no stage 'nosuch'" "$work/err.txt" || fail "unknown stage not refused"
     exit 0 ;;
+  sweep_rates_and_restart)
+    "$ratchet" sweep "$scene" --seeds 1,2 --amplitudes 0.01,0.6 --cycles 2 -o "$work/S" --jobs 2 >"$work/out.txt" 2>&1 ||
+      fail "sweep exited $?: $(tail -3 "$work/out.txt")"
+    for s in 1 2; do
+      [ "$(json_field "$work/S/seed-$s/prepare" status)" = '"stopped after stage"' ] || fail "seed $s: not prepared"
+      for a in 0.01 0.6; do
+        [ "$(json_field "$work/S/seed-$s/amp-$a" status)" = '"completed"' ] || fail "seed $s amp $a: not completed"
+        [ "$(rows "$work/S/seed-$s/amp-$a/cycles.csv" | wc -l)" -eq 3 ] || fail "seed $s amp $a: not 3 rows (N = 0..2)"
+      done
+    done
+    # Both amplitudes of a seed start from the same prepared sample: the same Φ0.
+    for s in 1 2; do
+      [ "$(rows "$work/S/seed-$s/amp-0.01/cycles.csv" | head -1 | cut -d, -f1,8)" = \
+        "$(rows "$work/S/seed-$s/amp-0.6/cycles.csv" | head -1 | cut -d, -f1,8)" ] || fail "seed $s: amplitudes start from different states"
+    done
+    grep -Eq '^0\.6 +2 +2 ' "$work/out.txt" || fail "no rate row for 0.6: $(cat "$work/out.txt")"
+    [ "$(rows "$work/S/rates.csv" | wc -l)" -eq 4 ] || fail "rates.csv does not have 4 rows"
+    # The rate is the slope of gamma_N over the second half of the cycles: with 2 cycles, gamma_2 - gamma_1.
+    want=$(rows "$work/S/seed-1/amp-0.6/cycles.csv" | awk -F, '$2==1 {g1=$5} $2==2 {g2=$5} END {printf "%.6e", g2-g1}')
+    got=$(rows "$work/S/rates.csv" | awk -F, '$1=="0.6" && $2==1 {printf "%.6e", $4}')
+    [ "$want" = "$got" ] || fail "rate $got, expected gamma_2 - gamma_1 = $want"
+    # Started again: nothing to run; an interrupted run is resumed, not restarted.
+    "$ratchet" sweep "$scene" --seeds 1,2 --amplitudes 0.01,0.6 --cycles 2 -o "$work/S" >"$work/again.txt" 2>&1 || fail "second sweep exited $?"
+    grep -q '(6 runs, 6 already complete)' "$work/again.txt" || fail "completed runs were not skipped: $(head -1 "$work/again.txt")"
+    exit 0 ;;
   *) fail "unknown check $check" ;;
 esac

@@ -2,8 +2,10 @@
 // DISPLAY before main(): nothing in the renderer may need an X server.
 #pragma once
 
+#include <algorithm>
 #include <cstdlib>
 #include <functional>
+#include <ostream>
 #include <memory>
 #include <vector>
 
@@ -44,11 +46,12 @@ inline FrameContact contact(int i, int j, Vec2 point, Vec2 normal, double fn) {
   return c;
 }
 
-/// Pixels of `img` inside [x0, x1) × [y0, y1) for which `pred` holds.
+/// Pixels of `img` inside [x0, x1) × [y0, y1) (clipped to the image) for which `pred` holds.
 inline int count(const render::Image& img, const std::function<bool(render::Color)>& pred, int x0 = 0, int y0 = 0,
                  int x1 = -1, int y1 = -1) {
-  if (x1 < 0) x1 = img.width;
-  if (y1 < 0) y1 = img.height;
+  if (x1 < 0 || x1 > img.width) x1 = img.width;
+  if (y1 < 0 || y1 > img.height) y1 = img.height;
+  x0 = std::max(x0, 0), y0 = std::max(y0, 0);
   int n = 0;
   for (int y = y0; y < y1; ++y)
     for (int x = x0; x < x1; ++x) n += pred(img.at(x, y));
@@ -61,3 +64,9 @@ inline bool near(render::Color a, render::Color b, int tol = 2) {
 }
 
 }  // namespace ratchet::testing
+
+namespace ratchet::render {
+inline std::ostream& operator<<(std::ostream& os, Color c) {
+  return os << "rgba(" << int(c.r) << ", " << int(c.g) << ", " << int(c.b) << ", " << int(c.a) << ")";
+}
+}  // namespace ratchet::render

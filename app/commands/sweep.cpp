@@ -1,0 +1,291 @@
+// `ratchet sweep`: the paper's grid of samples × amplitudes (issue 4). Each seed's sample is
+// prepared once (the stages before cycling, `run --stop-after-stage`), then cycled at every
+// amplitude from that stage checkpoint (`run --start-from`), each run a `ratchet run` child process
+// of its own directory, up to --jobs at a time. A sweep that is started again skips completed runs
+// and resumes interrupted ones. At the end: the ratcheting rate of every run and a table per
+// amplitude (rates.csv, rates.md).
+//
+//   DIR/seed-S/scene.toml, DIR/seed-S/prepare/                   the prepared sample
+//   DIR/seed-S/amp-A/scene.toml, DIR/seed-S/amp-A/{cycles.csv,…}   one cycling run
+//
+// Rate [choice]: the least-squares slope of γ_N against N over the second half of the cycles
+// (N ≥ N_max / 2), where the paper reads its ratcheting rate.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "commands/commands.h"
+#include "io/atomic_file.h"
+#include "io/text.h"
+#include "scene/scene_file.h"
+
+namespace ratchet::app {
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace io::text;
+
+struct SweepOptions {
+  std::string scene = "assets/scenes/paper.toml";
+  std::string out;
+  std::vector<std::int64_t> seeds = {1, 2, 3, 4, 5, 6};
+  std::vector<double> amplitudes = {0.001, 0.01, 0.1, 0.6};
+  std::int64_t cycles = 0;  ///< 0: the scene's
+  double t0 = 0.0;          ///< 0: the scene's
+  int jobs = 2;
+};
+
+struct Job {
+  std::string name;  ///< for the log
+  fs::path dir;
+  std::vector<std::string> args;  ///< after "ratchet"
+  int depends_on = -1;            ///< index of a job that must finish first
+  pid_t pid = 0;
+  bool done = false, failed = false;
+};
+
+std::string amp_name(double a) {
+  std::string s = format("%g", a);
+  return "amp-" + s;
+}
+
+/// What a run directory says about itself: "completed", "running" (resumable) or "" (nothing).
+std::string run_status(const fs::path& dir) {
+  std::error_code ec;
+  if (!fs::exists(dir / "run.json", ec)) return "";
+  const std::string json = io::read_file(dir / "run.json");
+  const std::size_t at = json.find("\n  \"status\": \"");
+  if (at == std::string::npos) return "";
+  const std::size_t from = at + 14, end = json.find('"', from);
+  return json.substr(from, end - from);
+}
+
+pid_t spawn(const std::string& exe, const std::vector<std::string>& args, const fs::path& log) {
+  const pid_t pid = ::fork();
+  if (pid < 0) throw std::runtime_error("sweep: cannot start a process");
+  if (pid == 0) {
+    std::FILE* f = std::fopen(log.c_str(), "a");
+    if (f) ::dup2(fileno(f), STDOUT_FILENO), ::dup2(fileno(f), STDERR_FILENO);
+    std::vector<char*> argv;
+    argv.push_back(const_cast<char*>(exe.c_str()));
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    ::execv(exe.c_str(), argv.data());
+    std::_Exit(127);
+  }
+  return pid;
+}
+
+struct Rate {
+  double rate = std::nan("");
+  int cycles = 0;
+  double gamma = std::nan(""), phi0 = std::nan(""), phi = std::nan("");
+};
+
+/// The rate of a finished run from its cycles.csv (columns by name).
+Rate read_rate(const fs::path& dir) {
+  Rate r;
+  std::error_code ec;
+  if (!fs::exists(dir / "cycles.csv", ec)) return r;
+  std::istringstream in(io::read_file(dir / "cycles.csv"));
+  std::string line;
+  std::vector<std::string> cols;
+  std::vector<std::pair<double, double>> ng;
+  std::vector<double> phis;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    if (cols.empty()) {
+      cols = f;
+      continue;
+    }
+    const auto col = [&](const char* name) {
+      const auto it = std::find(cols.begin(), cols.end(), name);
+      const std::size_t k = static_cast<std::size_t>(it - cols.begin());
+      return it == cols.end() || k >= f.size() || f[k].empty() ? std::nan("") : std::strtod(f[k].c_str(), nullptr);
+    };
+    ng.emplace_back(col("N"), col("gamma"));
+    phis.push_back(col("phi"));
+  }
+  if (ng.empty()) return r;
+  r.cycles = static_cast<int>(ng.back().first);
+  r.gamma = ng.back().second, r.phi0 = phis.front(), r.phi = phis.back();
+  double sn = 0, sg = 0, snn = 0, sng = 0;
+  int m = 0;
+  for (const auto& [n, g] : ng) {
+    if (n < 0.5 * r.cycles || n < 1) continue;
+    sn += n, sg += g, snn += n * n, sng += n * g, ++m;
+  }
+  if (m >= 2) r.rate = (m * sng - sn * sg) / (m * snn - sn * sn);
+  return r;
+}
+
+int run_sweep(const SweepOptions& o) {
+  const fs::path dir = o.out.empty() ? fs::path("out/sweep") : fs::path(o.out);
+  const std::string text = io::read_file(o.scene);
+  const SceneFile base = parse_scene(text, o.scene);
+  if (!base.protocol) throw UsageError(o.scene + ": a sweep needs a scene with [protocol] stages");
+  std::string last_prep;  // the stage before the first cycling stage
+  for (const StageDef& st : base.protocol->stages) {
+    if (st.kind == StageKind::kCycle) break;
+    last_prep = st.name;
+  }
+  if (last_prep.empty()) throw UsageError(o.scene + ": a sweep needs preparation stages before the cycling stage");
+  const std::string exe = fs::read_symlink("/proc/self/exe").string();
+
+  std::vector<Job> jobs;
+  for (const std::int64_t seed : o.seeds) {
+    const fs::path sdir = dir / ("seed-" + std::to_string(seed));
+    io::ensure_directory(sdir);
+    SceneVariant prep_v;
+    prep_v.seed = seed;
+    io::write_atomic(sdir / "scene.toml", scene_variant(text, o.scene, prep_v));
+    Job prep{"seed " + std::to_string(seed) + " prepare", sdir / "prepare",
+             {"run", (sdir / "scene.toml").string(), "-o", (sdir / "prepare").string(), "--stop-after-stage", last_prep}};
+    const int prep_index = static_cast<int>(jobs.size());
+    jobs.push_back(prep);
+    for (const double a : o.amplitudes) {
+      SceneVariant v = prep_v;
+      v.amplitude = a;
+      if (o.t0 > 0.0) v.t0 = o.t0;
+      if (o.cycles > 0) v.cycles = o.cycles;
+      const fs::path adir = sdir / amp_name(a);
+      io::ensure_directory(adir);
+      io::write_atomic(adir / "scene.toml", scene_variant(text, o.scene, v));
+      Job j{"seed " + std::to_string(seed) + " " + amp_name(a), adir,
+            {"run", (adir / "scene.toml").string(), "-o", adir.string(), "--start-from",
+             (sdir / "prepare" / ("stage-" + last_prep + ".bin")).string()},
+            prep_index};
+      jobs.push_back(j);
+    }
+  }
+  // Restart: completed runs are skipped, interrupted ones resumed.
+  int skipped = 0;
+  for (Job& j : jobs) {
+    const std::string st = run_status(j.dir);
+    const bool prep = j.depends_on < 0;
+    if (st == "completed" || (prep && st == "stopped after stage")) {
+      j.done = true, ++skipped;
+    } else if (st == "running" && fs::exists(j.dir / "checkpoint.bin")) {
+      // A resumed run continues from its own checkpoint, whatever it started from.
+      std::vector<std::string> a = {"run", j.args[1], "-o", j.dir.string(), "--resume"};
+      if (prep) a.push_back("--stop-after-stage"), a.push_back(last_prep);
+      j.args = a;
+    }
+  }
+  std::printf("sweep: %zu seeds x %zu amplitudes of %s into %s (%zu runs, %d already complete), %d at a time\n",
+              o.seeds.size(), o.amplitudes.size(), o.scene.c_str(), dir.c_str(), jobs.size(), skipped, o.jobs);
+  std::fflush(stdout);
+
+  const auto t_start = std::chrono::steady_clock::now();
+  int running = 0, failures = 0;
+  for (;;) {
+    for (Job& j : jobs) {
+      if (running >= o.jobs) break;
+      if (j.done || j.pid != 0) continue;
+      if (j.depends_on >= 0 && !jobs[static_cast<std::size_t>(j.depends_on)].done) continue;
+      if (j.depends_on >= 0 && jobs[static_cast<std::size_t>(j.depends_on)].failed) {
+        j.done = j.failed = true;
+        ++failures;
+        continue;
+      }
+      io::ensure_directory(j.dir);
+      j.pid = spawn(exe, j.args, j.dir.parent_path() / (j.dir.filename().string() + ".log"));
+      ++running;
+    }
+    if (running == 0) break;
+    int status = 0;
+    const pid_t pid = ::wait(&status);
+    if (pid < 0) break;
+    for (Job& j : jobs) {
+      if (j.pid != pid) continue;
+      j.pid = 0, j.done = true, --running;
+      j.failed = !(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+      failures += j.failed;
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+      int finished = 0;
+      for (const Job& k : jobs) finished += k.done;
+      std::printf("[%s] %s %s (%d/%zu done)%s\n", clock_time(s).c_str(), j.name.c_str(), j.failed ? "FAILED" : "done",
+                  finished, jobs.size(),
+                  j.failed ? (" see " + (j.dir.parent_path() / (j.dir.filename().string() + ".log")).string()).c_str() : "");
+      std::fflush(stdout);
+    }
+  }
+
+  // The rate table.
+  std::string csv = "# ratchet sweep of " + o.scene + ": ratcheting rate = slope of gamma_N over N >= N_max/2\n"
+                    "amplitude,seed,cycles,rate,gamma_N,phi_0,phi_N\n";
+  std::string md = "| Δσ/p0 | samples | cycles | rate Δγ/ΔN (mean ± sd) | γ_N (mean) | Φ0 (mean) | Φ_N (mean) |\n"
+                   "|---|---|---|---|---|---|---|\n";
+  std::printf("\n%-10s %7s %7s %24s %12s %9s %9s\n", "dsigma/p0", "samples", "cycles", "rate (mean +- sd)", "gamma_N",
+              "phi_0", "phi_N");
+  for (const double a : o.amplitudes) {
+    std::vector<Rate> rs;
+    for (const std::int64_t seed : o.seeds) {
+      const Rate r = read_rate(dir / ("seed-" + std::to_string(seed)) / amp_name(a));
+      csv += format("%g", a) + "," + std::to_string(seed) + "," + std::to_string(r.cycles) + "," + g17(r.rate) + "," +
+             g17(r.gamma) + "," + g17(r.phi0) + "," + g17(r.phi) + "\n";
+      if (std::isfinite(r.rate)) rs.push_back(r);
+    }
+    double mean = 0, sd = 0, g = 0, p0 = 0, p = 0;
+    for (const Rate& r : rs) mean += r.rate, g += r.gamma, p0 += r.phi0, p += r.phi;
+    const double n = static_cast<double>(rs.size());
+    if (n > 0) mean /= n, g /= n, p0 /= n, p /= n;
+    for (const Rate& r : rs) sd += (r.rate - mean) * (r.rate - mean);
+    sd = n > 1 ? std::sqrt(sd / (n - 1)) : 0.0;
+    const int cycles = rs.empty() ? 0 : rs.front().cycles;
+    const std::string rate = rs.empty() ? "-" : format("%.3e", mean) + " +- " + format("%.1e", sd);
+    std::printf("%-10s %7zu %7d %24s %12s %9s %9s\n", format("%g", a).c_str(), rs.size(), cycles, rate.c_str(),
+                rs.empty() ? "-" : format("%.4e", g).c_str(), rs.empty() ? "-" : format("%.4f", p0).c_str(),
+                rs.empty() ? "-" : format("%.4f", p).c_str());
+    md += "| " + format("%g", a) + " | " + std::to_string(rs.size()) + " | " + std::to_string(cycles) + " | " +
+          (rs.empty() ? "-" : format("%.2e", mean) + " ± " + format("%.1e", sd)) + " | " +
+          (rs.empty() ? "-" : format("%.3e", g)) + " | " + (rs.empty() ? "-" : format("%.4f", p0)) + " | " +
+          (rs.empty() ? "-" : format("%.4f", p)) + " |\n";
+  }
+  io::write_atomic(dir / "rates.csv", csv);
+  io::write_atomic(dir / "rates.md", md);
+  std::printf("\nwrote %s and %s\n", (dir / "rates.csv").c_str(), (dir / "rates.md").c_str());
+  if (failures > 0) {
+    std::fprintf(stderr, "ratchet: sweep: %d run%s failed (their .log files say why)\n", failures, failures == 1 ? "" : "s");
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace
+
+void add_sweep_command(CLI::App& app, Runner& run) {
+  auto o = std::make_shared<SweepOptions>();
+  CLI::App* sub = app.add_subcommand("sweep", "Run the paper's grid of samples x amplitudes and print the rate table");
+  sub->add_option("scene", o->scene, "scene with [protocol] stages")->capture_default_str();
+  sub->add_option("-o,--out", o->out, "sweep directory (default: out/sweep)");
+  sub->add_option("--seeds", o->seeds, "Voronoi seeds, one sample each")->delimiter(',')->capture_default_str();
+  sub->add_option("--amplitudes", o->amplitudes, "load amplitudes dsigma/p0")
+      ->delimiter(',')
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  sub->add_option("--cycles", o->cycles, "cycles per run (default: the scene's)")->check(CLI::Range(1, 100000000));
+  sub->add_option("--t0", o->t0, "loading half-period t0 in t_s (default: the scene's)")->check(CLI::PositiveNumber);
+  sub->add_option("--jobs", o->jobs, "runs at a time (each on one thread)")->check(CLI::Range(1, 256))->capture_default_str();
+  sub->footer(
+      "Example: ratchet sweep assets/scenes/paper.toml --seeds 1,2 --amplitudes 0.01,0.6 --cycles 4 -o out/sweep\n"
+      "Prepares each seed's sample once, cycles it at every amplitude; started again, it skips completed runs\n"
+      "and resumes interrupted ones. Writes rates.csv and rates.md in the sweep directory.");
+  sub->callback([o, &run] { run = [o] { return run_sweep(*o); }; });
+}
+
+}  // namespace ratchet::app

@@ -1,0 +1,190 @@
+// The frame's layout and its side panel: the HUD (only the readings the frame knows), a key of
+// the layers shown, the colour bar of the grain fill and a scale bar.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "layers_impl.h"
+#include "ratchet/render/colormap.h"
+#include "ratchet/render/plot.h"
+
+namespace ratchet::render {
+
+namespace {
+bool has_panel(const Layers& l) { return l.hud || l.scale_bar || (l.colour_bar && l.fill != GrainFill::kNone); }
+
+std::string fmt(const char* f, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+
+const char* fill_title(GrainFill f) {
+  switch (f) {
+    case GrainFill::kRotation: return "rotation (rad)";
+    case GrainFill::kDisplacement: return "|displacement| (ℓ)";
+    case GrainFill::kCoordination: return "coordination";
+    case GrainFill::kMeanStress: return "mean stress (kₙ)";
+    case GrainFill::kNone: break;
+  }
+  return "";
+}
+}  // namespace
+
+FrameLayout frame_layout(const Canvas& canvas, const Frame& frame, const Layers& layers) {
+  FrameLayout lay;
+  const double w = canvas.width(), h = canvas.height();
+  lay.text_size = std::clamp(std::min(h, 0.75 * w) / 46.0, 10.0, 160.0);
+  const double m = std::round(0.025 * std::min(w, h));
+  const double panel = has_panel(layers) ? std::max(12.0 * lay.text_size, 0.2 * w) : 0.0;
+  lay.world = {m, m, std::max(m + 1.0, w - panel - m), h - m};
+  lay.panel = has_panel(layers) ? PixelRect{w - panel, m, w - m, h - m} : PixelRect{w, m, w, h - m};
+  auto b = frame.bounds();
+  const double band = layers.walls ? kWallBand : 0.0;
+  lay.view = View::fit(b[0] - band, b[1] - band, b[2] + band, b[3] + band, lay.world);
+  return lay;
+}
+
+namespace {
+
+// HUD lines: what is known of this frame, nothing else.
+std::vector<std::string> hud_lines(const Frame& f) {
+  std::vector<std::string> out;
+  const FrameHud& h = f.hud;
+  if (!h.stage.empty()) out.push_back("stage: " + h.stage);
+  if (h.cycle >= 0) out.push_back("cycle " + std::to_string(h.cycle));
+  if (std::isfinite(h.t_over_t0)) out.push_back("t/t₀ = " + fmt("%.3f", h.t_over_t0));
+  if (std::isfinite(h.sigma1_over_p0)) out.push_back("σ₁/p₀ = " + fmt("%.4f", h.sigma1_over_p0));
+  if (std::isfinite(h.gamma)) out.push_back("γ = " + fmt("%.4g", h.gamma));
+  if (std::isfinite(h.phi)) out.push_back("Φ = " + fmt("%.4f", h.phi));
+  out.push_back("step " + std::to_string(f.step) + ", t = " + fmt("%.6g", f.time));
+  return out;
+}
+
+struct Cursor {
+  double y;
+};
+
+// Panel text, shrunk to fit the panel's width.
+void panel_text(Canvas& c, const FrameLayout& lay, PixelPos at, const std::string& text, Color col, double size,
+                Align v = Align::kStart) {
+  const double w = c.text_size(text, size).x, room = lay.panel.x1 - at.x;
+  if (w > room && w > 0.0) size *= room / w;
+  c.text(at, text, col, size, Align::kStart, v);
+}
+
+void draw_hud(Canvas& c, const Frame& f, const FrameLayout& lay, Cursor& at) {
+  const Palette& pal = c.colors();
+  const double s = lay.text_size;
+  for (const std::string& line : hud_lines(f)) {
+    panel_text(c, lay, {lay.panel.x0, at.y}, line, pal.foreground, s);
+    at.y += 1.35 * s;
+  }
+  int sliding = 0, gg = 0;
+  for (const FrameContact& k : f.contacts) sliding += k.sliding, gg += k.wall < 0;
+  const std::string counts = std::to_string(f.grains.size()) + " grains, " + std::to_string(gg) + " contacts, " +
+                             std::to_string(sliding) + " sliding";
+  panel_text(c, lay, {lay.panel.x0, at.y}, counts, pal.muted, 0.8 * s);
+  at.y += 1.9 * s;
+}
+
+// One line of the key: a sample of the layer and what it means.
+void draw_key(Canvas& c, const Frame& f, const Layers& layers, const FrameLayout& lay, Cursor& at) {
+  const Palette& pal = c.colors();
+  const double s = 0.8 * lay.text_size, sample = 2.2 * s, x0 = lay.panel.x0, tx = x0 + sample + 0.6 * s;
+  const auto row = [&](const std::string& text) {
+    panel_text(c, lay, {tx, at.y}, text, pal.foreground, s, Align::kCenter);
+    at.y += 1.5 * s;
+  };
+  const double nominal = std::min(layers.force_width * lay.view.to_pixels(1.0), 0.6 * s);
+  if (layers.forces && !f.contacts.empty()) {
+    c.line({x0, at.y}, {x0 + sample, at.y}, pal.force, std::max(1.0, nominal));
+    row("force chain, width ∝ |fₙ|");
+  }
+  if (layers.sliding) {
+    const double r = std::min(sliding_marker_radius(lay), 0.45 * s);
+    c.fill_circle({x0 + 0.5 * sample, at.y}, r, pal.sliding);
+    row("sliding contact");
+  }
+  if (layers.ratchet) {
+    draw_arrow(c, {x0, at.y}, {x0 + sample, at.y}, pal.arrow, std::min(arrow_width(lay), 0.2 * s));
+    row("u = " + fmt("%g", layers.ratchet_gain) + " Δξ per cycle");
+  }
+  if (layers.strain_set && !f.strain_set.empty()) {
+    c.rect({x0 + 0.2 * sample, at.y - 0.4 * s, x0 + 0.8 * sample, at.y + 0.4 * s}, pal.strain_set, 2.0);
+    row("strain set");
+  }
+  at.y += 0.6 * lay.text_size;
+}
+
+void draw_colour_bar(Canvas& c, const Frame& f, const Layers& layers, const FrameLayout& lay, Cursor& at, double bottom) {
+  const Palette& pal = c.colors();
+  const double s = lay.text_size;
+  const std::vector<double> values = grain_values(f, layers.fill);
+  const auto range = fill_range(values, layers.fill, layers);
+  panel_text(c, lay, {lay.panel.x0, at.y}, fill_title(layers.fill), pal.foreground, s);
+  at.y += 1.6 * s;
+  const double cap = 0.9 * s;  // room for the "beyond the range" triangles
+  const PixelRect bar{lay.panel.x0, at.y + cap, lay.panel.x0 + 1.2 * s, std::max(at.y + cap + 2.0 * s, bottom - cap)};
+  // The gradient as stacked bands (linear in sRGB between colormap samples, bottom = low).
+  constexpr int kBands = 48;
+  for (int k = 0; k < kBands; ++k) {
+    const double y1 = bar.y1 - bar.height() * k / kBands, y0 = bar.y1 - bar.height() * (k + 1) / kBands;
+    const Color lo = fill_color(layers.fill, range.first + (range.second - range.first) * k / kBands, range);
+    const Color hi = fill_color(layers.fill, range.first + (range.second - range.first) * (k + 1) / kBands, range);
+    c.fill_rect_gradient({bar.x0, y0, bar.x1, y1 + 0.5}, hi, lo);
+  }
+  c.rect(bar, pal.foreground, 1.0);
+  // Values beyond the range: a triangle in the end colour, as matplotlib's "extend".
+  bool above = false, below = false;
+  for (double v : values) above |= v > range.second, below |= v < range.first;
+  const double mid = 0.5 * (bar.x0 + bar.x1);
+  if (above) c.fill_triangle({bar.x0, bar.y0}, {bar.x1, bar.y0}, {mid, bar.y0 - cap}, fill_color(layers.fill, range.second, range));
+  if (below) c.fill_triangle({bar.x0, bar.y1}, {mid, bar.y1 + cap}, {bar.x1, bar.y1}, fill_color(layers.fill, range.first, range));
+  // Ticks.
+  const double span = range.second - range.first;
+  if (!(span > 0.0)) return;
+  for (const Tick& t : linear_ticks(range.first, range.second, std::clamp(static_cast<int>(bar.height() / (2.5 * s)), 2, 8))) {
+    const double y = bar.y1 - bar.height() * (t.value - range.first) / span;
+    c.line({bar.x1, y}, {bar.x1 + 0.35 * s, y}, pal.foreground, 1.0);
+    c.text({bar.x1 + 0.55 * s, y}, t.label, pal.foreground, 0.8 * s, Align::kStart, Align::kCenter);
+  }
+}
+
+void draw_scale_bar(Canvas& c, const FrameLayout& lay) {
+  const Palette& pal = c.colors();
+  const double s = lay.text_size;
+  const double ppl = lay.view.to_pixels(1.0);  // px per ℓ
+  if (!(ppl > 0.0)) return;
+  // The longest 1-2-5 length that fits in 60 % of the panel width.
+  const double target = 0.6 * lay.panel.width() / ppl;
+  double len = std::pow(10.0, std::floor(std::log10(target)));
+  for (double m : {5.0, 2.0, 1.0})
+    if (m * len <= target) {
+      len *= m;
+      break;
+    }
+  const double y = lay.panel.y1 - 0.4 * s, x0 = lay.panel.x0, x1 = x0 + len * ppl;
+  const double lw = std::max(2.0, 0.12 * s);
+  c.line({x0, y}, {x1, y}, pal.foreground, lw);
+  c.line({x0, y - 0.4 * s}, {x0, y + 0.01}, pal.foreground, lw);
+  c.line({x1, y - 0.4 * s}, {x1, y + 0.01}, pal.foreground, lw);
+  c.text({0.5 * (x0 + x1), y - 0.6 * s}, format_tick(len, len) + " ℓ", pal.foreground, s, Align::kCenter, Align::kEnd);
+}
+
+}  // namespace
+
+void draw_panel(Canvas& c, const Frame& f, const Layers& layers, const FrameLayout& lay) {
+  if (!has_panel(layers)) return;
+  Cursor at{lay.panel.y0};
+  if (layers.hud) {
+    draw_hud(c, f, lay, at);
+    draw_key(c, f, layers, lay, at);
+  }
+  const double bottom = layers.scale_bar ? lay.panel.y1 - 3.0 * lay.text_size : lay.panel.y1;
+  if (layers.colour_bar && layers.fill != GrainFill::kNone) draw_colour_bar(c, f, layers, lay, at, bottom);
+  if (layers.scale_bar) draw_scale_bar(c, lay);
+}
+
+}  // namespace ratchet::render

@@ -1,0 +1,250 @@
+// The plot module: tick generator and label formatter as functions, axis fitting, layout (data
+// inside the axes box), pixels of a rendered plot, and the CSV it was drawn from.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "ratchet/render/plot.h"
+#include "render/frames.h"
+
+using namespace ratchet;
+using namespace ratchet::render;
+using namespace ratchet::testing;
+
+namespace {
+// strtod reads the whole label back.
+double parse(const std::string& s) {
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  INFO("label '" << s << "'");
+  REQUIRE(!s.empty());
+  REQUIRE(end == s.c_str() + s.size());
+  return v;
+}
+bool is_125(double step) {
+  const double m = step / std::pow(10.0, std::floor(std::log10(step) + 1e-12));
+  return std::abs(m - 1) < 1e-9 || std::abs(m - 2) < 1e-9 || std::abs(m - 5) < 1e-9;
+}
+}  // namespace
+
+TEST_CASE("ticks: nice_step is 1, 2 or 5 times a power of ten, near the target count", "[render][plot][ticks]") {
+  CHECK(nice_step(10, 5) == Approx(2));
+  CHECK(nice_step(1, 5) == Approx(0.2));
+  CHECK(nice_step(100, 4) == Approx(20));
+  CHECK(nice_step(0.0037, 5) == Approx(0.001));
+  CHECK(nice_step(7, 7) == Approx(1));
+  for (double span : {1e-7, 3.3e-3, 0.7, 1.0, 2.5, 13.0, 999.0, 4.2e8})
+    for (int target : {3, 5, 8}) {
+      const double step = nice_step(span, target);
+      CHECK(is_125(step));
+      const double n = span / step;
+      CHECK(n >= 0.4 * target);
+      CHECK(n <= 2.5 * target);
+    }
+}
+
+TEST_CASE("ticks: linear ticks lie in the range, evenly, and their labels read back as their values", "[render][plot][ticks]") {
+  for (auto [lo, hi] : {std::pair{0.0, 1.0}, std::pair{-3.7, 12.2}, std::pair{1e-5, 7e-5}, std::pair{-0.013, 0.0},
+                        std::pair{2e5, 9.3e5}, std::pair{0.1, 0.30000000000000004}, std::pair{99.5, 100.25}}) {
+    const std::vector<Tick> t = linear_ticks(lo, hi, 6);
+    INFO("range " << lo << " .. " << hi);
+    REQUIRE(t.size() >= 3);
+    CHECK(t.size() <= 15);
+    const double step = t[1].value - t[0].value;
+    CHECK(is_125(step));
+    for (std::size_t k = 0; k < t.size(); ++k) {
+      CHECK(t[k].value >= lo - 1e-9 * step);
+      CHECK(t[k].value <= hi + 1e-9 * step);
+      if (k) CHECK(t[k].value - t[k - 1].value == Approx(step).epsilon(1e-9));
+      CHECK(parse(t[k].label) == Approx(t[k].value).margin(1e-9 * step));
+      CHECK(t[k].label != "-0");
+    }
+  }
+}
+
+TEST_CASE("ticks: labels are short, exact and never -0", "[render][plot][ticks]") {
+  CHECK(format_tick(0.30000000000000004, 0.1) == "0.3");
+  CHECK(format_tick(-0.0, 1) == "0");
+  CHECK(format_tick(1e-17, 0.1) == "0");
+  CHECK(format_tick(-1.5, 0.5) == "-1.5");
+  CHECK(format_tick(100, 20) == "100");
+  CHECK(format_tick(0.25, 0.05) == "0.25");
+  CHECK(format_tick(2.5e-5, 5e-6) == "2.5e-5");
+  CHECK(format_tick(3e-5, 1e-5) == "3e-5");
+  CHECK(format_tick(1e6, 2e5) == "1e6");
+  CHECK(format_tick(1.2e5, 2e4) == "1.2e5");
+  CHECK(format_tick(0.001, 0.001) == "0.001");
+  CHECK(format_tick(5e-5, 5e-5, TickFormat::kFixed) == "0.00005");
+  CHECK(format_tick(2e-4, 5e-5, TickFormat::kExponent) == "2e-4");
+  CHECK(format_tick(1.5e-4, 5e-5, TickFormat::kExponent) == "1.5e-4");
+}
+
+TEST_CASE("ticks: all labels of an axis share one format", "[render][plot][ticks]") {
+  const auto same_format = [](const std::vector<Tick>& ticks) {
+    int exp = 0, fixed = 0;
+    for (const Tick& t : ticks) {
+      if (t.label.empty() || t.label == "0") continue;
+      (t.label.find('e') != std::string::npos ? exp : fixed)++;
+    }
+    return exp == 0 || fixed == 0;
+  };
+  CHECK(same_format(linear_ticks(0.0, 3e-4)));   // not "5e-5" beside "0.00010"
+  CHECK(same_format(linear_ticks(-2e5, 9e5)));
+  CHECK(same_format(linear_ticks(0.0, 1.0)));
+  CHECK(same_format(log_ticks(1e-6, 10)));       // not "1e-5" beside "0.001"
+  CHECK(same_format(log_ticks(1e-3, 1e2)));
+  for (const Tick& t : log_ticks(1e-3, 1e2))
+    if (t.major) CHECK(t.label.find('e') == std::string::npos);
+}
+
+TEST_CASE("ticks: log ticks label decades (or 1-2-5 within a few), minor ticks unlabelled", "[render][plot][ticks]") {
+  const std::vector<Tick> d = log_ticks(1e-3, 1e2);
+  std::vector<double> majors;
+  for (const Tick& t : d) {
+    if (t.major) majors.push_back(parse(t.label));
+    else CHECK(t.label.empty());
+  }
+  REQUIRE(majors.size() == 6);
+  for (std::size_t k = 0; k < majors.size(); ++k) CHECK(majors[k] == Approx(std::pow(10.0, -3.0 + k)));
+  CHECK(d.size() > 30);  // 2…9 of each decade as minor ticks
+
+  std::vector<double> few;
+  for (const Tick& t : log_ticks(2, 30))
+    if (t.major) few.push_back(parse(t.label));
+  CHECK(few == std::vector<double>{2, 5, 10, 20});
+
+  int labelled = 0;
+  for (const Tick& t : log_ticks(1e-12, 1e12, 6)) labelled += t.major;
+  CHECK(labelled >= 3);
+  CHECK(labelled <= 9);
+
+  const std::vector<Tick> narrow = log_ticks(3.0, 4.0);  // no 1, 2 or 5 inside: linear ticks
+  REQUIRE(narrow.size() >= 3);
+  for (const Tick& t : narrow) CHECK(parse(t.label) == Approx(t.value));
+  CHECK(log_ticks(-1.0, 10.0).empty());
+}
+
+TEST_CASE("axes: the fitted range holds all the data with its margin", "[render][plot]") {
+  Axis a;
+  const AxisRange r = fit_axis(a, {3.0, -1.0, 7.0, std::nan(""), 2.0});
+  CHECK(r.lo == Approx(-1.0 - 0.05 * 8));
+  CHECK(r.hi == Approx(7.0 + 0.05 * 8));
+  a.scale = Scale::kLog;
+  const AxisRange g = fit_axis(a, {1e-3, 0.0, -5.0, 10.0});  // non-positive values cannot be shown
+  CHECK(g.lo == Approx(std::pow(10.0, -3.0 - 0.2)));
+  CHECK(g.hi == Approx(std::pow(10.0, 1.0 + 0.2)));
+  a.min = 1e-5;
+  CHECK(fit_axis(a, {1e-3, 10.0}).lo == 1e-5);
+  const AxisRange one = fit_axis(Axis{}, {5.0});
+  CHECK(one.lo < 5.0);
+  CHECK(one.hi > 5.0);
+}
+
+TEST_CASE("plot: every data point maps inside the axes box, and the box inside the area", "[render][plot]") {
+  Plot p;
+  p.title = "q vs γ";
+  p.x.label = "γ";
+  p.y.label = "q / p₀";
+  std::vector<double> x, y;
+  for (int k = 0; k <= 100; ++k) x.push_back(0.01 * k), y.push_back(std::sin(0.2 * k) * 3.0 + 1e-3 * k);
+  p.line("loading", x, y);
+  p.markers("samples", {0.1, 0.5, 0.9}, {-2.5, 0.0, 3.2}, Marker::kSquare);
+  p.hline(0.0, "q = 0");
+  Canvas c(800, 600);
+  const PlotLayout l = p.layout(c, c.bounds());
+  CHECK(l.box.x0 > l.area.x0);
+  CHECK(l.box.y0 > l.area.y0);
+  CHECK(l.box.x1 < l.area.x1);
+  CHECK(l.box.y1 < l.area.y1);
+  for (const Series& s : p.series)
+    for (std::size_t k = 0; k < s.x.size(); ++k) {
+      const auto px = l.to_pixel(s.x[k], s.y[k]);
+      REQUIRE(px);
+      CHECK(l.box.contains(*px));
+    }
+  // Ticks inside the range, labels readable numbers.
+  for (const Tick& t : l.x_ticks) CHECK((t.value >= l.x.lo && t.value <= l.x.hi));
+  for (const Tick& t : l.y_ticks) CHECK(parse(t.label) == Approx(t.value).margin(1e-9));
+  CHECK(l.x_ticks.size() >= 3);
+  CHECK(l.y_ticks.size() >= 3);
+  // Higher values are higher on screen.
+  CHECK(l.to_pixel(0.5, 2.0)->y < l.to_pixel(0.5, 1.0)->y);
+}
+
+TEST_CASE("plot: the rendered axes, series, labels and legend are where the layout says", "[render][plot]") {
+  Plot p;
+  p.x.label = "Δσ/p₀";
+  p.y.label = "Δγ/ΔN";
+  p.x.scale = p.y.scale = Scale::kLog;
+  p.markers("samples", {0.1, 0.3, 1.0}, {1e-6, 1e-5, 3e-4}, Marker::kCircle).labels = {"", "", "A"};
+  p.through(0.1, 1e-6, 1.0, 1e-4, "slope 2");
+  Canvas c(900, 700);
+  const PlotLayout l = p.layout(c, c.bounds());
+  const Image img = p.render(c);
+  const Palette& pal = palette(Theme::kLight);
+  // The axes frame: the box's left edge is foreground ink over its height.
+  int frame_ink = 0;
+  for (int y = static_cast<int>(l.box.y0) + 2; y < static_cast<int>(l.box.y1) - 2; ++y)
+    frame_ink += count(img, [](Color q) { return q.r < 160; }, static_cast<int>(l.box.x0) - 1, y,
+                       static_cast<int>(l.box.x0) + 2, y + 1) > 0;  // the 1 px line may straddle two pixels
+  CHECK(frame_ink > 0.9 * (l.box.height() - 4));
+  // Each marker's centre has the series colour.
+  for (std::size_t k = 0; k < 3; ++k) {
+    const PixelPos q = *l.to_pixel(p.series[0].x[k], p.series[0].y[k]);
+    CHECK(near(img.at(static_cast<int>(q.x), static_cast<int>(q.y)), pal.series[0], 10));
+  }
+  // The point label "A" is ink up and right of its point: there is more ink there than without it.
+  const PixelPos a = *l.to_pixel(1.0, 3e-4);
+  const auto dark_near_a = [&](const Image& im) {
+    return count(im, [](Color q) { return q.r < 100 && q.g < 100 && q.b < 100; }, static_cast<int>(a.x) + 4,
+                 static_cast<int>(a.y) - 40, static_cast<int>(a.x) + 40, static_cast<int>(a.y) - 4);
+  };
+  Plot unlabelled = p;
+  unlabelled.series[0].labels.clear();
+  CHECK(dark_near_a(img) > dark_near_a(unlabelled.render(c)) + 10);
+  // Tick labels are drawn: ink below the box, left of the box.
+  CHECK(count(img, [](Color q) { return q.r < 100; }, static_cast<int>(l.box.x0), static_cast<int>(l.box.y1) + 4,
+              static_cast<int>(l.box.x1), static_cast<int>(l.box.y1) + 40) > 100);
+  CHECK(count(img, [](Color q) { return q.r < 100; }, 0, static_cast<int>(l.box.y0), static_cast<int>(l.box.x0) - 8,
+              static_cast<int>(l.box.y1)) > 100);
+  // The reference line crosses the box in the muted colour (a power law is straight on log–log).
+  const PixelPos m = *l.to_pixel(std::sqrt(0.1 * 1.0), 1e-5);
+  CHECK(count(img, [&](Color q) { return near(q, pal.muted, 60); }, static_cast<int>(m.x) - 4, static_cast<int>(m.y) - 4,
+              static_cast<int>(m.x) + 5, static_cast<int>(m.y) + 5) > 0);
+}
+
+TEST_CASE("plot: the CSV holds the data drawn, with a header line of column names", "[render][plot]") {
+  Plot p;
+  p.title = "force loops";
+  p.x.label = "f_n";
+  p.y.label = "f_t, tangential";
+  p.scatter("contacts", {0.1, 0.2}, {0.01, -0.02});
+  p.line("", {1.0 / 3.0}, {2.0 / 3.0}).labels = {"p, q"};
+  p.through(0, 0, 1, 0.25, "|f_t| = μ f_n");
+  p.hline(0.0);
+  const std::string csv = p.csv();
+  std::istringstream in(csv);
+  std::string line;
+  std::vector<std::string> rows;
+  while (std::getline(in, line))
+    if (!line.empty() && line[0] != '#') rows.push_back(line);
+  REQUIRE(rows.size() == 1 + 2 + 1 + 2 + 1);
+  CHECK(rows[0] == "series,f_n,\"f_t, tangential\",label");
+  CHECK(rows[1] == "contacts,0.10000000000000001,0.01,");
+  CHECK(rows[3] == "series 2,0.33333333333333331,0.66666666666666663,\"p, q\"");
+  CHECK(std::strtod("0.33333333333333331", nullptr) == 1.0 / 3.0);  // %.17g reads back exactly
+  CHECK(rows[4] == "reference: |f_t| = μ f_n,0,0,through");
+  CHECK(rows[6] == "reference: 2,,0,horizontal");
+  CHECK(csv.find("# force loops") == 0);
+
+  const auto dir = std::filesystem::temp_directory_path() / ("ratchet_plot_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  Canvas c(640, 480);
+  write_plot(dir / "fig.png", c, p);
+  CHECK(std::filesystem::file_size(dir / "fig.png") > 1000);
+  std::ifstream f(dir / "fig.csv");
+  CHECK(std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()) == csv);
+}
