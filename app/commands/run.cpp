@@ -214,14 +214,17 @@ class Progress {
   Progress(std::string name, std::int64_t first, std::int64_t total)
       : name_(std::move(name)), tty_(::isatty(STDERR_FILENO) == 1), first_(first), total_(total) {}
 
-  /// `what` replaces the step count for a protocol run (stage, cycle, rates).
+  /// For a protocol run: stage, cycle, cycles per minute and time left; otherwise steps.
   void tick(const World& w, const Experiment* exp) {
     const Clock::time_point now = Clock::now();
     if (now - last_ < (tty_ ? std::chrono::milliseconds(250) : std::chrono::milliseconds(10000))) return;
     last_ = now;
-    const double elapsed = std::chrono::duration<double>(now - start_).count();
     const std::int64_t step = w.step_count();
-    const double rate = elapsed > 0.0 ? static_cast<double>(step - first_) / elapsed : 0.0;
+    // The rate since the current stage began (stages differ in cost: a loose sample is cheaper).
+    const int stage = exp ? exp->protocol().state().stage : 0;
+    if (stage != stage_) stage_ = stage, stage_start_ = now, stage_first_ = step;
+    const double elapsed = std::chrono::duration<double>(now - stage_start_).count();
+    const double rate = elapsed > 0.0 ? static_cast<double>(step - stage_first_) / elapsed : 0.0;
     std::string line;
     if (exp && !exp->protocol().done()) {
       const Protocol& p = exp->protocol();
@@ -259,6 +262,9 @@ class Progress {
   bool tty_;
   std::int64_t first_, total_;
   Clock::time_point start_ = Clock::now(), last_ = Clock::now();
+  int stage_ = -1;
+  Clock::time_point stage_start_ = Clock::now();
+  std::int64_t stage_first_ = first_;
   bool shown_ = false;
 };
 
