@@ -579,6 +579,7 @@ class Run {
     field("scene_path", json_string(o_.scene));
     field("scene_name", json_string(file_.scene.name));
     field("grains", std::to_string(world_.grain_count()));
+    field("seed", file_.seed >= 0 ? std::to_string(file_.seed) : std::string("null"));
     field("threads", std::to_string(world_.threads()));
     field("dt", json_number(file_.scene.dt));
     field("steps_total", exp_ ? std::string("null") : std::to_string(file_.steps));

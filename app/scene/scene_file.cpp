@@ -275,7 +275,7 @@ std::optional<std::vector<Vec2>> Table::points(std::string_view key, std::string
 
 /// The paper's sample, its centroids spread away from the sample centre by `spread` (a fraction),
 /// its lower-left corner (before the spread) at `origin`.
-void read_voronoi(const Table& v, std::vector<GrainDef>& grains) {
+std::int64_t read_voronoi(const Table& v, std::vector<GrainDef>& grains) {
   VoronoiDef def;
   def.nx = static_cast<int>(*v.integer("nx", "", 1, kMaxGrains));
   def.ny = static_cast<int>(*v.integer("ny", "", 1, kMaxGrains));
@@ -299,7 +299,7 @@ void read_voronoi(const Table& v, std::vector<GrainDef>& grains) {
   // Each grain's angle is drawn uniformly in [−rotation, rotation] from a stream of the seed, and
   // drawn again (up to 64 times) while it overlaps a grain placed before it.
   const double rotation = v.number("rotation", "rad", Bound::kNonNegative).value_or(0.0);
-  if (rotation <= 0.0) return;
+  if (rotation <= 0.0) return static_cast<std::int64_t>(def.seed);
   Rng rng(def.seed ^ 0x726f746174696f6eull);  // "rotation"
   for (std::size_t i = first; i < grains.size(); ++i) {
     bool placed = false;
@@ -319,6 +319,7 @@ void read_voronoi(const Table& v, std::vector<GrainDef>& grains) {
       v.fail("rotation", "grain " + std::to_string(i - first) +
                              " overlaps a neighbour at every one of 64 random angles; raise spread or lower rotation");
   }
+  return static_cast<std::int64_t>(def.seed);
 }
 
 /// Where an explicit grain comes from, for messages.
@@ -398,16 +399,18 @@ void read_polygons(const Table& g, bool allow_overlap, std::vector<GrainDef>& gr
                                     " ℓ²); move them apart or set [grains] allow_overlap = true");
 }
 
-void read_grains(const Table& top, SceneDef& s) {
+/// Returns the Voronoi seed (−1 for explicit grains).
+std::int64_t read_grains(const Table& top, SceneDef& s) {
   const Table g = *top.table("grains", {"allow_overlap", "voronoi", "polygon"});
   const bool explicit_grains = g.one_of("voronoi", "polygon") == "polygon";
   g.only_if("allow_overlap", explicit_grains, "[[grains.polygon]] (Voronoi grains never overlap)");
   const bool allow_overlap = g.boolean("allow_overlap").value_or(false);
-  if (explicit_grains)
+  if (explicit_grains) {
     read_polygons(g, allow_overlap, s.grains);
-  else
-    read_voronoi(*g.table("voronoi", {"nx", "ny", "cell", "seed", "spread", "origin", "rotation"}, {"nx", "ny"}),
-                 s.grains);
+    return -1;
+  }
+  return read_voronoi(*g.table("voronoi", {"nx", "ny", "cell", "seed", "spread", "origin", "rotation"}, {"nx", "ny"}),
+                      s.grains);
 }
 
 // [SECTION] walls, effects and the rest
@@ -645,7 +648,7 @@ SceneFile parse_scene(std::string_view text, const std::string& path) {
   SceneDef& s = file.scene;
   s.name = top.string("name").value_or(std::filesystem::path(path).stem().string());
   read_model(top, s);
-  read_grains(top, s);
+  file.seed = read_grains(top, s);
   read_walls(top, s);
   read_effects(top, s);
   read_integrator(top, s);

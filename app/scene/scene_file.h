@@ -48,6 +48,7 @@ struct SceneFile {
   std::string path;   ///< as given (used in messages)
   std::string text;   ///< the file's text, recorded in run.json as the scene as run
   SceneDef scene;
+  std::int64_t seed = -1;  ///< [grains.voronoi] seed; −1 for explicit grains
   std::int64_t steps = 0;  ///< without a protocol: run.steps, or ceil(run.duration / dt); 0 with one
   std::optional<ProtocolDef> protocol;  ///< the experiment's stages ([protocol])
   int checkpoint_cycles = 1;            ///< run.checkpoint_cycles: a checkpoint every this many cycles
