@@ -27,16 +27,18 @@ struct RenderBenchOptions {
   std::string scene = "assets/scenes/paper.toml";
   std::int64_t prepare_steps = 30000;  // as `bench step`, so that both share the cached state
   std::string cache = "out/bench";
-  int frames = 15;                 // frames per size for the medians
-  int sequence_frames = 4;         // frames of the stepping-overhead runs
-  std::int64_t every = 8000;       // steps between frames: 1/20 of a cycle (2 t0/dt = 160000 steps)
+  int frames = 15;                    // frames per size for the medians
+  int sequence_frames = 4;            // frames of the stepping-overhead runs
+  std::int64_t every = 8000;          // steps between frames: 1/20 of a cycle (2 t0/dt = 160000 steps)
   std::int64_t ratchet_steps = 2000;  // steps over which the arrows' Δξ is measured
   int threads = 1;
 };
 
 using Clock = std::chrono::steady_clock;
 constexpr double kLoad = 1.1;  // σ1/p0 while the ratchet arrows' slip is measured
-double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -60,7 +62,8 @@ World compressed_state(const RenderBenchOptions& o, const SceneDef& scene) {
   if (std::filesystem::exists(cache)) {
     const std::string bytes = io::read_file(cache);
     const auto* p = reinterpret_cast<const std::uint8_t*>(bytes.data());
-    if (w.restore_state(std::span<const std::uint8_t>(p, bytes.size())).ok() && w.step_count() == o.prepare_steps)
+    if (w.restore_state(std::span<const std::uint8_t>(p, bytes.size())).ok() &&
+        w.step_count() == o.prepare_steps)
       return w;
   }
   w = create_or_throw(scene);
@@ -85,7 +88,8 @@ struct Reference {
   FrameHud hud;
 
   explicit Reference(const World& w) {
-    for (int i = 0; i < w.grain_count(); ++i) positions.push_back(w.position(i)), angles.push_back(w.angle(i));
+    for (int i = 0; i < w.grain_count(); ++i)
+      positions.push_back(w.position(i)), angles.push_back(w.angle(i));
     w.for_each_contact([&](const ContactView& c) {
       if (c.wall < 0) xi.emplace_back(pair_key(c.i, c.j), c.plastic_slip());
     });
@@ -95,7 +99,8 @@ struct Reference {
     const double y0 = w.wall(WallSide::kBottom).position, y1 = w.wall(WallSide::kTop).position;
     for (int i = 0; i < w.grain_count(); ++i) {
       const Vec2 p = w.position(i);
-      if (std::abs(p.x() - 0.5 * (x0 + x1)) < 0.25 * (x1 - x0) && std::abs(p.y() - 0.5 * (y0 + y1)) < 0.25 * (y1 - y0))
+      if (std::abs(p.x() - 0.5 * (x0 + x1)) < 0.25 * (x1 - x0) &&
+          std::abs(p.y() - 0.5 * (y0 + y1)) < 0.25 * (y1 - y0))
         strain_set.push_back(i);
     }
   }
@@ -115,7 +120,8 @@ struct SizeResult {
   double render_ms, encode3_ms, encode6_ms, kbytes;
 };
 
-SizeResult measure_size(const Frame& frame, int width, int height, int n, const std::filesystem::path& sample) {
+SizeResult measure_size(const Frame& frame, int width, int height, int n,
+                        const std::filesystem::path& sample) {
   render::Canvas canvas(width, height);
   const render::Layers layers = render::Layers::all();
   render::Image img;
@@ -157,19 +163,26 @@ int run_render_bench(const RenderBenchOptions& o) {
   advance_or_throw(world, o.ratchet_steps);
   const Frame frame = make_frame(world, ref.view(world, p0), shapes);
   int sliding = 0, arrows = 0, gg = 0;
-  for (const FrameContact& c : frame.contacts) sliding += c.sliding, arrows += std::isfinite(c.dxi_cycle), gg += c.wall < 0;
-  std::printf("frame: %zu grains, %d grain-grain contacts (%d sliding), %d ratchet arrows, all layers on (fill: mean stress)\n",
-              frame.grains.size(), gg, sliding, arrows);
-  std::printf("  (the arrows show the plastic slip of %lld steps at sigma1 = %.2g p0, as a stand-in for one cycle)\n\n",
-              static_cast<long long>(o.ratchet_steps), kLoad);
+  for (const FrameContact& c : frame.contacts)
+    sliding += c.sliding, arrows += std::isfinite(c.dxi_cycle), gg += c.wall < 0;
+  std::printf(
+      "frame: %zu grains, %d grain-grain contacts (%d sliding), %d ratchet arrows, all layers on (fill: mean "
+      "stress)\n",
+      frame.grains.size(), gg, sliding, arrows);
+  std::printf(
+      "  (the arrows show the plastic slip of %lld steps at sigma1 = %.2g p0, as a stand-in for one "
+      "cycle)\n\n",
+      static_cast<long long>(o.ratchet_steps), kLoad);
 
   io::ensure_directory(o.cache);
-  std::printf("%-11s %10s %19s %19s %8s   (medians of %d frames)\n", "size", "render ms", "encode ms (zlib 3)",
-              "encode ms (zlib 6)", "PNG kB", o.frames);
+  std::printf("%-11s %10s %19s %19s %8s   (medians of %d frames)\n", "size", "render ms",
+              "encode ms (zlib 3)", "encode ms (zlib 6)", "PNG kB", o.frames);
   for (auto [w, h] : {std::pair{1280, 960}, std::pair{1920, 1080}}) {
     const std::string name = std::to_string(w) + "x" + std::to_string(h);
-    const SizeResult r = measure_size(frame, w, h, o.frames, std::filesystem::path(o.cache) / ("render-" + name + ".png"));
-    std::printf("%-11s %10.1f %19.1f %19.1f %8.0f\n", name.c_str(), r.render_ms, r.encode3_ms, r.encode6_ms, r.kbytes);
+    const SizeResult r =
+        measure_size(frame, w, h, o.frames, std::filesystem::path(o.cache) / ("render-" + name + ".png"));
+    std::printf("%-11s %10.1f %19.1f %19.1f %8.0f\n", name.c_str(), r.render_ms, r.encode3_ms, r.encode6_ms,
+                r.kbytes);
   }
   std::printf("sample images: %s/render-1280x960.png, render-1920x1080.png\n\n", o.cache.c_str());
 
@@ -194,9 +207,11 @@ int run_render_bench(const RenderBenchOptions& o) {
     seq.finish();
     const double s = since(t0);
     const render::SequenceStats st = seq.stats();
-    std::printf("sequence 1280x960, a frame every 100 steps: %d frames in %.2f s = %.1f frames/s "
-                "(render %.1f ms + encode %.1f ms per frame, on their own threads)\n",
-                st.written, s, st.written / s, 1e3 * st.render_seconds / st.written, 1e3 * st.encode_seconds / st.written);
+    std::printf(
+        "sequence 1280x960, a frame every 100 steps: %d frames in %.2f s = %.1f frames/s "
+        "(render %.1f ms + encode %.1f ms per frame, on their own threads)\n",
+        st.written, s, st.written / s, 1e3 * st.render_seconds / st.written,
+        1e3 * st.encode_seconds / st.written);
   }
 
   // The slow-down of stepping with a frame every `every` steps: plain, with the writer, plain
@@ -224,11 +239,13 @@ int run_render_bench(const RenderBenchOptions& o) {
   const double plain2 = plain();
   const double base = 0.5 * (plain1 + plain2);
   const double per = 1e6 / static_cast<double>(steps);
-  std::printf("stepping %lld steps (%d thread%s), a 1280x960 frame every %lld steps (1/20 cycle at t0 = 4000, dt = 0.05):\n"
-              "  %.1f us/step without the writer (runs before and after: %.1f, %.1f), %.1f with it: slow-down %.3fx "
-              "(target <= 1.10); the last frame's drain after the run: %.0f ms\n",
-              static_cast<long long>(steps), o.threads, o.threads == 1 ? "" : "s", static_cast<long long>(o.every),
-              base * per, plain1 * per, plain2 * per, with * per, with / base, drain * 1e3);
+  std::printf(
+      "stepping %lld steps (%d thread%s), a 1280x960 frame every %lld steps (1/20 cycle at t0 = 4000, dt = "
+      "0.05):\n"
+      "  %.1f us/step without the writer (runs before and after: %.1f, %.1f), %.1f with it: slow-down %.3fx "
+      "(target <= 1.10); the last frame's drain after the run: %.0f ms\n",
+      static_cast<long long>(steps), o.threads, o.threads == 1 ? "" : "s", static_cast<long long>(o.every),
+      base * per, plain1 * per, plain2 * per, with * per, with / base, drain * 1e3);
   return 0;
 }
 
@@ -236,17 +253,23 @@ int run_render_bench(const RenderBenchOptions& o) {
 
 void add_bench_render_command(CLI::App& bench, Runner& run) {
   auto o = std::make_shared<RenderBenchOptions>();
-  CLI::App* cmd = bench.add_subcommand("render", "Cost of drawing and encoding frames of the compressed paper sample");
-  cmd->add_option("--frames", o->frames, "Frames per size for the medians")->capture_default_str()->check(CLI::Range(1, 10000));
+  CLI::App* cmd =
+      bench.add_subcommand("render", "Cost of drawing and encoding frames of the compressed paper sample");
+  cmd->add_option("--frames", o->frames, "Frames per size for the medians")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 10000));
   cmd->add_option("--sequence-frames", o->sequence_frames, "Frames of the stepping-overhead run")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
   cmd->add_option("--every", o->every, "Steps between frames in the stepping-overhead run")
       ->capture_default_str()
       ->check(CLI::Range(std::int64_t{1}, std::int64_t{100000000}));
-  cmd->add_option("--threads", o->threads, "Threads of the stepping World")->capture_default_str()->check(CLI::Range(1, 256));
+  cmd->add_option("--threads", o->threads, "Threads of the stepping World")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 256));
   cmd->add_option("--scene", o->scene, "Scene to benchmark")->capture_default_str();
-  cmd->add_option("--prepare-steps", o->prepare_steps, "Steps that compress the sample (shared with bench step)")
+  cmd->add_option("--prepare-steps", o->prepare_steps,
+                  "Steps that compress the sample (shared with bench step)")
       ->capture_default_str()
       ->check(CLI::Range(std::int64_t{0}, std::int64_t{10000000}));
   cmd->add_option("--cache", o->cache, "Directory of the cached state, the sample images and the sequence")

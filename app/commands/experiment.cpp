@@ -33,6 +33,11 @@ const char* const kTrackedHeader =
     "sigma1 in k_n; fn, ft in k_n l; xi_* in l\n"
     "step,t,cycle,t_over_t0,i,j,sigma1,fn,ft,xi_elastic,xi_total,xi,sliding\n";
 
+const char* const kCycleGrainsHeader =
+    "# every grain at the end of cycle N (N = 0: start of cycling): centroid x, y in l, angle in rad, and the "
+    "displacement ux, uy (l) and rotation (rad) since the start of cycling\n"
+    "step,N,i,x,y,angle,ux,uy,rotation\n";
+
 namespace {
 
 void put_num(std::string& out, double v) {
@@ -191,6 +196,17 @@ void Experiment::cycle_end(const World& world, int n, ExperimentRows& out) {
       put_num(o, dxi);
       o += c.sliding ? ",1\n" : ",0\n";
     });
+  }
+  if (file_->output.cycle_contacts) {
+    const std::string head = std::to_string(step) + ',' + std::to_string(n) + ',';
+    for (int i = 0; i < world.grain_count(); ++i) {
+      std::string& o = out.cycle_grains;
+      const auto k = static_cast<std::size_t>(i);
+      const Vec2 x = world.position(i), u = x - reference_[k];
+      o += head + std::to_string(i);
+      for (const double v : {x.x(), x.y(), world.angle(i), u.x(), u.y(), world.angle(i) - reference_angle_[k]}) put_num(o, v);
+      o += '\n';
+    }
   }
   xi_cycle_start_ = xi_now;
   ns_sum_ = 0.0, ns_count_ = 0;

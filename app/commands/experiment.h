@@ -6,6 +6,7 @@
 //   cycles.csv          one row per cycle at the unloaded state (N = 0 at the start of cycling):
 //                       γ_N, Φ_N, Δγ_N, n_s, Z, and n_s averaged over the cycle
 //   cycle_contacts.csv  every contact at each cycle's end, with ξ and its change over the cycle
+//   cycle_grains.csv    every grain's placement at each cycle's end (with cycle_contacts: a frame)
 //   tracked.csv         tracked contacts (by pair, or the k that slid most in the first cycles)
 //                       sampled ≥ 100 times a cycle: f_n, f_t, ξ_e, ξ_total, ξ, sliding
 //
@@ -36,8 +37,8 @@ namespace ratchet::app {
 
 /// The experiment's table rows produced by one step (appended to the run's files).
 struct ExperimentRows {
-  std::string series, cycles, cycle_contacts, tracked;
-  void clear() { series.clear(), cycles.clear(), cycle_contacts.clear(), tracked.clear(); }
+  std::string series, cycles, cycle_contacts, tracked, cycle_grains;
+  void clear() { series.clear(), cycles.clear(), cycle_contacts.clear(), tracked.clear(), cycle_grains.clear(); }
 };
 
 /// Column lines (with unit comments) of the experiment's tables.
@@ -45,6 +46,7 @@ extern const char* const kSeriesHeader;
 extern const char* const kCyclesHeader;
 extern const char* const kCycleContactsHeader;
 extern const char* const kTrackedHeader;
+extern const char* const kCycleGrainsHeader;
 
 class Experiment {
  public:

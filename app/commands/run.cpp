@@ -291,6 +291,8 @@ class Run {
     csvs_[5] = make_csv("tracked.csv", out.track.empty() && out.track_auto == 0 ? 0 : 1,
                         "tracked contacts, " + std::to_string(out.track_samples_per_cycle) + " samples a cycle", "",
                         kTrackedHeader, nullptr);
+    csvs_[6] = make_csv("cycle_grains.csv", out.cycle_contacts ? 1 : 0, "every grain at each cycle's end", "",
+                        kCycleGrainsHeader, nullptr);
     for (std::size_t k = 2; k < csvs_.size(); ++k) csvs_[k].rows_at_every_output = false;
     if (o_.cycles > 0 && !file_.protocol) throw UsageError("--cycles: " + o_.scene + " has no [protocol] stages");
     if (file_.protocol && o_.cycles > 0)
@@ -544,7 +546,7 @@ class Run {
         c.file->append(rows_);
       } else {
         const std::string* rows[] = {&rows_exp_.series, &rows_exp_.cycles, &rows_exp_.cycle_contacts,
-                                     &rows_exp_.tracked};
+                                     &rows_exp_.tracked, &rows_exp_.cycle_grains};
         if (!rows[k - 2]->empty()) c.file->append(*rows[k - 2]);
       }
     }
@@ -709,7 +711,7 @@ class Run {
   SceneFile file_;
   World world_;
   fs::path dir_;
-  std::array<Csv, 6> csvs_;
+  std::array<Csv, 7> csvs_;
   std::optional<Experiment> exp_;
   ExperimentRows rows_exp_;
   bool rows_exp_stage_done_ = false;
