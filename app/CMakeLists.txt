@@ -12,6 +12,8 @@ add_executable(ratchet
   commands/run.cpp
   commands/experiment.cpp
   commands/sweep.cpp
+  commands/figures.cpp
+  rundir/run_dir.cpp
   commands/bench_contacts.cpp
   commands/bench_step.cpp
   commands/bench_render.cpp

@@ -5,6 +5,8 @@
 // how much a frame every 1/20 of a cycle slows the stepping down (measured in the same run).
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -35,7 +37,8 @@ struct RenderBenchOptions {
 };
 
 using Clock = std::chrono::steady_clock;
-constexpr double kLoad = 1.1;  // σ1/p0 while the ratchet arrows' slip is measured
+constexpr std::int64_t kCycleSteps = 160000;  // the paper's cycle, 2 t0/dt with t0 = 4000, dt = 0.05
+constexpr double kLoad = 1.1;                 // σ1/p0 while the ratchet arrows' slip is measured
 double since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
@@ -90,10 +93,7 @@ struct Reference {
   explicit Reference(const World& w) {
     for (int i = 0; i < w.grain_count(); ++i)
       positions.push_back(w.position(i)), angles.push_back(w.angle(i));
-    w.for_each_contact([&](const ContactView& c) {
-      if (c.wall < 0) xi.emplace_back(pair_key(c.i, c.j), c.plastic_slip());
-    });
-    std::sort(xi.begin(), xi.end());
+    snapshot_xi(w);
     // The central strain set: grains whose centroid is in the middle half of the box.
     const double x0 = w.wall(WallSide::kLeft).position, x1 = w.wall(WallSide::kRight).position;
     const double y0 = w.wall(WallSide::kBottom).position, y1 = w.wall(WallSide::kTop).position;
@@ -103,6 +103,14 @@ struct Reference {
           std::abs(p.y() - 0.5 * (y0 + y1)) < 0.25 * (y1 - y0))
         strain_set.push_back(i);
     }
+  }
+  /// ξ of every grain–grain contact now: the frames' Δξ is measured from here.
+  void snapshot_xi(const World& w) {
+    xi.clear();
+    w.for_each_contact([&](const ContactView& c) {
+      if (c.wall < 0) xi.emplace_back(pair_key(c.i, c.j), c.plastic_slip());
+    });
+    std::sort(xi.begin(), xi.end());
   }
   FrameReference view(const World& w, double p0) {
     hud.stage = "bench";
@@ -118,6 +126,7 @@ struct Reference {
 
 struct SizeResult {
   double render_ms, encode3_ms, encode6_ms, kbytes;
+  render::Canvas::FrameStats stats;
 };
 
 SizeResult measure_size(const Frame& frame, int width, int height, int n,
@@ -146,7 +155,8 @@ SizeResult measure_size(const Frame& frame, int width, int height, int n,
     enc6.push_back(since(t0) * 1e3);
   }
   render::write_png(sample, img, {.level = 6});
-  return {median(draw), median(enc3), median(enc6), static_cast<double>(bytes) / 1024.0};
+  return {median(draw), median(enc3), median(enc6), static_cast<double>(bytes) / 1024.0,
+          canvas.last_frame_stats()};
 }
 
 int run_render_bench(const RenderBenchOptions& o) {
@@ -156,10 +166,13 @@ int run_render_bench(const RenderBenchOptions& o) {
   const double p0 = world.wall(WallSide::kTop).stress > 0.0 ? world.wall(WallSide::kTop).stress : 1.0;
   const auto shapes = share_shapes(world);
 
-  // A frame with everything on: load the top wall to kLoad p0 for a while, so that contacts slide
-  // and the ratchet arrows show that stretch's plastic slip (a stand-in for one cycle's Δξ).
+  // A frame with everything on: load the top wall to kLoad p0, so that contacts slide, and let the
+  // ratchet arrows show the plastic slip of a stretch after the first response (a stand-in for
+  // one cycle's Δξ).
   Reference ref(world);
   world.set_wall_stress(WallSide::kTop, kLoad * p0);
+  advance_or_throw(world, o.ratchet_steps);
+  ref.snapshot_xi(world);
   advance_or_throw(world, o.ratchet_steps);
   const Frame frame = make_frame(world, ref.view(world, p0), shapes);
   int sliding = 0, arrows = 0, gg = 0;
@@ -170,19 +183,19 @@ int run_render_bench(const RenderBenchOptions& o) {
       "stress)\n",
       frame.grains.size(), gg, sliding, arrows);
   std::printf(
-      "  (the arrows show the plastic slip of %lld steps at sigma1 = %.2g p0, as a stand-in for one "
-      "cycle)\n\n",
+      "  (arrows: the plastic slip of the second %lld steps at sigma1 = %.2g p0, a stand-in for one "
+      "cycle's)\n\n",
       static_cast<long long>(o.ratchet_steps), kLoad);
 
   io::ensure_directory(o.cache);
-  std::printf("%-11s %10s %19s %19s %8s   (medians of %d frames)\n", "size", "render ms",
-              "encode ms (zlib 3)", "encode ms (zlib 6)", "PNG kB", o.frames);
+  std::printf("%-11s %10s %19s %19s %8s %10s   (medians of %d frames)\n", "size", "render ms",
+              "encode ms (zlib 3)", "encode ms (zlib 6)", "PNG kB", "triangles", o.frames);
   for (auto [w, h] : {std::pair{1280, 960}, std::pair{1920, 1080}}) {
     const std::string name = std::to_string(w) + "x" + std::to_string(h);
     const SizeResult r =
         measure_size(frame, w, h, o.frames, std::filesystem::path(o.cache) / ("render-" + name + ".png"));
-    std::printf("%-11s %10.1f %19.1f %19.1f %8.0f\n", name.c_str(), r.render_ms, r.encode3_ms, r.encode6_ms,
-                r.kbytes);
+    std::printf("%-11s %10.1f %19.1f %19.1f %8.0f %10d\n", name.c_str(), r.render_ms, r.encode3_ms,
+                r.encode6_ms, r.kbytes, r.stats.triangles);
   }
   std::printf("sample images: %s/render-1280x960.png, render-1920x1080.png\n\n", o.cache.c_str());
 
@@ -240,11 +253,13 @@ int run_render_bench(const RenderBenchOptions& o) {
   const double base = 0.5 * (plain1 + plain2);
   const double per = 1e6 / static_cast<double>(steps);
   std::printf(
-      "stepping %lld steps (%d thread%s), a 1280x960 frame every %lld steps (1/20 cycle at t0 = 4000, dt = "
-      "0.05):\n"
+      "stepping %lld steps (%d thread%s), a 1280x960 frame every %lld steps (1/%.3g of a cycle of %lld "
+      "steps: "
+      "t0 = 4000, dt = 0.05):\n"
       "  %.1f us/step without the writer (runs before and after: %.1f, %.1f), %.1f with it: slow-down %.3fx "
-      "(target <= 1.10); the last frame's drain after the run: %.0f ms\n",
+      "(target <= 1.10 at 1/20 of a cycle); the last frame's drain after the run: %.0f ms\n",
       static_cast<long long>(steps), o.threads, o.threads == 1 ? "" : "s", static_cast<long long>(o.every),
+      static_cast<double>(kCycleSteps) / static_cast<double>(o.every), static_cast<long long>(kCycleSteps),
       base * per, plain1 * per, plain2 * per, with * per, with / base, drain * 1e3);
   return 0;
 }

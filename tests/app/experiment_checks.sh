@@ -114,5 +114,21 @@ case $check in
     "$ratchet" sweep "$scene" --seeds 1,2 --amplitudes 0.01,0.6 --cycles 2 -o "$work/S" >"$work/again.txt" 2>&1 || fail "second sweep exited $?"
     grep -q '(6 runs, 6 already complete)' "$work/again.txt" || fail "completed runs were not skipped: $(head -1 "$work/again.txt")"
     exit 0 ;;
+  figures_from_run_and_sweep)
+    "$ratchet" run "$scene" -o "$work/A" >/dev/null 2>&1 || fail "run exited $?"
+    "$ratchet" figures "$work/A" >"$work/out.txt" 2>&1 || fail "figures exited $?: $(cat "$work/out.txt")"
+    for f in fig1a fig1b fig1c fig1d fig3a fig3b fig3c fig3d fig4 fig5; do
+      [ "$(head -c 8 "$work/A/figures/$f.png" | od -An -tx1 | tr -d ' \n')" = 89504e470d0a1a0a ] || fail "$f.png is not a PNG"
+      [ "$(grep -vc '^#' "$work/A/figures/$f.csv")" -gt 2 ] || fail "$f.csv holds no data"
+    done
+    # Fig. 1b's CSV is cycles.csv's (N, gamma): the figure shows the run's data.
+    [ "$(grep -v '^#' "$work/A/figures/fig1b.csv" | awk -F, '$1=="γ_N" {print $2 "," $3}')" = \
+      "$(rows "$work/A/cycles.csv" | cut -d, -f2,5)" ] || fail "fig1b.csv is not the run's gamma_N"
+    "$ratchet" sweep "$scene" --seeds 1,2 --amplitudes 0.01,0.6 --cycles 2 -o "$work/S" >/dev/null 2>&1 || fail "sweep exited $?"
+    "$ratchet" figures "$work/S" >"$work/out.txt" 2>&1 || fail "sweep figures exited $?: $(cat "$work/out.txt")"
+    for f in fig2 fig1b fig5; do [ -s "$work/S/figures/$f.png" ] && [ -s "$work/S/figures/$f.csv" ] || fail "sweep: no $f"; done
+    "$ratchet" figures "$work/nosuch" >/dev/null 2>"$work/err.txt"
+    [ $? -eq 2 ] && [ "$(wc -l <"$work/err.txt")" -eq 1 ] || fail "a missing directory: not exit 2 with one line"
+    exit 0 ;;
   *) fail "unknown check $check" ;;
 esac

@@ -2,11 +2,15 @@
 // DISPLAY before main(): nothing in the renderer may need an X server.
 #pragma once
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cstdlib>
+#include <filesystem>
 #include <functional>
-#include <ostream>
 #include <memory>
+#include <ostream>
+#include <string>
 #include <vector>
 
 #include "ratchet/render/canvas.h"
@@ -47,8 +51,8 @@ inline FrameContact contact(int i, int j, Vec2 point, Vec2 normal, double fn) {
 }
 
 /// Pixels of `img` inside [x0, x1) × [y0, y1) (clipped to the image) for which `pred` holds.
-inline int count(const render::Image& img, const std::function<bool(render::Color)>& pred, int x0 = 0, int y0 = 0,
-                 int x1 = -1, int y1 = -1) {
+inline int count(const render::Image& img, const std::function<bool(render::Color)>& pred, int x0 = 0,
+                 int y0 = 0, int x1 = -1, int y1 = -1) {
   if (x1 < 0 || x1 > img.width) x1 = img.width;
   if (y1 < 0 || y1 > img.height) y1 = img.height;
   x0 = std::max(x0, 0), y0 = std::max(y0, 0);
@@ -57,6 +61,28 @@ inline int count(const render::Image& img, const std::function<bool(render::Colo
     for (int x = x0; x < x1; ++x) n += pred(img.at(x, y));
   return n;
 }
+
+/// A fresh directory under the temporary directory, removed with its content at the end of scope.
+class ScratchDir {
+ public:
+  explicit ScratchDir(const std::string& name)
+      : path_(std::filesystem::temp_directory_path() /
+              ("ratchet_render_" + name + "_" + std::to_string(::getpid()))) {
+    std::filesystem::remove_all(path_);
+    std::filesystem::create_directories(path_);
+  }
+  ~ScratchDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  ScratchDir(const ScratchDir&) = delete;
+  ScratchDir& operator=(const ScratchDir&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
 
 /// Within `tol` per channel.
 inline bool near(render::Color a, render::Color b, int tol = 2) {

@@ -23,6 +23,7 @@ TEST_CASE("canvas: renders with no display (DISPLAY unset)", "[render][canvas]")
   CHECK(img.at(16, 16) == Color(10, 200, 30));
   CHECK(img.at(40, 40) == Color(255, 255, 255));
   CHECK(img.at(0, 0) == Color(255, 255, 255));
+  CHECK(c.last_frame_stats().triangles == 2);  // one rectangle: two triangles, no fringe
 }
 
 TEST_CASE("canvas: rows come back top first (y down)", "[render][canvas]") {
@@ -102,7 +103,8 @@ TEST_CASE("canvas: convex fills work in either orientation, anti-aliased at the 
   CHECK(count(img, is_col, 0, 0, 50, 43) == count(img, is_col, 50, 0, 100, 43));
   CHECK(count(img, is_col, 0, 0, 50, 43) >= 29 * 29);
   // Anti-aliasing: some pixels of the sliver are neither white nor black.
-  const int grey = count(img, [](Color p) { return p.r > 20 && p.r < 235; }, 0, 43, 100, 50);
+  const int grey = count(
+      img, [](Color p) { return p.r > 20 && p.r < 235; }, 0, 43, 100, 50);
   CHECK(grey > 10);
 }
 
@@ -124,7 +126,9 @@ TEST_CASE("canvas: text is drawn in DejaVu Sans, measured, and turned", "[render
   int xmin = 400, xmax = 0, ymin = 300, ymax = 0;
   for (int y = 60; y < 300; ++y)
     for (int x = 200; x < 400; ++x)
-      if (ink(img.at(x, y))) xmin = std::min(xmin, x), xmax = std::max(xmax, x), ymin = std::min(ymin, y), ymax = std::max(ymax, y);
+      if (ink(img.at(x, y)))
+        xmin = std::min(xmin, x), xmax = std::max(xmax, x), ymin = std::min(ymin, y),
+        ymax = std::max(ymax, y);
   REQUIRE(xmax > xmin);
   CHECK(ymax - ymin > 3 * (xmax - xmin));
   CHECK(std::abs(0.5 * (ymin + ymax) - 150) < 4);
@@ -142,10 +146,26 @@ TEST_CASE("canvas: a frame is one at a time on a thread, and drawing needs a fra
   CHECK_THROWS_AS(a.end(), std::logic_error);
 }
 
+TEST_CASE("canvas: another canvas can be made and dropped while a frame is open", "[render][canvas]") {
+  Canvas outer(32, 32);
+  outer.begin();
+  outer.fill_rect({0, 0, 16, 32}, Color(0, 128, 0));
+  {
+    Canvas inner(8, 8, Theme::kDark);  // must not deadlock, nor steal the open frame's contexts
+    CHECK(inner.width() == 8);
+  }
+  const Image img = outer.end();
+  CHECK(img.at(4, 4) == Color(0, 128, 0));
+  CHECK(img.at(28, 4) == Color(255, 255, 255));
+  Canvas later(8, 8);  // and the lock was given back
+  later.begin();
+  CHECK(later.end().at(2, 2) == Color(255, 255, 255));
+}
+
 TEST_CASE("view: fit keeps the aspect, centres the box and flips y", "[render][view]") {
   const PixelRect area{0, 0, 200, 100};
   const View v = View::fit(0, 0, 10, 10, area, 10);  // a square world in a wide area
-  CHECK(v.scale_x() == Approx(8.0));                  // (100 − 2·10) / 10
+  CHECK(v.scale_x() == Approx(8.0));                 // (100 − 2·10) / 10
   CHECK(v.scale_y() == Approx(8.0));
   const PixelPos lo = v.to_pixel(0, 0), hi = v.to_pixel(10, 10);
   CHECK(lo.y == Approx(90));  // world bottom at the bottom of the area, less the margin

@@ -16,14 +16,20 @@ using namespace ratchet::testing;
 namespace {
 Layers none() {
   Layers l;
-  l.grains = l.walls = l.forces = l.sliding = l.ratchet = l.strain_set = l.hud = l.scale_bar = l.colour_bar = false;
+  l.grains = l.walls = l.forces = l.sliding = l.ratchet = l.strain_set = l.hud = l.scale_bar = l.colour_bar =
+      false;
   return l;
 }
-PixelPos pixel_of(const Canvas& c, const Frame& f, const Layers& l, Vec2 w) { return frame_layout(c, f, l).view.to_pixel(w); }
-int ix(double v) { return static_cast<int>(std::floor(v)); }
+PixelPos pixel_of(const Canvas& c, const Frame& f, const Layers& l, Vec2 w) {
+  return frame_layout(c, f, l).view.to_pixel(w);
+}
+int ix(double v) {
+  return static_cast<int>(std::floor(v));
+}
 }  // namespace
 
-TEST_CASE("layers: a grain's interior has its fill colour, the background is untouched elsewhere", "[render][layers]") {
+TEST_CASE("layers: a grain's interior has its fill colour, the background is untouched elsewhere",
+          "[render][layers]") {
   Frame f = grains_frame({{0.0, 0.0}, {3.0, 0.0}}, 1.0);
   f.grains[0].coordination = 2, f.grains[1].coordination = 6;
   Layers l = none();
@@ -76,8 +82,8 @@ TEST_CASE("layers: rotation is coloured on a diverging map centred on zero", "[r
   const Color neg = img.at(ix(pixel_of(c, f, l, {0, 0}).x), ix(pixel_of(c, f, l, {0, 0}).y));
   const Color mid = img.at(ix(pixel_of(c, f, l, {2, 0}).x), ix(pixel_of(c, f, l, {2, 0}).y));
   const Color pos = img.at(ix(pixel_of(c, f, l, {4, 0}).x), ix(pixel_of(c, f, l, {4, 0}).y));
-  CHECK(neg.b > neg.r + 80);  // blue
-  CHECK(pos.r > pos.b + 80);  // red
+  CHECK(neg.b > neg.r + 80);            // blue
+  CHECK(pos.r > pos.b + 80);            // red
   CHECK(std::abs(mid.r - mid.b) < 10);  // grey
 }
 
@@ -109,7 +115,8 @@ TEST_CASE("layers: a force line is as wide as its normal force says", "[render][
   CHECK(count(render_frame(c, f, l), ink) > 1.6 * total);
 }
 
-TEST_CASE("layers: a ratchet arrow points along +u (more ink on its head side), none for NaN", "[render][layers]") {
+TEST_CASE("layers: a ratchet arrow points along +u (more ink on its head side), none for NaN",
+          "[render][layers]") {
   Frame f = grains_frame({{-1, 0}, {1, 0}}, 0.5);
   f.contacts.push_back(contact(0, 1, {0, 0}, {-1, 0}, 1.0));  // t = ẑ × n = (0, −1)
   f.contacts[0].dxi_cycle = 6e-4;                             // u = 500 · 6e-4 · t = (0, −0.3)
@@ -126,7 +133,8 @@ TEST_CASE("layers: a ratchet arrow points along +u (more ink on its head side), 
   const auto halves = [&](const Frame& fr) {
     const Image img = render_frame(c, fr, l);
     const PixelPos p = pixel_of(c, fr, l, {0, 0});
-    const PixelPos tip = pixel_of(c, fr, l, Vec2(0, 0) + 500 * fr.contacts[0].dxi_cycle * fr.contacts[0].tangent());
+    const PixelPos tip =
+        pixel_of(c, fr, l, Vec2(0, 0) + 500 * fr.contacts[0].dxi_cycle * fr.contacts[0].tangent());
     const double mid = 0.5 * (p.y + tip.y);
     Ink below, above;
     for (int y = 0; y < img.height; ++y) {
@@ -156,7 +164,9 @@ TEST_CASE("layers: sliding contacts, walls and the strain set are drawn only whe
   f.strain_set = {2};
   const Palette& pal = palette(Theme::kLight);
   Canvas c(400, 200);
-  const auto has = [&](const Image& img, Color col) { return count(img, [&](Color p) { return near(p, col, 8); }); };
+  const auto has = [&](const Image& img, Color col) {
+    return count(img, [&](Color p) { return near(p, col, 8); });
+  };
   Layers l = none();
   l.grains = true;
   const Image bare = render_frame(c, f, l);
@@ -172,11 +182,16 @@ TEST_CASE("layers: sliding contacts, walls and the strain set are drawn only whe
   // The strain-set outline runs along grain 2's edge, not grain 0's.
   const PixelPos e2 = pixel_of(c, f, l, {3.5, 0}), e0 = pixel_of(c, f, l, {-0.5, 0});
   CHECK(has(all, pal.strain_set) > 20);
-  CHECK(count(all, [&](Color p) { return near(p, pal.strain_set, 40); }, ix(e2.x) - 3, ix(e2.y) - 3, ix(e2.x) + 3, ix(e2.y) + 3) > 0);
-  CHECK(count(all, [&](Color p) { return near(p, pal.strain_set, 40); }, ix(e0.x) - 3, ix(e0.y) - 3, ix(e0.x) + 3, ix(e0.y) + 3) == 0);
+  CHECK(count(
+            all, [&](Color p) { return near(p, pal.strain_set, 40); }, ix(e2.x) - 3, ix(e2.y) - 3,
+            ix(e2.x) + 3, ix(e2.y) + 3) > 0);
+  CHECK(count(
+            all, [&](Color p) { return near(p, pal.strain_set, 40); }, ix(e0.x) - 3, ix(e0.y) - 3,
+            ix(e0.x) + 3, ix(e0.y) + 3) == 0);
 }
 
-TEST_CASE("layers: the panel shows only what the frame knows; the world area stays clear of it", "[render][layers]") {
+TEST_CASE("layers: the panel shows only what the frame knows; the world area stays clear of it",
+          "[render][layers]") {
   Frame f = grains_frame({{0, 0}, {2, 0}});
   Layers l = none();
   l.hud = true;
@@ -189,7 +204,8 @@ TEST_CASE("layers: the panel shows only what the frame knows; the world area sta
   };
   const int unknown = panel_ink(render_frame(c, f, l));  // only the step line and the counts
   CHECK(unknown > 0);
-  f.hud.stage = "cycling", f.hud.cycle = 12, f.hud.t_over_t0 = 1.25, f.hud.sigma1_over_p0 = 1.1, f.hud.gamma = 2e-4;
+  f.hud.stage = "cycling", f.hud.cycle = 12, f.hud.t_over_t0 = 1.25, f.hud.sigma1_over_p0 = 1.1,
+  f.hud.gamma = 2e-4;
   f.hud.phi = 0.84;
   const int known = panel_ink(render_frame(c, f, l));
   CHECK(known > 2 * unknown);
@@ -198,7 +214,8 @@ TEST_CASE("layers: the panel shows only what the frame knows; the world area sta
   CHECK(count(render_frame(c, f, l), ink) == 0);
 }
 
-TEST_CASE("layers: the colour bar runs from the low colour at the bottom to the high one at the top", "[render][layers]") {
+TEST_CASE("layers: the colour bar runs from the low colour at the bottom to the high one at the top",
+          "[render][layers]") {
   Frame f = grains_frame({{0, 0}, {2, 0}});
   f.grains[0].mean_stress = 0.0, f.grains[1].mean_stress = 2e-3;
   Layers l = none();
@@ -219,7 +236,8 @@ TEST_CASE("layers: the colour bar runs from the low colour at the bottom to the 
   CHECK(y_high < y_low);
 }
 
-TEST_CASE("layers: the same frame renders to the same pixels, on this or another canvas", "[render][layers]") {
+TEST_CASE("layers: the same frame renders to the same pixels, on this or another canvas",
+          "[render][layers]") {
   Frame f = grains_frame({{0, 0}, {1, 0}, {0.5, 1}});
   f.contacts.push_back(contact(0, 1, {0.5, 0}, {-1, 0}, 2.0));
   f.contacts.push_back(contact(0, 2, {0.25, 0.5}, {-1, -1}, 1.0));
@@ -250,7 +268,9 @@ TEST_CASE("layers: a Frame made from a World draws its force network", "[render]
     if (g.coordination == 0) continue;
     ++with_contacts;
     const PixelPos p = lay.view.to_pixel(g.position);
-    on_ink += count(img, [](Color q) { return q.r < 200; }, ix(p.x) - 1, ix(p.y) - 1, ix(p.x) + 2, ix(p.y) + 2) > 0;
+    on_ink +=
+        count(
+            img, [](Color q) { return q.r < 200; }, ix(p.x) - 1, ix(p.y) - 1, ix(p.x) + 2, ix(p.y) + 2) > 0;
   }
   // (a grain whose contacts are all far below the mean force may have only faint ink)
   CHECK(on_ink >= 0.9 * with_contacts);

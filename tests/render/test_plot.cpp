@@ -30,7 +30,8 @@ bool is_125(double step) {
 }
 }  // namespace
 
-TEST_CASE("ticks: nice_step is 1, 2 or 5 times a power of ten, near the target count", "[render][plot][ticks]") {
+TEST_CASE("ticks: nice_step is 1, 2 or 5 times a power of ten, near the target count",
+          "[render][plot][ticks]") {
   CHECK(nice_step(10, 5) == Approx(2));
   CHECK(nice_step(1, 5) == Approx(0.2));
   CHECK(nice_step(100, 4) == Approx(20));
@@ -46,9 +47,11 @@ TEST_CASE("ticks: nice_step is 1, 2 or 5 times a power of ten, near the target c
     }
 }
 
-TEST_CASE("ticks: linear ticks lie in the range, evenly, and their labels read back as their values", "[render][plot][ticks]") {
-  for (auto [lo, hi] : {std::pair{0.0, 1.0}, std::pair{-3.7, 12.2}, std::pair{1e-5, 7e-5}, std::pair{-0.013, 0.0},
-                        std::pair{2e5, 9.3e5}, std::pair{0.1, 0.30000000000000004}, std::pair{99.5, 100.25}}) {
+TEST_CASE("ticks: linear ticks lie in the range, evenly, and their labels read back as their values",
+          "[render][plot][ticks]") {
+  for (auto [lo, hi] :
+       {std::pair{0.0, 1.0}, std::pair{-3.7, 12.2}, std::pair{1e-5, 7e-5}, std::pair{-0.013, 0.0},
+        std::pair{2e5, 9.3e5}, std::pair{0.1, 0.30000000000000004}, std::pair{99.5, 100.25}}) {
     const std::vector<Tick> t = linear_ticks(lo, hi, 6);
     INFO("range " << lo << " .. " << hi);
     REQUIRE(t.size() >= 3);
@@ -91,21 +94,24 @@ TEST_CASE("ticks: all labels of an axis share one format", "[render][plot][ticks
     }
     return exp == 0 || fixed == 0;
   };
-  CHECK(same_format(linear_ticks(0.0, 3e-4)));   // not "5e-5" beside "0.00010"
+  CHECK(same_format(linear_ticks(0.0, 3e-4)));  // not "5e-5" beside "0.00010"
   CHECK(same_format(linear_ticks(-2e5, 9e5)));
   CHECK(same_format(linear_ticks(0.0, 1.0)));
-  CHECK(same_format(log_ticks(1e-6, 10)));       // not "1e-5" beside "0.001"
+  CHECK(same_format(log_ticks(1e-6, 10)));  // not "1e-5" beside "0.001"
   CHECK(same_format(log_ticks(1e-3, 1e2)));
   for (const Tick& t : log_ticks(1e-3, 1e2))
     if (t.major) CHECK(t.label.find('e') == std::string::npos);
 }
 
-TEST_CASE("ticks: log ticks label decades (or 1-2-5 within a few), minor ticks unlabelled", "[render][plot][ticks]") {
+TEST_CASE("ticks: log ticks label decades (or 1-2-5 within a few), minor ticks unlabelled",
+          "[render][plot][ticks]") {
   const std::vector<Tick> d = log_ticks(1e-3, 1e2);
   std::vector<double> majors;
   for (const Tick& t : d) {
-    if (t.major) majors.push_back(parse(t.label));
-    else CHECK(t.label.empty());
+    if (t.major)
+      majors.push_back(parse(t.label));
+    else
+      CHECK(t.label.empty());
   }
   REQUIRE(majors.size() == 6);
   for (std::size_t k = 0; k < majors.size(); ++k) CHECK(majors[k] == Approx(std::pow(10.0, -3.0 + k)));
@@ -188,8 +194,9 @@ TEST_CASE("plot: the rendered axes, series, labels and legend are where the layo
   // The axes frame: the box's left edge is foreground ink over its height.
   int frame_ink = 0;
   for (int y = static_cast<int>(l.box.y0) + 2; y < static_cast<int>(l.box.y1) - 2; ++y)
-    frame_ink += count(img, [](Color q) { return q.r < 160; }, static_cast<int>(l.box.x0) - 1, y,
-                       static_cast<int>(l.box.x0) + 2, y + 1) > 0;  // the 1 px line may straddle two pixels
+    frame_ink += count(
+                     img, [](Color q) { return q.r < 160; }, static_cast<int>(l.box.x0) - 1, y,
+                     static_cast<int>(l.box.x0) + 2, y + 1) > 0;  // the 1 px line may straddle two pixels
   CHECK(frame_ink > 0.9 * (l.box.height() - 4));
   // Each marker's centre has the series colour.
   for (std::size_t k = 0; k < 3; ++k) {
@@ -199,21 +206,26 @@ TEST_CASE("plot: the rendered axes, series, labels and legend are where the layo
   // The point label "A" is ink up and right of its point: there is more ink there than without it.
   const PixelPos a = *l.to_pixel(1.0, 3e-4);
   const auto dark_near_a = [&](const Image& im) {
-    return count(im, [](Color q) { return q.r < 100 && q.g < 100 && q.b < 100; }, static_cast<int>(a.x) + 4,
-                 static_cast<int>(a.y) - 40, static_cast<int>(a.x) + 40, static_cast<int>(a.y) - 4);
+    return count(
+        im, [](Color q) { return q.r < 100 && q.g < 100 && q.b < 100; }, static_cast<int>(a.x) + 4,
+        static_cast<int>(a.y) - 40, static_cast<int>(a.x) + 40, static_cast<int>(a.y) - 4);
   };
   Plot unlabelled = p;
   unlabelled.series[0].labels.clear();
   CHECK(dark_near_a(img) > dark_near_a(unlabelled.render(c)) + 10);
   // Tick labels are drawn: ink below the box, left of the box.
-  CHECK(count(img, [](Color q) { return q.r < 100; }, static_cast<int>(l.box.x0), static_cast<int>(l.box.y1) + 4,
-              static_cast<int>(l.box.x1), static_cast<int>(l.box.y1) + 40) > 100);
-  CHECK(count(img, [](Color q) { return q.r < 100; }, 0, static_cast<int>(l.box.y0), static_cast<int>(l.box.x0) - 8,
-              static_cast<int>(l.box.y1)) > 100);
+  CHECK(count(
+            img, [](Color q) { return q.r < 100; }, static_cast<int>(l.box.x0),
+            static_cast<int>(l.box.y1) + 4, static_cast<int>(l.box.x1),
+            static_cast<int>(l.box.y1) + 40) > 100);
+  CHECK(count(
+            img, [](Color q) { return q.r < 100; }, 0, static_cast<int>(l.box.y0),
+            static_cast<int>(l.box.x0) - 8, static_cast<int>(l.box.y1)) > 100);
   // The reference line crosses the box in the muted colour (a power law is straight on log–log).
   const PixelPos m = *l.to_pixel(std::sqrt(0.1 * 1.0), 1e-5);
-  CHECK(count(img, [&](Color q) { return near(q, pal.muted, 60); }, static_cast<int>(m.x) - 4, static_cast<int>(m.y) - 4,
-              static_cast<int>(m.x) + 5, static_cast<int>(m.y) + 5) > 0);
+  CHECK(count(
+            img, [&](Color q) { return near(q, pal.muted, 60); }, static_cast<int>(m.x) - 4,
+            static_cast<int>(m.y) - 4, static_cast<int>(m.x) + 5, static_cast<int>(m.y) + 5) > 0);
 }
 
 TEST_CASE("plot: the CSV holds the data drawn, with a header line of column names", "[render][plot]") {
@@ -240,8 +252,7 @@ TEST_CASE("plot: the CSV holds the data drawn, with a header line of column name
   CHECK(rows[6] == "reference: 2,,0,horizontal");
   CHECK(csv.find("# force loops") == 0);
 
-  const auto dir = std::filesystem::temp_directory_path() / ("ratchet_plot_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
+  const ScratchDir dir("plot");
   Canvas c(640, 480);
   write_plot(dir / "fig.png", c, p);
   CHECK(std::filesystem::file_size(dir / "fig.png") > 1000);

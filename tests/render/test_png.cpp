@@ -29,7 +29,8 @@ Image gradient(int w, int h, bool alpha) {
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
       std::uint8_t* p = &img.rgba[(static_cast<std::size_t>(y) * w + x) * 4];
-      p[0] = static_cast<std::uint8_t>(x * 7), p[1] = static_cast<std::uint8_t>(y * 3), p[2] = static_cast<std::uint8_t>(x ^ y);
+      p[0] = static_cast<std::uint8_t>(x * 7), p[1] = static_cast<std::uint8_t>(y * 3),
+      p[2] = static_cast<std::uint8_t>(x ^ y);
       p[3] = alpha ? static_cast<std::uint8_t>(x + y) : 255;
     }
   return img;
@@ -37,11 +38,6 @@ Image gradient(int w, int h, bool alpha) {
 std::vector<std::uint8_t> slurp(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-std::filesystem::path scratch(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("ratchet_render_tests_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  return dir / name;
 }
 }  // namespace
 
@@ -69,7 +65,8 @@ TEST_CASE("png: the same rendered frame gives byte-identical files", "[render][p
   Frame f = grains_frame({{0, 0}, {1, 0}, {2, 0.2}});
   f.contacts.push_back(contact(0, 1, {0.5, 0}, {-1, 0}, 1.0));
   f.hud.stage = "cycling", f.hud.cycle = 7, f.hud.phi = 0.83;
-  const std::filesystem::path a = scratch("a.png"), b = scratch("b.png");
+  const ScratchDir tmp("png_same");
+  const std::filesystem::path a = tmp / "a.png", b = tmp / "b.png";
   {
     Canvas c(640, 480);
     write_png(a, render_frame(c, f, Layers::all()));
@@ -89,12 +86,13 @@ TEST_CASE("png: the same rendered frame gives byte-identical files", "[render][p
 }
 
 TEST_CASE("png: writes atomically and says clearly when it cannot", "[render][png]") {
-  const std::filesystem::path p = scratch("atomic.png");
+  const ScratchDir tmp("png_atomic");
+  const std::filesystem::path p = tmp / "atomic.png";
   write_png(p, gradient(16, 16, false));
   CHECK(std::filesystem::file_size(p) > 0);
   for (const auto& e : std::filesystem::directory_iterator(p.parent_path()))
     CHECK(e.path().filename().string().find(".tmp.") == std::string::npos);
-  const std::filesystem::path bad = scratch("no-such-dir") / "x.png";
+  const std::filesystem::path bad = tmp / "no-such-dir" / "x.png";
   try {
     write_png(bad, gradient(4, 4, false));
     FAIL("wrote into a missing directory");

@@ -15,11 +15,6 @@ using namespace ratchet::render;
 using namespace ratchet::testing;
 
 namespace {
-std::filesystem::path fresh(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("ratchet_seq_" + std::to_string(::getpid())) / name;
-  std::filesystem::remove_all(dir);
-  return dir;
-}
 std::vector<char> slurp(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
@@ -35,9 +30,11 @@ Frame moving(int k) {
 
 TEST_CASE("sequence: writes frame_%06d.png in push order, off the caller's thread", "[render][sequence]") {
   for (int encoders : {0, 2}) {
-    const auto dir = fresh("order" + std::to_string(encoders));
+    const ScratchDir tmp("seq_order" + std::to_string(encoders));
+    const std::filesystem::path dir = tmp / "frames";
     SequenceOptions o;
-    o.directory = dir, o.width = 320, o.height = 240, o.layers = Layers::all(), o.encoders = encoders, o.queue = 2;
+    o.directory = dir, o.width = 320, o.height = 240, o.layers = Layers::all(), o.encoders = encoders,
+    o.queue = 2;
     o.first_index = 5;
     Sequence seq(o);
     for (int k = 0; k < 6; ++k) seq.push(moving(k % 3));  // frames 0,1,2,0,1,2
@@ -63,18 +60,18 @@ TEST_CASE("sequence: writes frame_%06d.png in push order, off the caller's threa
 
 TEST_CASE("sequence: bad options are refused, and write errors reach the caller", "[render][sequence]") {
   // A directory that is a file: refused at once, in one line.
-  const auto dir = fresh("blocked");
-  std::filesystem::create_directories(dir.parent_path());
+  const ScratchDir tmp("seq_errors");
+  const std::filesystem::path dir = tmp / "blocked";
   { std::ofstream(dir) << "x"; }
   SequenceOptions o;
   o.directory = dir;
   CHECK_THROWS_AS(Sequence(o), RenderError);
-  o.directory = fresh("size");
+  o.directory = tmp / "size";
   o.width = 9000;
   CHECK_THROWS_AS(Sequence(o), RenderError);
   // Write errors surface from finish(): the directory vanishes under the sequence.
   o.width = 64, o.height = 48;
-  o.directory = fresh("vanish");
+  o.directory = tmp / "vanish";
   Sequence seq(o);
   std::filesystem::remove_all(o.directory);
   seq.push(moving(0));
@@ -82,8 +79,8 @@ TEST_CASE("sequence: bad options are refused, and write errors reach the caller"
 }
 
 TEST_CASE("assemble_mp4: without ffmpeg on PATH it says so in one line", "[render][sequence]") {
-  const auto empty = fresh("nopath");
-  std::filesystem::create_directories(empty);
+  const ScratchDir tmp("seq_nopath");
+  const std::filesystem::path empty = tmp.path();
   const char* old = std::getenv("PATH");
   const std::string saved = old ? old : "";
   ::setenv("PATH", empty.c_str(), 1);

@@ -30,18 +30,45 @@ std::mutex& imgui_mutex() {
   static std::mutex m;
   return m;
 }
-thread_local bool t_in_frame = false;  // this thread holds the lock through an open frame
+thread_local Canvas::Impl* t_frame_owner = nullptr;  // the canvas whose open frame holds the lock here
+
+// The lock for creating or destroying a canvas — unless this thread already holds it through an
+// open frame of another canvas; that canvas's GL and ImGui contexts are made current again after.
+class SetupLock {
+ public:
+  SetupLock() {
+    if (!t_frame_owner) lock_ = std::unique_lock<std::mutex>(imgui_mutex());
+  }
+  ~SetupLock() {
+    if (Canvas::Impl* m = t_frame_owner) {
+      OSMesaMakeCurrent(m->gl, m->color_buffer.data(), GL_UNSIGNED_BYTE, m->width, m->height);
+      ImGui::SetCurrentContext(m->imgui);
+    }
+  }
+  SetupLock(const SetupLock&) = delete;
+  SetupLock& operator=(const SetupLock&) = delete;
+
+ private:
+  std::unique_lock<std::mutex> lock_;
+};
 
 void check_size(int width, int height) {
   if (width < 1 || height < 1 || width > Canvas::kMaxSide || height > Canvas::kMaxSide)
     throw RenderError("canvas size " + std::to_string(width) + " x " + std::to_string(height) +
-                      " is out of range: each side must be 1.." + std::to_string(Canvas::kMaxSide) + " pixels");
+                      " is out of range: each side must be 1.." + std::to_string(Canvas::kMaxSide) +
+                      " pixels");
 }
 
-detail::GlProc osmesa_proc(const char* name) { return OSMesaGetProcAddress(name); }
+detail::GlProc osmesa_proc(const char* name) {
+  return OSMesaGetProcAddress(name);
+}
 
-ImU32 pack(Color c) { return IM_COL32(c.r, c.g, c.b, c.a); }
-ImVec2 im(PixelPos p) { return ImVec2(static_cast<float>(p.x), static_cast<float>(p.y)); }
+ImU32 pack(Color c) {
+  return IM_COL32(c.r, c.g, c.b, c.a);
+}
+ImVec2 im(PixelPos p) {
+  return ImVec2(static_cast<float>(p.x), static_cast<float>(p.y));
+}
 }  // namespace
 
 void Canvas::Impl::make_current() {
@@ -55,14 +82,25 @@ Canvas::Canvas(int width, int height, Theme theme) : impl_(std::make_unique<Impl
   check_size(width, height);
   Impl& m = *impl_;
   m.width = width, m.height = height, m.theme = theme;
-  std::lock_guard<std::mutex> lock(imgui_mutex());
+  SetupLock lock;
   // OpenGL 3.3 core: what ImGui's GL3 backend needs (Mesa's llvmpipe gives 4.5). No depth or
   // stencil buffer: 2D draw lists need neither.
-  const int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 0, OSMESA_STENCIL_BITS, 0,
-                         OSMESA_PROFILE, OSMESA_CORE_PROFILE, OSMESA_CONTEXT_MAJOR_VERSION, 3,
-                         OSMESA_CONTEXT_MINOR_VERSION, 3, 0};
+  const int attribs[] = {OSMESA_FORMAT,
+                         OSMESA_RGBA,
+                         OSMESA_DEPTH_BITS,
+                         0,
+                         OSMESA_STENCIL_BITS,
+                         0,
+                         OSMESA_PROFILE,
+                         OSMESA_CORE_PROFILE,
+                         OSMESA_CONTEXT_MAJOR_VERSION,
+                         3,
+                         OSMESA_CONTEXT_MINOR_VERSION,
+                         3,
+                         0};
   m.gl = OSMesaCreateContextAttribs(attribs, nullptr);
-  if (!m.gl) throw RenderError("OSMesa: cannot create an OpenGL 3.3 core context (libOSMesa from Mesa is required)");
+  if (!m.gl)
+    throw RenderError("OSMesa: cannot create an OpenGL 3.3 core context (libOSMesa from Mesa is required)");
   m.color_buffer.resize(static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 4);
   try {
     m.make_current();
@@ -102,25 +140,41 @@ Canvas::Canvas(int width, int height, Theme theme) : impl_(std::make_unique<Impl
 
 Canvas::~Canvas() {
   Impl& m = *impl_;
-  if (m.frame.owns_lock()) {
+  if (t_frame_owner == &m) {  // destroyed with its frame open (an exception while drawing)
+    t_frame_owner = nullptr;
     m.frame.unlock();
-    t_in_frame = false;
   }
-  std::lock_guard<std::mutex> lock(imgui_mutex());
+  SetupLock lock;
   ImGuiContext* previous = ImGui::GetCurrentContext();
   ImGui::SetCurrentContext(m.imgui);
-  if (OSMesaMakeCurrent(m.gl, m.color_buffer.data(), GL_UNSIGNED_BYTE, m.width, m.height)) ImGui_ImplOpenGL3_Shutdown();
+  if (OSMesaMakeCurrent(m.gl, m.color_buffer.data(), GL_UNSIGNED_BYTE, m.width, m.height))
+    ImGui_ImplOpenGL3_Shutdown();
   ImGui::DestroyContext(m.imgui);
   ImGui::SetCurrentContext(previous == m.imgui ? nullptr : previous);
   OSMesaDestroyContext(m.gl);
 }
 
-int Canvas::width() const { return impl_->width; }
-int Canvas::height() const { return impl_->height; }
-Theme Canvas::theme() const { return impl_->theme; }
-void Canvas::set_theme(Theme theme) { impl_->theme = theme; }
-bool Canvas::has_truetype_font() const { return impl_->truetype; }
-bool Canvas::in_frame() const { return impl_->draw != nullptr; }
+int Canvas::width() const {
+  return impl_->width;
+}
+int Canvas::height() const {
+  return impl_->height;
+}
+Theme Canvas::theme() const {
+  return impl_->theme;
+}
+void Canvas::set_theme(Theme theme) {
+  impl_->theme = theme;
+}
+bool Canvas::has_truetype_font() const {
+  return impl_->truetype;
+}
+bool Canvas::in_frame() const {
+  return impl_->draw != nullptr;
+}
+Canvas::FrameStats Canvas::last_frame_stats() const {
+  return impl_->stats;
+}
 
 void Canvas::resize(int width, int height) {
   check_size(width, height);
@@ -132,9 +186,9 @@ void Canvas::resize(int width, int height) {
 // [SECTION] frame
 void Canvas::begin() {
   Impl& m = *impl_;
-  if (t_in_frame) throw std::logic_error("Canvas::begin: a frame is already open on this thread");
+  if (t_frame_owner) throw std::logic_error("Canvas::begin: a frame is already open on this thread");
   m.frame = std::unique_lock<std::mutex>(imgui_mutex());
-  t_in_frame = true;
+  t_frame_owner = &m;
   try {
     m.make_current();
     ImGui::SetCurrentContext(m.imgui);
@@ -144,7 +198,7 @@ void Canvas::begin() {
     ImGui::NewFrame();
     m.draw = ImGui::GetBackgroundDrawList();
   } catch (...) {
-    t_in_frame = false;
+    t_frame_owner = nullptr;
     m.frame.unlock();
     throw;
   }
@@ -167,13 +221,14 @@ void Canvas::end(Image& out) {
   glClearColor(bg.r / 255.0f, bg.g / 255.0f, bg.b / 255.0f, 1.0f);
   glClear(GL_COLOR_BUFFER_BIT);
   ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+  m.stats = {ImGui::GetDrawData()->TotalVtxCount, ImGui::GetDrawData()->TotalIdxCount / 3};
   out.width = m.width, out.height = m.height;
   const std::size_t row = static_cast<std::size_t>(m.width) * 4;
   out.rgba.resize(row * static_cast<std::size_t>(m.height));
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
   glReadPixels(0, 0, m.width, m.height, GL_RGBA, GL_UNSIGNED_BYTE, out.rgba.data());
   const GLenum err = glGetError();
-  t_in_frame = false;
+  t_frame_owner = nullptr;
   m.frame.unlock();
   if (err != GL_NO_ERROR) throw RenderError("OpenGL error " + std::to_string(err) + " while rendering");
   // OpenGL's first row is the bottom one.
@@ -199,7 +254,9 @@ ImDrawList& list(const Canvas::Impl& m) {
 // one textured quad per segment (its baked line texture) instead of three untextured ones — a third
 // of the triangles for llvmpipe to set up, which is where a frame's time goes. Thinner lines keep
 // their fractional width.
-static float line_width(double width) { return static_cast<float>(width >= 1.0 ? std::round(width) : width); }
+static float line_width(double width) {
+  return static_cast<float>(width >= 1.0 ? std::round(width) : width);
+}
 
 void Canvas::line(PixelPos a, PixelPos b, Color c, double width) {
   list(*impl_).AddLine(im(a), im(b), pack(c), line_width(width));
@@ -210,8 +267,8 @@ void Canvas::polyline(std::span<const PixelPos> points, Color c, double width, b
   std::vector<ImVec2>& s = impl_->scratch;
   s.clear();
   for (const PixelPos& p : points) s.push_back(im(p));
-  dl.AddPolyline(s.data(), static_cast<int>(s.size()), pack(c), closed ? ImDrawFlags_Closed : ImDrawFlags_None,
-                 line_width(width));
+  dl.AddPolyline(s.data(), static_cast<int>(s.size()), pack(c),
+                 closed ? ImDrawFlags_Closed : ImDrawFlags_None, line_width(width));
 }
 
 void Canvas::fill_convex(std::span<const PixelPos> points, Color c) {
@@ -242,14 +299,14 @@ void Canvas::fill_rect(const PixelRect& r, Color c) {
 
 void Canvas::fill_rect_gradient(const PixelRect& r, Color top, Color bottom) {
   list(*impl_).AddRectFilledMultiColor(ImVec2(static_cast<float>(r.x0), static_cast<float>(r.y0)),
-                                       ImVec2(static_cast<float>(r.x1), static_cast<float>(r.y1)), pack(top), pack(top),
-                                       pack(bottom), pack(bottom));
+                                       ImVec2(static_cast<float>(r.x1), static_cast<float>(r.y1)), pack(top),
+                                       pack(top), pack(bottom), pack(bottom));
 }
 
 void Canvas::rect(const PixelRect& r, Color c, double width) {
   list(*impl_).AddRect(ImVec2(static_cast<float>(r.x0), static_cast<float>(r.y0)),
-                       ImVec2(static_cast<float>(r.x1), static_cast<float>(r.y1)), pack(c), 0.0f, ImDrawFlags_None,
-                       line_width(width));
+                       ImVec2(static_cast<float>(r.x1), static_cast<float>(r.y1)), pack(c), 0.0f,
+                       ImDrawFlags_None, line_width(width));
 }
 
 void Canvas::fill_circle(PixelPos centre, double radius, Color c) {
@@ -262,7 +319,8 @@ void Canvas::circle(PixelPos centre, double radius, Color c, double width) {
 
 PixelPos Canvas::text_size(std::string_view utf8, double size) const {
   const BakedFont& f = pick_font(impl_->fonts, size);
-  const ImVec2 s = f.font->CalcTextSizeA(static_cast<float>(size), FLT_MAX, 0.0f, utf8.data(), utf8.data() + utf8.size());
+  const ImVec2 s =
+      f.font->CalcTextSizeA(static_cast<float>(size), FLT_MAX, 0.0f, utf8.data(), utf8.data() + utf8.size());
   return {s.x, s.y};
 }
 
@@ -271,7 +329,9 @@ void Canvas::text(PixelPos at, std::string_view utf8, Color c, double size, Alig
   if (utf8.empty()) return;
   const BakedFont& f = pick_font(impl_->fonts, size);
   const PixelPos s = text_size(utf8, size);
-  const auto offset = [](Align a, double extent) { return a == Align::kStart ? 0.0 : a == Align::kCenter ? -extent / 2 : -extent; };
+  const auto offset = [](Align a, double extent) {
+    return a == Align::kStart ? 0.0 : a == Align::kCenter ? -extent / 2 : -extent;
+  };
   const PixelPos origin{at.x + offset(h, s.x), at.y + offset(v, s.y)};
   if (angle == 0.0) {
     dl.AddText(f.font, static_cast<float>(size), im(origin), pack(c), utf8.data(), utf8.data() + utf8.size());
@@ -297,6 +357,8 @@ void Canvas::push_clip(const PixelRect& r) {
                             ImVec2(static_cast<float>(r.x1), static_cast<float>(r.y1)), true);
 }
 
-void Canvas::pop_clip() { list(*impl_).PopClipRect(); }
+void Canvas::pop_clip() {
+  list(*impl_).PopClipRect();
+}
 
 }  // namespace ratchet::render

@@ -36,6 +36,7 @@ struct Canvas::Impl {
   ImDrawList* draw = nullptr;          // the frame's draw list, between begin() and end()
   std::unique_lock<std::mutex> frame;  // the process-wide frame lock, held between begin() and end()
   std::vector<ImVec2> scratch;         // points converted to ImGui's floats
+  Canvas::FrameStats stats;
 
   void make_current();
 };

@@ -42,6 +42,8 @@ Color sample(const std::array<Rgb, N>& table, double t) {
 }
 }  // namespace
 
-Color colormap(Colormap map, double t) { return map == Colormap::kViridis ? sample(kViridis, t) : sample(kCoolWarm, t); }
+Color colormap(Colormap map, double t) {
+  return map == Colormap::kViridis ? sample(kViridis, t) : sample(kCoolWarm, t);
+}
 
 }  // namespace ratchet::render

@@ -6,15 +6,19 @@
 // it draws with 16-bit indices and no vertex offset, and crashes above 65 535 vertices per list.
 //
 // Third-party code: compiled without warnings (CMake sets -w on this file only).
+// The order matters: the loader's declarations first, then the backend.
+// clang-format off
 #define IMGUI_IMPL_OPENGL_LOADER_CUSTOM
 #define IMGL3W_IMPL
 #include <imgui_impl_opengl3_loader.h>
-
 #include "imgui_impl_opengl3.cpp"  // NOLINT: the backend's source, from the build tree
 #include "gl_loader.h"
+// clang-format on
 
 namespace ratchet::render::detail {
 
-bool load_gl(GlGetProc get_proc) { return imgl3wInit2(reinterpret_cast<GL3WGetProcAddressProc>(get_proc)) == GL3W_OK; }
+bool load_gl(GlGetProc get_proc) {
+  return imgl3wInit2(reinterpret_cast<GL3WGetProcAddressProc>(get_proc)) == GL3W_OK;
+}
 
 }  // namespace ratchet::render::detail

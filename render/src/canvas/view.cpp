@@ -64,7 +64,7 @@ const Palette& palette(Theme theme) {
       .grid = Color::hex(0x30343A),
       .grain_fill = Color::hex(0x3A3D42),
       .grain_outline = Color::hex(0x7D828A),
-      .wall = Color::hex(0xC8C8C8),
+      .wall = Color::hex(0x62676F),
       .force = Color::hex(0xF4F4F4),
       .sliding = Color::hex(0xFF4B3E),
       .arrow = Color::hex(0x5CB8FF),

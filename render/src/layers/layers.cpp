@@ -12,11 +12,16 @@ namespace ratchet::render {
 
 const char* to_string(GrainFill fill) {
   switch (fill) {
-    case GrainFill::kNone: return "none";
-    case GrainFill::kRotation: return "rotation";
-    case GrainFill::kDisplacement: return "displacement";
-    case GrainFill::kCoordination: return "coordination";
-    case GrainFill::kMeanStress: return "mean stress";
+    case GrainFill::kNone:
+      return "none";
+    case GrainFill::kRotation:
+      return "rotation";
+    case GrainFill::kDisplacement:
+      return "displacement";
+    case GrainFill::kCoordination:
+      return "coordination";
+    case GrainFill::kMeanStress:
+      return "mean stress";
   }
   return "?";
 }
@@ -34,17 +39,27 @@ std::vector<double> grain_values(const Frame& frame, GrainFill fill) {
   v.reserve(frame.grains.size());
   for (const FrameGrain& g : frame.grains) {
     switch (fill) {
-      case GrainFill::kRotation: v.push_back(g.rotation); break;
-      case GrainFill::kDisplacement: v.push_back(g.displacement.norm()); break;
-      case GrainFill::kCoordination: v.push_back(g.coordination); break;
-      case GrainFill::kMeanStress: v.push_back(g.mean_stress); break;
-      case GrainFill::kNone: break;
+      case GrainFill::kRotation:
+        v.push_back(g.rotation);
+        break;
+      case GrainFill::kDisplacement:
+        v.push_back(g.displacement.norm());
+        break;
+      case GrainFill::kCoordination:
+        v.push_back(g.coordination);
+        break;
+      case GrainFill::kMeanStress:
+        v.push_back(g.mean_stress);
+        break;
+      case GrainFill::kNone:
+        break;
     }
   }
   return v;
 }
 
-std::pair<double, double> fill_range(const std::vector<double>& values, GrainFill fill, const Layers& layers) {
+std::pair<double, double> fill_range(const std::vector<double>& values, GrainFill fill,
+                                     const Layers& layers) {
   if (layers.fill_range) return *layers.fill_range;
   std::vector<double> a;
   for (double x : values)
@@ -80,7 +95,8 @@ void draw_grains(Canvas& c, const Frame& frame, const Layers& layers, const Fram
   std::vector<PixelPos> px;
   for (int i = 0; i < static_cast<int>(frame.grains.size()); ++i) {
     grain_pixels(frame, i, lay.view, px);
-    const Color fill = values.empty() ? pal.grain_fill : fill_color(layers.fill, values[static_cast<std::size_t>(i)], range);
+    const Color fill =
+        values.empty() ? pal.grain_fill : fill_color(layers.fill, values[static_cast<std::size_t>(i)], range);
     c.fill_convex(px, fill);
     c.polyline(px, pal.grain_outline, outline, true);
   }
@@ -179,8 +195,12 @@ double mean_normal_force(const Frame& frame) {
   return n > 0 ? sum / n : 0.0;
 }
 
-double sliding_marker_radius(const FrameLayout& lay) { return std::max(2.5, 0.11 * lay.view.to_pixels(1.0)); }
-double arrow_width(const FrameLayout& lay) { return std::clamp(0.035 * lay.view.to_pixels(1.0), 1.0, 4.0); }
+double sliding_marker_radius(const FrameLayout& lay) {
+  return std::max(2.5, 0.11 * lay.view.to_pixels(1.0));
+}
+double arrow_width(const FrameLayout& lay) {
+  return std::clamp(0.035 * lay.view.to_pixels(1.0), 1.0, 4.0);
+}
 
 void draw_arrow(Canvas& c, PixelPos from, PixelPos to, Color col, double width) {
   const double dx = to.x - from.x, dy = to.y - from.y;
@@ -193,12 +213,13 @@ void draw_arrow(Canvas& c, PixelPos from, PixelPos to, Color col, double width) 
   // The shaft runs on under the head (hidden there), so no anti-aliased seam shows at the base.
   const double under = std::min(0.5 * head, len - head);
   c.line(from, {base.x + under * ux, base.y + under * uy}, col, width);
-  c.fill_triangle(to, {base.x - half * uy, base.y + half * ux}, {base.x + half * uy, base.y - half * ux}, col);
+  c.fill_triangle(to, {base.x - half * uy, base.y + half * ux}, {base.x + half * uy, base.y - half * ux},
+                  col);
 }
 
 void draw_frame(Canvas& canvas, const Frame& frame, const Layers& layers) {
   const FrameLayout lay = frame_layout(canvas, frame, layers);
-  canvas.push_clip(lay.world);
+  canvas.push_clip(lay.box);  // long arrows and markers stay inside the sample
   if (layers.grains) draw_grains(canvas, frame, layers, lay);
   if (layers.walls) draw_walls(canvas, frame, lay);
   if (layers.forces) draw_forces(canvas, frame, layers, lay);

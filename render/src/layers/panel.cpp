@@ -12,7 +12,9 @@
 namespace ratchet::render {
 
 namespace {
-bool has_panel(const Layers& l) { return l.hud || l.scale_bar || (l.colour_bar && l.fill != GrainFill::kNone); }
+bool has_panel(const Layers& l) {
+  return l.hud || l.scale_bar || (l.colour_bar && l.fill != GrainFill::kNone);
+}
 
 std::string fmt(const char* f, double v) {
   char buf[64];
@@ -22,11 +24,16 @@ std::string fmt(const char* f, double v) {
 
 const char* fill_title(GrainFill f) {
   switch (f) {
-    case GrainFill::kRotation: return "rotation (rad)";
-    case GrainFill::kDisplacement: return "|displacement| (ℓ)";
-    case GrainFill::kCoordination: return "coordination";
-    case GrainFill::kMeanStress: return "mean stress (kₙ)";
-    case GrainFill::kNone: break;
+    case GrainFill::kRotation:
+      return "rotation (rad)";
+    case GrainFill::kDisplacement:
+      return "|displacement| (ℓ)";
+    case GrainFill::kCoordination:
+      return "coordination";
+    case GrainFill::kMeanStress:
+      return "mean stress (kₙ)";
+    case GrainFill::kNone:
+      break;
   }
   return "";
 }
@@ -37,12 +44,22 @@ FrameLayout frame_layout(const Canvas& canvas, const Frame& frame, const Layers&
   const double w = canvas.width(), h = canvas.height();
   lay.text_size = std::clamp(std::min(h, 0.75 * w) / 46.0, 10.0, 160.0);
   const double m = std::round(0.025 * std::min(w, h));
-  const double panel = has_panel(layers) ? std::max(12.0 * lay.text_size, 0.2 * w) : 0.0;
-  lay.world = {m, m, std::max(m + 1.0, w - panel - m), h - m};
-  lay.panel = has_panel(layers) ? PixelRect{w - panel, m, w - m, h - m} : PixelRect{w, m, w, h - m};
-  auto b = frame.bounds();
+  const bool with_panel = has_panel(layers);
+  const double panel = with_panel ? std::max(12.0 * lay.text_size, 0.2 * w) : 0.0;  // panel and its gap
+  const auto b = frame.bounds();
   const double band = layers.walls ? kWallBand : 0.0;
-  lay.view = View::fit(b[0] - band, b[1] - band, b[2] + band, b[3] + band, lay.world);
+  const double x0 = b[0] - band, y0 = b[1] - band, x1 = b[2] + band, y1 = b[3] + band;
+  // The scale that fits the box beside the panel; then the box and the panel, side by side, are
+  // centred together (on a wide canvas the spare width goes to both sides, not between them).
+  const PixelRect room{m, m, std::max(m + 1.0, w - panel - m), h - m};
+  const double used = (x1 - x0) * View::fit(x0, y0, x1, y1, room).scale_x();
+  const double left = std::max(m, 0.5 * (w - used - panel));
+  lay.world = {left, m, std::max(left + 1.0, std::min(left + used, room.x1 + (left - m))), h - m};
+  lay.panel =
+      with_panel ? PixelRect{lay.world.x1 + m, m, lay.world.x1 + panel, h - m} : PixelRect{w, m, w, h - m};
+  lay.view = View::fit(x0, y0, x1, y1, lay.world);
+  const PixelPos lo = lay.view.to_pixel(x0, y1), hi = lay.view.to_pixel(x1, y0);
+  lay.box = {std::floor(lo.x), std::floor(lo.y), std::ceil(hi.x), std::ceil(hi.y)};
   return lay;
 }
 
@@ -67,8 +84,8 @@ struct Cursor {
 };
 
 // Panel text, shrunk to fit the panel's width.
-void panel_text(Canvas& c, const FrameLayout& lay, PixelPos at, const std::string& text, Color col, double size,
-                Align v = Align::kStart) {
+void panel_text(Canvas& c, const FrameLayout& lay, PixelPos at, const std::string& text, Color col,
+                double size, Align v = Align::kStart) {
   const double w = c.text_size(text, size).x, room = lay.panel.x1 - at.x;
   if (w > room && w > 0.0) size *= room / w;
   c.text(at, text, col, size, Align::kStart, v);
@@ -83,8 +100,8 @@ void draw_hud(Canvas& c, const Frame& f, const FrameLayout& lay, Cursor& at) {
   }
   int sliding = 0, gg = 0;
   for (const FrameContact& k : f.contacts) sliding += k.sliding, gg += k.wall < 0;
-  const std::string counts = std::to_string(f.grains.size()) + " grains, " + std::to_string(gg) + " contacts, " +
-                             std::to_string(sliding) + " sliding";
+  const std::string counts = std::to_string(f.grains.size()) + " grains, " + std::to_string(gg) +
+                             " contacts, " + std::to_string(sliding) + " sliding";
   panel_text(c, lay, {lay.panel.x0, at.y}, counts, pal.muted, 0.8 * s);
   at.y += 1.9 * s;
 }
@@ -107,7 +124,9 @@ void draw_key(Canvas& c, const Frame& f, const Layers& layers, const FrameLayout
     c.fill_circle({x0 + 0.5 * sample, at.y}, r, pal.sliding);
     row("sliding contact");
   }
-  if (layers.ratchet) {
+  const bool arrows = std::any_of(f.contacts.begin(), f.contacts.end(),
+                                  [](const FrameContact& k) { return std::isfinite(k.dxi_cycle); });
+  if (layers.ratchet && arrows) {
     draw_arrow(c, {x0, at.y}, {x0 + sample, at.y}, pal.arrow, std::min(arrow_width(lay), 0.2 * s));
     row("u = " + fmt("%g", layers.ratchet_gain) + " Δξ per cycle");
   }
@@ -118,7 +137,8 @@ void draw_key(Canvas& c, const Frame& f, const Layers& layers, const FrameLayout
   at.y += 0.6 * lay.text_size;
 }
 
-void draw_colour_bar(Canvas& c, const Frame& f, const Layers& layers, const FrameLayout& lay, Cursor& at, double bottom) {
+void draw_colour_bar(Canvas& c, const Frame& f, const Layers& layers, const FrameLayout& lay, Cursor& at,
+                     double bottom) {
   const Palette& pal = c.colors();
   const double s = lay.text_size;
   const std::vector<double> values = grain_values(f, layers.fill);
@@ -126,13 +146,15 @@ void draw_colour_bar(Canvas& c, const Frame& f, const Layers& layers, const Fram
   panel_text(c, lay, {lay.panel.x0, at.y}, fill_title(layers.fill), pal.foreground, s);
   at.y += 1.6 * s;
   const double cap = 0.9 * s;  // room for the "beyond the range" triangles
-  const PixelRect bar{lay.panel.x0, at.y + cap, lay.panel.x0 + 1.2 * s, std::max(at.y + cap + 2.0 * s, bottom - cap)};
+  const PixelRect bar{lay.panel.x0, at.y + cap, lay.panel.x0 + 1.2 * s,
+                      std::max(at.y + cap + 2.0 * s, bottom - cap)};
   // The gradient as stacked bands (linear in sRGB between colormap samples, bottom = low).
   constexpr int kBands = 48;
   for (int k = 0; k < kBands; ++k) {
     const double y1 = bar.y1 - bar.height() * k / kBands, y0 = bar.y1 - bar.height() * (k + 1) / kBands;
     const Color lo = fill_color(layers.fill, range.first + (range.second - range.first) * k / kBands, range);
-    const Color hi = fill_color(layers.fill, range.first + (range.second - range.first) * (k + 1) / kBands, range);
+    const Color hi =
+        fill_color(layers.fill, range.first + (range.second - range.first) * (k + 1) / kBands, range);
     c.fill_rect_gradient({bar.x0, y0, bar.x1, y1 + 0.5}, hi, lo);
   }
   c.rect(bar, pal.foreground, 1.0);
@@ -140,12 +162,17 @@ void draw_colour_bar(Canvas& c, const Frame& f, const Layers& layers, const Fram
   bool above = false, below = false;
   for (double v : values) above |= v > range.second, below |= v < range.first;
   const double mid = 0.5 * (bar.x0 + bar.x1);
-  if (above) c.fill_triangle({bar.x0, bar.y0}, {bar.x1, bar.y0}, {mid, bar.y0 - cap}, fill_color(layers.fill, range.second, range));
-  if (below) c.fill_triangle({bar.x0, bar.y1}, {mid, bar.y1 + cap}, {bar.x1, bar.y1}, fill_color(layers.fill, range.first, range));
+  if (above)
+    c.fill_triangle({bar.x0, bar.y0}, {bar.x1, bar.y0}, {mid, bar.y0 - cap},
+                    fill_color(layers.fill, range.second, range));
+  if (below)
+    c.fill_triangle({bar.x0, bar.y1}, {mid, bar.y1 + cap}, {bar.x1, bar.y1},
+                    fill_color(layers.fill, range.first, range));
   // Ticks.
   const double span = range.second - range.first;
   if (!(span > 0.0)) return;
-  for (const Tick& t : linear_ticks(range.first, range.second, std::clamp(static_cast<int>(bar.height() / (2.5 * s)), 2, 8))) {
+  for (const Tick& t : linear_ticks(range.first, range.second,
+                                    std::clamp(static_cast<int>(bar.height() / (2.5 * s)), 2, 8))) {
     const double y = bar.y1 - bar.height() * (t.value - range.first) / span;
     c.line({bar.x1, y}, {bar.x1 + 0.35 * s, y}, pal.foreground, 1.0);
     c.text({bar.x1 + 0.55 * s, y}, t.label, pal.foreground, 0.8 * s, Align::kStart, Align::kCenter);
@@ -170,7 +197,8 @@ void draw_scale_bar(Canvas& c, const FrameLayout& lay) {
   c.line({x0, y}, {x1, y}, pal.foreground, lw);
   c.line({x0, y - 0.4 * s}, {x0, y + 0.01}, pal.foreground, lw);
   c.line({x1, y - 0.4 * s}, {x1, y + 0.01}, pal.foreground, lw);
-  c.text({0.5 * (x0 + x1), y - 0.6 * s}, format_tick(len, len) + " ℓ", pal.foreground, s, Align::kCenter, Align::kEnd);
+  c.text({0.5 * (x0 + x1), y - 0.6 * s}, format_tick(len, len) + " ℓ", pal.foreground, s, Align::kCenter,
+         Align::kEnd);
 }
 
 }  // namespace

@@ -5,11 +5,11 @@
 //   builders   Plot::line, scatter, markers, hline, vline, through
 //   layout     ranges, ticks, margins → PlotLayout
 //   drawing    grid, reference lines, series, markers, axes and labels, legend
+#include "ratchet/render/plot.h"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
-
-#include "ratchet/render/plot.h"
 
 namespace ratchet::render {
 
@@ -64,8 +64,12 @@ namespace {
 std::vector<Tick> ticks_for(const AxisRange& r, int target) {
   return r.scale == Scale::kLog ? log_ticks(r.lo, r.hi, target) : linear_ticks(r.lo, r.hi, target);
 }
-double tick_text(const PlotLayout& l) { return 0.85 * l.text_size; }
-double tick_length(const PlotLayout& l) { return 0.4 * l.text_size; }
+double tick_text(const PlotLayout& l) {
+  return 0.85 * l.text_size;
+}
+double tick_length(const PlotLayout& l) {
+  return 0.4 * l.text_size;
+}
 }  // namespace
 
 PlotLayout Plot::layout(const Canvas& canvas, const PixelRect& area) const {
@@ -102,7 +106,8 @@ PlotLayout Plot::layout(const Canvas& canvas, const PixelRect& area) const {
     for (const Tick& t : l.x_ticks) widths += canvas.text_size(t.label, ts).x;
     if (2.0 * widths < l.box.width()) break;
   }
-  l.view = View::stretch(l.x.to_axis(l.x.lo), l.y.to_axis(l.y.lo), l.x.to_axis(l.x.hi), l.y.to_axis(l.y.hi), l.box);
+  l.view = View::stretch(l.x.to_axis(l.x.lo), l.y.to_axis(l.y.lo), l.x.to_axis(l.x.hi), l.y.to_axis(l.y.hi),
+                         l.box);
   return l;
 }
 
@@ -129,7 +134,8 @@ void draw_marker(Canvas& c, PixelPos p, Marker m, double d, Color fill, Color ed
     }
     case Marker::kTriangle: {
       const double h = 1.2 * r;
-      const PixelPos q[3] = {{p.x, p.y - h}, {p.x + 0.866 * h, p.y + 0.5 * h}, {p.x - 0.866 * h, p.y + 0.5 * h}};
+      const PixelPos q[3] = {
+          {p.x, p.y - h}, {p.x + 0.866 * h, p.y + 0.5 * h}, {p.x - 0.866 * h, p.y + 0.5 * h}};
       c.fill_convex(q, fill);
       c.polyline(q, edge, edge_width, true);
       break;
@@ -165,8 +171,8 @@ void segment(Canvas& c, PixelPos a, PixelPos b, Color col, double width, bool da
 }
 
 // The part of the line through p + t·d (axis space) inside [x0, x1] × [y0, y1] (Liang–Barsky).
-bool clip_line(double px, double py, double dx, double dy, double x0, double y0, double x1, double y1, double& t0,
-               double& t1) {
+bool clip_line(double px, double py, double dx, double dy, double x0, double y0, double x1, double y1,
+               double& t0, double& t1) {
   t0 = -1e300, t1 = 1e300;
   const double p[4] = {-dx, dx, -dy, dy}, q[4] = {px - x0, x1 - px, py - y0, y1 - py};
   for (int k = 0; k < 4; ++k) {
@@ -175,8 +181,10 @@ bool clip_line(double px, double py, double dx, double dy, double x0, double y0,
       continue;
     }
     const double t = q[k] / p[k];
-    if (p[k] < 0.0) t0 = std::max(t0, t);
-    else t1 = std::min(t1, t);
+    if (p[k] < 0.0)
+      t0 = std::max(t0, t);
+    else
+      t1 = std::min(t1, t);
   }
   return t0 < t1;
 }
@@ -186,8 +194,12 @@ void draw_ref_line(Canvas& c, const PlotLayout& l, const RefLine& r, Color col) 
   const double ay0 = l.y.to_axis(l.y.lo), ay1 = l.y.to_axis(l.y.hi);
   double px = 0, py = 0, dx = 0, dy = 0;
   switch (r.kind) {
-    case RefLine::Kind::kHorizontal: px = ax0, py = l.y.to_axis(r.y0), dx = 1.0; break;
-    case RefLine::Kind::kVertical: px = l.x.to_axis(r.x0), py = ay0, dy = 1.0; break;
+    case RefLine::Kind::kHorizontal:
+      px = ax0, py = l.y.to_axis(r.y0), dx = 1.0;
+      break;
+    case RefLine::Kind::kVertical:
+      px = l.x.to_axis(r.x0), py = ay0, dy = 1.0;
+      break;
     case RefLine::Kind::kThrough:
       px = l.x.to_axis(r.x0), py = l.y.to_axis(r.y0);
       dx = l.x.to_axis(r.x1) - px, dy = l.y.to_axis(r.y1) - py;
@@ -210,8 +222,10 @@ void draw_series(Canvas& c, const PlotLayout& l, const Series& s, Color col, con
       run.clear();
     };
     for (std::size_t k = 0; k < n; ++k) {
-      if (const auto p = l.to_pixel(s.x[k], s.y[k])) run.push_back(*p);
-      else flush();
+      if (const auto p = l.to_pixel(s.x[k], s.y[k]))
+        run.push_back(*p);
+      else
+        flush();
     }
     flush();
     return;
@@ -219,8 +233,11 @@ void draw_series(Canvas& c, const PlotLayout& l, const Series& s, Color col, con
   for (std::size_t k = 0; k < n; ++k) {
     const auto p = l.to_pixel(s.x[k], s.y[k]);
     if (!p) continue;
-    if (s.kind == Series::Kind::kScatter) c.fill_circle(*p, 0.25 * s.size * l.unit, col.with_alpha(0.75));
-    else draw_marker(c, *p, s.marker, s.size * l.unit, col, pal.foreground, std::max(1.0, 0.5 * s.width * l.unit));
+    if (s.kind == Series::Kind::kScatter)
+      c.fill_circle(*p, 0.25 * s.size * l.unit, col.with_alpha(0.75));
+    else
+      draw_marker(c, *p, s.marker, s.size * l.unit, col, pal.foreground,
+                  std::max(1.0, 0.5 * s.width * l.unit));
   }
 }
 
@@ -231,7 +248,8 @@ void draw_point_labels(Canvas& c, const PlotLayout& l, const Series& s, const Pa
     const auto p = l.to_pixel(s.x[k], s.y[k]);
     if (!p || !l.box.contains(*p)) continue;
     const double off = 0.6 * s.size * l.unit + 2.0;
-    c.text({p->x + off, p->y - off}, s.labels[k], pal.foreground, 0.75 * l.text_size, Align::kStart, Align::kEnd);
+    c.text({p->x + off, p->y - off}, s.labels[k], pal.foreground, 0.75 * l.text_size, Align::kStart,
+           Align::kEnd);
   }
 }
 
@@ -241,19 +259,22 @@ void draw_axes(Canvas& c, const Plot& p, const PlotLayout& l, const Palette& pal
   for (const Tick& t : l.x_ticks) {
     const double px = l.view.to_pixel(l.x.to_axis(t.value), 0.0).x;
     c.line({px, b.y1}, {px, b.y1 + (t.major ? tl : 0.55 * tl)}, pal.foreground, lw);
-    if (!t.label.empty()) c.text({px, b.y1 + tl + 0.3 * s}, t.label, pal.foreground, ts, Align::kCenter, Align::kStart);
+    if (!t.label.empty())
+      c.text({px, b.y1 + tl + 0.3 * s}, t.label, pal.foreground, ts, Align::kCenter, Align::kStart);
   }
   for (const Tick& t : l.y_ticks) {
     const double py = l.view.to_pixel(0.0, l.y.to_axis(t.value)).y;
     c.line({b.x0 - (t.major ? tl : 0.55 * tl), py}, {b.x0, py}, pal.foreground, lw);
-    if (!t.label.empty()) c.text({b.x0 - tl - 0.3 * s, py}, t.label, pal.foreground, ts, Align::kEnd, Align::kCenter);
+    if (!t.label.empty())
+      c.text({b.x0 - tl - 0.3 * s, py}, t.label, pal.foreground, ts, Align::kEnd, Align::kCenter);
   }
   c.rect(b, pal.foreground, lw);
   if (!p.x.label.empty())
-    c.text({0.5 * (b.x0 + b.x1), l.area.y1 - 0.5 * s}, p.x.label, pal.foreground, s, Align::kCenter, Align::kEnd);
+    c.text({0.5 * (b.x0 + b.x1), l.area.y1 - 0.5 * s}, p.x.label, pal.foreground, s, Align::kCenter,
+           Align::kEnd);
   if (!p.y.label.empty())
-    c.text({l.area.x0 + 0.5 * s, 0.5 * (b.y0 + b.y1)}, p.y.label, pal.foreground, s, Align::kCenter, Align::kStart,
-           0.5 * std::numbers::pi);
+    c.text({l.area.x0 + 0.5 * s, 0.5 * (b.y0 + b.y1)}, p.y.label, pal.foreground, s, Align::kCenter,
+           Align::kStart, 0.5 * std::numbers::pi);
   if (!p.title.empty())
     c.text({0.5 * (b.x0 + b.x1), l.area.y0 + 0.6 * s}, p.title, pal.foreground, 1.15 * s, Align::kCenter,
            Align::kStart);
@@ -269,14 +290,16 @@ struct LegendEntry {
 void draw_legend(Canvas& c, const Plot& p, const PlotLayout& l, const Palette& pal) {
   std::vector<LegendEntry> entries;
   for (std::size_t k = 0; k < p.series.size(); ++k)
-    if (!p.series[k].name.empty()) entries.push_back({p.series[k].name, series_color(p, k, pal), &p.series[k], nullptr});
+    if (!p.series[k].name.empty())
+      entries.push_back({p.series[k].name, series_color(p, k, pal), &p.series[k], nullptr});
   for (const RefLine& r : p.ref_lines)
     if (!r.name.empty()) entries.push_back({r.name, r.color.value_or(pal.muted), nullptr, &r});
   if (entries.empty() || p.legend == LegendPos::kNone) return;
   const double ts = tick_text(l), row = 1.45 * ts, pad = 0.5 * ts, sample = 2.2 * ts;
   double wmax = 0.0;
   for (const LegendEntry& e : entries) wmax = std::max(wmax, c.text_size(e.name, ts).x);
-  const double w = pad + sample + pad + wmax + pad, h = 2 * pad + row * static_cast<double>(entries.size()) - 0.45 * ts;
+  const double w = pad + sample + pad + wmax + pad,
+               h = 2 * pad + row * static_cast<double>(entries.size()) - 0.45 * ts;
   const double inset = 0.6 * l.text_size;
   const PixelRect& b = l.box;
   const auto at = [&](LegendPos pos) -> PixelRect {
@@ -289,7 +312,8 @@ void draw_legend(Canvas& c, const Plot& p, const PlotLayout& l, const Palette& p
   if (pos == LegendPos::kAuto) {
     // The corner that hides the fewest data points.
     std::size_t best = SIZE_MAX;
-    for (LegendPos cand : {LegendPos::kTopRight, LegendPos::kTopLeft, LegendPos::kBottomRight, LegendPos::kBottomLeft}) {
+    for (LegendPos cand :
+         {LegendPos::kTopRight, LegendPos::kTopLeft, LegendPos::kBottomRight, LegendPos::kBottomLeft}) {
       const PixelRect r = at(cand);
       std::size_t hidden = 0;
       for (const Series& s : p.series)
@@ -310,10 +334,11 @@ void draw_legend(Canvas& c, const Plot& p, const PlotLayout& l, const Palette& p
     } else if (e.series->kind == Series::Kind::kLine) {
       c.line(a, z, e.color, e.series->width * l.unit);
     } else if (e.series->kind == Series::Kind::kScatter) {
-      c.fill_circle({0.5 * (a.x + z.x), cy}, std::max(2.0, 0.25 * e.series->size * l.unit), e.color.with_alpha(0.75));
+      c.fill_circle({0.5 * (a.x + z.x), cy}, std::max(2.0, 0.25 * e.series->size * l.unit),
+                    e.color.with_alpha(0.75));
     } else {
-      draw_marker(c, {0.5 * (a.x + z.x), cy}, e.series->marker, e.series->size * l.unit, e.color, pal.foreground,
-                  std::max(1.0, 0.5 * e.series->width * l.unit));
+      draw_marker(c, {0.5 * (a.x + z.x), cy}, e.series->marker, e.series->size * l.unit, e.color,
+                  pal.foreground, std::max(1.0, 0.5 * e.series->width * l.unit));
     }
     c.text({z.x + pad, cy}, e.name, pal.foreground, ts, Align::kStart, Align::kCenter);
   }
@@ -336,7 +361,8 @@ void Plot::draw(Canvas& canvas, const PixelRect& area) const {
     canvas.line({l.box.x0, py}, {l.box.x1, py}, pal.grid, std::max(1.0, l.unit));
   }
   for (const RefLine& r : ref_lines) draw_ref_line(canvas, l, r, r.color.value_or(pal.muted));
-  for (std::size_t k = 0; k < series.size(); ++k) draw_series(canvas, l, series[k], series_color(*this, k, pal), pal);
+  for (std::size_t k = 0; k < series.size(); ++k)
+    draw_series(canvas, l, series[k], series_color(*this, k, pal), pal);
   canvas.pop_clip();
   for (const Series& s : series) draw_point_labels(canvas, l, s, pal);
   draw_axes(canvas, *this, l, pal);

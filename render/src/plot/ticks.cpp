@@ -29,7 +29,8 @@ std::string format_tick(double value, double step, TickFormat format) {
   if (std::abs(value) < 1e-9 * step) return "0";  // also turns −0 and rounding noise into "0"
   char buf[64];
   const double a = std::abs(value);
-  const bool exponent = format == TickFormat::kAuto ? (a >= 1e5 || a < 1e-4) : format == TickFormat::kExponent;
+  const bool exponent =
+      format == TickFormat::kAuto ? (a >= 1e5 || a < 1e-4) : format == TickFormat::kExponent;
   if (exponent) {
     // Significant digits the step resolves (at least one).
     const int digits = std::max(0, static_cast<int>(std::floor(std::log10(a) + 1e-9)) -
@@ -59,7 +60,8 @@ std::vector<Tick> linear_ticks(double lo, double hi, int target) {
   const double step = nice_step(hi - lo, target);
   const double eps = 1e-9 * step;
   // Integer multiples (k·step, not accumulated sums), so labels are exact.
-  for (double k = std::ceil((lo - eps) / step); k * step <= hi + eps; k += 1.0) out.push_back({k * step, "", true});
+  for (double k = std::ceil((lo - eps) / step); k * step <= hi + eps; k += 1.0)
+    out.push_back({k * step, "", true});
   double max_abs = 0.0;
   for (const Tick& t : out) max_abs = std::max(max_abs, std::abs(t.value));
   const TickFormat format = axis_format(max_abs);

@@ -3,6 +3,7 @@
 // Debian's libstb that ImGui links.
 #include "ratchet/render/png.h"
 
+#include <unistd.h>
 #include <zlib.h>
 
 #include <atomic>
@@ -12,7 +13,6 @@
 #include <cstring>
 #include <string>
 #include <system_error>
-#include <unistd.h>
 
 namespace {
 thread_local int t_zlib_level = 6;  // the level of the encode_png() running on this thread
@@ -64,8 +64,9 @@ void append(void* context, void* data, int size) {
 std::vector<std::uint8_t> encode_png(const Image& image, const PngOptions& options) {
   const std::size_t n = static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height);
   if (image.width < 1 || image.height < 1 || image.rgba.size() != n * 4)
-    throw RenderError("encode_png: image of " + std::to_string(image.width) + " x " + std::to_string(image.height) +
-                      " pixels with " + std::to_string(image.rgba.size()) + " bytes");
+    throw RenderError("encode_png: image of " + std::to_string(image.width) + " x " +
+                      std::to_string(image.height) + " pixels with " + std::to_string(image.rgba.size()) +
+                      " bytes");
   if (options.level < 1 || options.level > 9)
     throw RenderError("encode_png: zlib level " + std::to_string(options.level) + " is not in 1..9");
   bool opaque = true;

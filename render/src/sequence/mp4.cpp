@@ -36,9 +36,11 @@ std::filesystem::path find_on_path(const std::string& program) {
   return {};
 }
 
-Result<std::filesystem::path> assemble_mp4(const std::filesystem::path& directory, double fps,
+Result<std::filesystem::path> assemble_mp4(const std::filesystem::path& frames, double fps,
                                            std::optional<std::filesystem::path> output) {
   using R = Result<std::filesystem::path>;
+  const std::filesystem::path directory =
+      frames.filename().empty() ? frames.parent_path() : frames;  // "run/frames/"
   if (!(fps > 0.0)) return R::failure("assemble_mp4: fps must be > 0");
   const std::filesystem::path ffmpeg = find_on_path("ffmpeg");
   if (ffmpeg.empty())
@@ -55,18 +57,34 @@ Result<std::filesystem::path> assemble_mp4(const std::filesystem::path& director
   }
   if (ec) return R::failure("assemble_mp4: cannot read " + directory.string() + ": " + ec.message());
   if (count == 0) return R::failure("assemble_mp4: no frame_NNNNNN.png in " + directory.string());
-  std::filesystem::path out = output ? *output : directory.parent_path() / (directory.filename().string() + ".mp4");
-  if (out.filename().empty()) out = directory / "frames.mp4";
+  const std::filesystem::path out =
+      output ? *output : directory.parent_path() / (directory.filename().string() + ".mp4");
   std::filesystem::path tmp = out, log = out;
   tmp += ".tmp." + std::to_string(::getpid());
   log += ".ffmpeg.log";
 
   char rate[32];
   std::snprintf(rate, sizeof rate, "%g", fps);
-  std::vector<std::string> args{ffmpeg.string(), "-nostdin", "-y", "-loglevel", "error", "-framerate", rate,
-                                "-start_number", std::to_string(first), "-i", (directory / "frame_%06d.png").string(),
-                                "-c:v", "libx264", "-pix_fmt", "yuv420p", "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2",
-                                "-f", "mp4", tmp.string()};
+  std::vector<std::string> args{ffmpeg.string(),
+                                "-nostdin",
+                                "-y",
+                                "-loglevel",
+                                "error",
+                                "-framerate",
+                                rate,
+                                "-start_number",
+                                std::to_string(first),
+                                "-i",
+                                (directory / "frame_%06d.png").string(),
+                                "-c:v",
+                                "libx264",
+                                "-pix_fmt",
+                                "yuv420p",
+                                "-vf",
+                                "pad=ceil(iw/2)*2:ceil(ih/2)*2",
+                                "-f",
+                                "mp4",
+                                tmp.string()};
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -87,11 +105,15 @@ Result<std::filesystem::path> assemble_mp4(const std::filesystem::path& director
     while (std::getline(in, line))
       if (!line.empty()) last = line;
     std::filesystem::remove(tmp, ec);
-    return R::failure("ffmpeg failed (" + std::string(WIFEXITED(status) ? "exit " + std::to_string(WEXITSTATUS(status)) : "killed") +
-                      ")" + (last.empty() ? "" : ": " + last) + " (log: " + log.string() + ")");
+    return R::failure(
+        "ffmpeg failed (" +
+        std::string(WIFEXITED(status) ? "exit " + std::to_string(WEXITSTATUS(status)) : "killed") + ")" +
+        (last.empty() ? "" : ": " + last) + " (log: " + log.string() + ")");
   }
   std::filesystem::rename(tmp, out, ec);
-  if (ec) return R::failure("assemble_mp4: cannot rename " + tmp.string() + " to " + out.string() + ": " + ec.message());
+  if (ec)
+    return R::failure("assemble_mp4: cannot rename " + tmp.string() + " to " + out.string() + ": " +
+                      ec.message());
   std::filesystem::remove(log, ec);
   return out;
 }

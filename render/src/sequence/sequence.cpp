@@ -3,7 +3,13 @@
 #include "ratchet/render/sequence.h"
 
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
+#include <deque>
+#include <exception>
+#include <mutex>
+#include <thread>
+#include <vector>
 
 namespace ratchet::render {
 
@@ -13,19 +19,131 @@ double since(std::chrono::steady_clock::time_point t0) {
 }
 }  // namespace
 
-Sequence::Sequence(SequenceOptions options) : options_(std::move(options)) {
-  if (options_.queue < 1) throw RenderError("Sequence: the queue must hold at least one frame");
-  if (options_.encoders < 0) throw RenderError("Sequence: the number of encoder threads must be >= 0");
-  if (options_.width < 1 || options_.height < 1 || options_.width > Canvas::kMaxSide || options_.height > Canvas::kMaxSide)
-    throw RenderError("Sequence: frame size " + std::to_string(options_.width) + " x " + std::to_string(options_.height) +
+struct Sequence::Impl {
+  struct Encoded {
+    int index = 0;
+    Image image;
+  };
+
+  explicit Impl(SequenceOptions o) : options(std::move(o)), next_index(options.first_index) {}
+
+  std::filesystem::path path_of(int index) const {
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%06d.png", index);
+    return options.directory / name;
+  }
+  void fail(std::exception_ptr e);
+  void rethrow() const {
+    if (error) std::rethrow_exception(error);
+  }
+  void render_loop();
+  void encode_loop();
+
+  SequenceOptions options;
+  mutable std::mutex mutex;
+  std::condition_variable room;              // frames or encoded shrank (or an error)
+  std::condition_variable work;              // a frame arrived, or closing
+  std::condition_variable images;            // an image arrived, or the render thread is done
+  std::deque<std::pair<int, Frame>> frames;  // waiting to be drawn
+  std::deque<Encoded> encoded;               // drawn, waiting to be encoded
+  int next_index = 0;
+  bool closing = false, render_done = false, finished = false;
+  std::exception_ptr error;
+  SequenceStats stats;
+  std::thread render_thread;
+  std::vector<std::thread> encoders;
+};
+
+void Sequence::Impl::fail(std::exception_ptr e) {
+  std::lock_guard<std::mutex> lock(mutex);
+  if (!error) error = e;
+  closing = true;
+  room.notify_all(), work.notify_all(), images.notify_all();
+}
+
+void Sequence::Impl::render_loop() {
+  try {
+    Canvas canvas(options.width, options.height, options.theme);  // created here: its thread
+    Image image;
+    for (;;) {
+      std::pair<int, Frame> job;
+      {
+        std::unique_lock<std::mutex> lock(mutex);
+        work.wait(lock, [&] { return error || !frames.empty() || closing; });
+        if (error || (frames.empty() && closing)) break;
+        job = std::move(frames.front());
+        frames.pop_front();
+        room.notify_all();
+      }
+      const auto t0 = std::chrono::steady_clock::now();
+      canvas.begin();
+      draw_frame(canvas, job.second, options.layers);
+      canvas.end(image);
+      const double drawn = since(t0);
+      if (options.encoders == 0) {  // no encoder threads: encode here
+        const auto t1 = std::chrono::steady_clock::now();
+        write_file_atomic(path_of(job.first), encode_png(image, options.png));
+        std::lock_guard<std::mutex> lock(mutex);
+        stats.render_seconds += drawn, stats.encode_seconds += since(t1), ++stats.written;
+        continue;
+      }
+      std::unique_lock<std::mutex> lock(mutex);
+      stats.render_seconds += drawn;
+      // At most two images per encoder in flight: memory stays bounded.
+      room.wait(lock, [&] { return error || static_cast<int>(encoded.size()) < 2 * options.encoders; });
+      if (error) break;
+      encoded.push_back({job.first, std::move(image)});
+      image = Image{};
+      images.notify_one();
+    }
+  } catch (...) {
+    fail(std::current_exception());
+  }
+  std::lock_guard<std::mutex> lock(mutex);
+  render_done = true;
+  images.notify_all();
+  room.notify_all();
+}
+
+void Sequence::Impl::encode_loop() {
+  try {
+    for (;;) {
+      Encoded job;
+      {
+        std::unique_lock<std::mutex> lock(mutex);
+        images.wait(lock, [&] { return error || !encoded.empty() || render_done; });
+        if (error || encoded.empty()) return;
+        job = std::move(encoded.front());
+        encoded.pop_front();
+        room.notify_all();
+      }
+      const auto t0 = std::chrono::steady_clock::now();
+      write_file_atomic(path_of(job.index), encode_png(job.image, options.png));
+      std::lock_guard<std::mutex> lock(mutex);
+      stats.encode_seconds += since(t0);
+      ++stats.written;
+    }
+  } catch (...) {
+    fail(std::current_exception());
+  }
+}
+
+Sequence::Sequence(SequenceOptions options) {
+  const SequenceOptions& o = options;
+  if (o.queue < 1) throw RenderError("Sequence: the queue must hold at least one frame");
+  if (o.encoders < 0) throw RenderError("Sequence: the number of encoder threads must be >= 0");
+  if (o.width < 1 || o.height < 1 || o.width > Canvas::kMaxSide || o.height > Canvas::kMaxSide)
+    throw RenderError("Sequence: frame size " + std::to_string(o.width) + " x " + std::to_string(o.height) +
                       " is out of range 1.." + std::to_string(Canvas::kMaxSide));
   std::error_code ec;
-  std::filesystem::create_directories(options_.directory, ec);
-  if (ec || !std::filesystem::is_directory(options_.directory))
-    throw RenderError("Sequence: cannot create " + options_.directory.string() + ": " + ec.message());
-  next_index_ = options_.first_index;
-  render_thread_ = std::thread([this] { render_loop(); });
-  for (int k = 0; k < options_.encoders; ++k) encoders_.emplace_back([this] { encode_loop(); });
+  std::filesystem::create_directories(o.directory, ec);
+  if (ec || !std::filesystem::is_directory(o.directory))
+    throw RenderError("Sequence: cannot create " + o.directory.string() + ": " +
+                      (ec ? ec.message() : std::string("a file is in the way")));
+  impl_ = std::make_unique<Impl>(std::move(options));
+  Impl* m = impl_.get();
+  m->render_thread = std::thread([m] { m->render_loop(); });
+  for (int k = 0; k < m->options.encoders; ++k) m->encoders.emplace_back([m] { m->encode_loop(); });
 }
 
 Sequence::~Sequence() {
@@ -36,122 +154,44 @@ Sequence::~Sequence() {
 }
 
 std::filesystem::path Sequence::path_of(int index) const {
-  char name[32];
-  std::snprintf(name, sizeof name, "frame_%06d.png", index);
-  return options_.directory / name;
-}
-
-void Sequence::fail(std::exception_ptr e) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  if (!error_) error_ = e;
-  closing_ = true;
-  room_.notify_all(), work_.notify_all(), images_.notify_all();
-}
-
-void Sequence::rethrow() {
-  if (error_) std::rethrow_exception(error_);
+  return impl_->path_of(index);
 }
 
 void Sequence::push(Frame frame) {
-  std::unique_lock<std::mutex> lock(mutex_);
-  rethrow();
-  if (closing_) throw std::logic_error("Sequence::push after finish()");
+  Impl& m = *impl_;
+  std::unique_lock<std::mutex> lock(m.mutex);
+  m.rethrow();
+  if (m.closing) throw std::logic_error("Sequence::push after finish()");
   const auto t0 = std::chrono::steady_clock::now();
-  room_.wait(lock, [&] { return error_ || static_cast<int>(frames_.size()) < options_.queue; });
-  stats_.push_wait_seconds += since(t0);
-  rethrow();
-  frames_.emplace_back(next_index_++, std::move(frame));
-  work_.notify_one();
-}
-
-void Sequence::render_loop() {
-  try {
-    Canvas canvas(options_.width, options_.height, options_.theme);  // created here: its thread
-    Image image;
-    for (;;) {
-      std::pair<int, Frame> job;
-      {
-        std::unique_lock<std::mutex> lock(mutex_);
-        work_.wait(lock, [&] { return error_ || !frames_.empty() || closing_; });
-        if (error_ || (frames_.empty() && closing_)) break;
-        job = std::move(frames_.front());
-        frames_.pop_front();
-        room_.notify_all();
-      }
-      const auto t0 = std::chrono::steady_clock::now();
-      canvas.begin();
-      draw_frame(canvas, job.second, options_.layers);
-      canvas.end(image);
-      const double drawn = since(t0);
-      if (options_.encoders == 0) {  // no encoder threads: encode here
-        const auto t1 = std::chrono::steady_clock::now();
-        write_file_atomic(path_of(job.first), encode_png(image, options_.png));
-        std::lock_guard<std::mutex> lock(mutex_);
-        stats_.render_seconds += drawn, stats_.encode_seconds += since(t1), ++stats_.written;
-        continue;
-      }
-      std::unique_lock<std::mutex> lock(mutex_);
-      stats_.render_seconds += drawn;
-      // At most two images per encoder in flight: memory stays bounded.
-      room_.wait(lock, [&] { return error_ || static_cast<int>(encoded_.size()) < 2 * options_.encoders; });
-      if (error_) break;
-      encoded_.push_back({job.first, std::move(image)});
-      image = Image{};
-      images_.notify_one();
-    }
-  } catch (...) {
-    fail(std::current_exception());
-  }
-  std::lock_guard<std::mutex> lock(mutex_);
-  render_done_ = true;
-  images_.notify_all();
-  room_.notify_all();
-}
-
-void Sequence::encode_loop() {
-  try {
-    for (;;) {
-      Encoded job;
-      {
-        std::unique_lock<std::mutex> lock(mutex_);
-        images_.wait(lock, [&] { return error_ || !encoded_.empty() || render_done_; });
-        if (error_ || encoded_.empty()) return;
-        job = std::move(encoded_.front());
-        encoded_.pop_front();
-        room_.notify_all();
-      }
-      const auto t0 = std::chrono::steady_clock::now();
-      write_file_atomic(path_of(job.index), encode_png(job.image, options_.png));
-      std::lock_guard<std::mutex> lock(mutex_);
-      stats_.encode_seconds += since(t0);
-      ++stats_.written;
-    }
-  } catch (...) {
-    fail(std::current_exception());
-  }
+  m.room.wait(lock, [&] { return m.error || static_cast<int>(m.frames.size()) < m.options.queue; });
+  m.stats.push_wait_seconds += since(t0);
+  m.rethrow();
+  m.frames.emplace_back(m.next_index++, std::move(frame));
+  m.work.notify_one();
 }
 
 void Sequence::finish() {
+  Impl& m = *impl_;
   {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (finished_) {
-      rethrow();
+    std::lock_guard<std::mutex> lock(m.mutex);
+    if (m.finished) {
+      m.rethrow();
       return;
     }
-    closing_ = true;
-    work_.notify_all();
+    m.closing = true;
+    m.work.notify_all();
   }
-  if (render_thread_.joinable()) render_thread_.join();
-  for (std::thread& t : encoders_)
+  if (m.render_thread.joinable()) m.render_thread.join();
+  for (std::thread& t : m.encoders)
     if (t.joinable()) t.join();
-  std::lock_guard<std::mutex> lock(mutex_);
-  finished_ = true;
-  rethrow();
+  std::lock_guard<std::mutex> lock(m.mutex);
+  m.finished = true;
+  m.rethrow();
 }
 
 SequenceStats Sequence::stats() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return stats_;
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  return impl_->stats;
 }
 
 }  // namespace ratchet::render

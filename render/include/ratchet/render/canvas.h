@@ -34,10 +34,12 @@ struct Color {
   std::uint8_t r = 0, g = 0, b = 0, a = 255;
 
   constexpr Color() = default;
-  constexpr Color(std::uint8_t r_, std::uint8_t g_, std::uint8_t b_, std::uint8_t a_ = 255) : r(r_), g(g_), b(b_), a(a_) {}
+  constexpr Color(std::uint8_t r_, std::uint8_t g_, std::uint8_t b_, std::uint8_t a_ = 255)
+      : r(r_), g(g_), b(b_), a(a_) {}
   /// From 0xRRGGBB.
   static constexpr Color hex(std::uint32_t rgb) {
-    return {static_cast<std::uint8_t>(rgb >> 16), static_cast<std::uint8_t>(rgb >> 8), static_cast<std::uint8_t>(rgb)};
+    return {static_cast<std::uint8_t>(rgb >> 16), static_cast<std::uint8_t>(rgb >> 8),
+            static_cast<std::uint8_t>(rgb)};
   }
   /// The same colour with alpha = `alpha` (0..1).
   Color with_alpha(double alpha) const;
@@ -79,7 +81,8 @@ class View {
   View() = default;
   /// The world box [xmin, xmax] × [ymin, ymax] fitted into `area` at one scale for both axes
   /// (shapes keep their aspect), centred, `margin` pixels inside `area` on every side.
-  static View fit(double xmin, double ymin, double xmax, double ymax, const PixelRect& area, double margin = 0.0);
+  static View fit(double xmin, double ymin, double xmax, double ymax, const PixelRect& area,
+                  double margin = 0.0);
   /// The box stretched onto `area` with independent x and y scales (plots: the axes box).
   static View stretch(double xmin, double ymin, double xmax, double ymax, const PixelRect& area);
 
@@ -102,7 +105,9 @@ struct Image {
   std::vector<std::uint8_t> rgba;
 
   Color at(int x, int y) const {
-    const std::uint8_t* p = &rgba[(static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)) * 4];
+    const std::uint8_t* p =
+        &rgba[(static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)) *
+              4];
     return {p[0], p[1], p[2], p[3]};
   }
 };
@@ -145,6 +150,11 @@ class Canvas {
   /// The same, into `out` (its buffer is reused).
   void end(Image& out);
   bool in_frame() const;
+  /// What the last frame sent to OpenGL: anti-aliased shapes are triangles plus their fringes.
+  struct FrameStats {
+    int vertices = 0, triangles = 0;
+  };
+  FrameStats last_frame_stats() const;
 
   // [SECTION] primitives (between begin() and end(); sizes in pixels). Line widths of 1 px or
   // more are rounded to whole pixels (ImGui's textured lines: a third of the triangles).

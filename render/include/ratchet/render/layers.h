@@ -39,9 +39,9 @@ struct Layers {
   bool colour_bar = true;  ///< with a fill
   bool walls = true;
   bool forces = true;
-  double force_width = 0.1;   ///< width of a chain carrying the mean |f_n| (unit: ℓ)
-  bool sliding = true;        ///< a marker at each contact at the Coulomb limit
-  bool ratchet = false;       ///< per-cycle plastic-displacement arrows
+  double force_width = 0.1;  ///< width of a chain carrying the mean |f_n| (unit: ℓ)
+  bool sliding = true;       ///< a marker at each contact at the Coulomb limit
+  bool ratchet = false;      ///< per-cycle plastic-displacement arrows
   double ratchet_gain = 500.0;
   bool strain_set = true;  ///< outlines of the central strain set
   bool hud = true;
@@ -56,6 +56,7 @@ struct Layers {
 struct FrameLayout {
   View view;
   PixelRect world;
+  PixelRect box;  ///< the frame's bounds (walls drawn included) in pixels; world layers are clipped to it
   PixelRect panel;
   double text_size = 16.0;  ///< HUD text height (unit: px)
 };

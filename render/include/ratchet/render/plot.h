@@ -80,7 +80,7 @@ struct RefLine {
   /// kHorizontal: y = y0; kVertical: x = x0; kThrough: the straight line (in axis space, so a power
   /// law on log–log axes) through (x0, y0) and (x1, y1), drawn across the whole axes box.
   double x0 = 0.0, y0 = 0.0, x1 = 0.0, y1 = 0.0;
-  std::string name;  ///< legend entry; empty = not in the legend
+  std::string name;            ///< legend entry; empty = not in the legend
   std::optional<Color> color;  ///< default: the theme's muted colour
   bool dashed = true;
   double width = 1.5;
@@ -122,7 +122,8 @@ class Plot {
 
   Series& line(std::string name, std::vector<double> xs, std::vector<double> ys);
   Series& scatter(std::string name, std::vector<double> xs, std::vector<double> ys);
-  Series& markers(std::string name, std::vector<double> xs, std::vector<double> ys, Marker marker = Marker::kCircle);
+  Series& markers(std::string name, std::vector<double> xs, std::vector<double> ys,
+                  Marker marker = Marker::kCircle);
   RefLine& hline(double y0, std::string name = {});
   RefLine& vline(double x0, std::string name = {});
   RefLine& through(double x0, double y0, double x1, double y1, std::string name = {});
@@ -141,6 +142,7 @@ class Plot {
 /// Writes plot.csv() to `path` atomically. Throws RenderError.
 void write_plot_csv(const std::filesystem::path& path, const Plot& plot);
 /// Renders `plot` on `canvas`, writes it to `png_path` and its CSV beside it (same name, .csv).
-void write_plot(const std::filesystem::path& png_path, Canvas& canvas, const Plot& plot, const PngOptions& png = {});
+void write_plot(const std::filesystem::path& png_path, Canvas& canvas, const Plot& plot,
+                const PngOptions& png = {});
 
 }  // namespace ratchet::render

@@ -4,16 +4,10 @@
 // ffmpeg, when ffmpeg is installed.
 #pragma once
 
-#include <condition_variable>
-#include <cstdint>
-#include <deque>
-#include <exception>
 #include <filesystem>
-#include <mutex>
+#include <memory>
 #include <optional>
 #include <string>
-#include <thread>
-#include <vector>
 
 #include "ratchet/render/canvas.h"
 #include "ratchet/render/layers.h"
@@ -28,16 +22,16 @@ struct SequenceOptions {
   Theme theme = Theme::kLight;
   Layers layers;
   PngOptions png{.level = 3};  ///< frames: fast deflate (flat colours compress well anyway)
-  int queue = 4;           ///< Frames waiting to be drawn; push() blocks beyond (back-pressure)
-  int encoders = 1;        ///< PNG encoder threads, besides the render thread
-  int first_index = 0;     ///< number of the first frame's file
+  int queue = 4;               ///< Frames waiting to be drawn; push() blocks beyond (back-pressure)
+  int encoders = 1;            ///< PNG encoder threads, besides the render thread
+  int first_index = 0;         ///< number of the first frame's file
 };
 
 /// What a sequence has done so far.
 struct SequenceStats {
-  int written = 0;             ///< PNG files written
-  double render_seconds = 0;   ///< drawing and read-back, summed over frames (render thread)
-  double encode_seconds = 0;   ///< encoding and writing, summed over frames (encoder threads)
+  int written = 0;               ///< PNG files written
+  double render_seconds = 0;     ///< drawing and read-back, summed over frames (render thread)
+  double encode_seconds = 0;     ///< encoding and writing, summed over frames (encoder threads)
   double push_wait_seconds = 0;  ///< time push() spent waiting for room in the queue (caller's thread)
 };
 
@@ -61,26 +55,8 @@ class Sequence {
   std::filesystem::path path_of(int index) const;
 
  private:
-  struct Encoded {
-    int index;
-    Image image;
-  };
-  void render_loop();
-  void encode_loop();
-  void fail(std::exception_ptr e);
-  void rethrow();
-
-  SequenceOptions options_;
-  mutable std::mutex mutex_;
-  std::condition_variable room_, work_, images_;
-  std::deque<std::pair<int, Frame>> frames_;  // waiting to be drawn
-  std::deque<Encoded> encoded_;                // drawn, waiting to be encoded
-  int next_index_ = 0;
-  bool closing_ = false, render_done_ = false, finished_ = false;
-  std::exception_ptr error_;
-  SequenceStats stats_;
-  std::thread render_thread_;
-  std::vector<std::thread> encoders_;
+  struct Impl;  // the queues and the threads (sequence.cpp)
+  std::unique_ptr<Impl> impl_;
 };
 
 /// Assembles directory/frame_%06d.png into `output` (default: directory/../<directory name>.mp4)

@@ -1,0 +1,344 @@
+// `ratchet figures DIR`: the paper's figures from a run directory (or a sweep directory), drawn by
+// render::Plot and render_frame, each written as a PNG and the CSV it was drawn from, into
+// DIR/figures/ (issue 5, section 4).
+//
+//   run:   fig1a q/p0 vs γ (first 40 cycles), fig1b γ_N vs N, fig1c q/p0 vs Φ, fig1d Φ_N vs N,
+//          fig3a (f_n, f_t) with |f_t| = μ f_n, fig3b/fig3c force loops of two tracked contacts
+//          with dots at t = 0, t0/2, …, fig3d ξ(t) of one, fig4 the ratchet field over the grains,
+//          fig5 n_s vs N
+//   sweep: fig2 Δγ/ΔN vs Δσ/p0 (log–log, one marker per sample), fig1b and fig5 per amplitude
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "commands/commands.h"
+#include "io/atomic_file.h"
+#include "io/text.h"
+#include "ratchet/render/canvas.h"
+#include "ratchet/render/layers.h"
+#include "ratchet/render/plot.h"
+#include "ratchet/render/png.h"
+#include "rundir/run_dir.h"
+
+namespace ratchet::app {
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace io::text;
+using render::Plot;
+
+struct FiguresOptions {
+  std::string dir;
+  int width = 1200, height = 900;
+  int cycle = -1;  ///< fig4: the cycle whose ratchet field is drawn (default: the last)
+  double gain = 500.0;  ///< fig4: arrow length per unit of plastic slip (the paper's 500)
+  bool dark = false;
+};
+
+class Writer {
+ public:
+  Writer(const FiguresOptions& o, fs::path out)
+      : canvas_(o.width, o.height, o.dark ? render::Theme::kDark : render::Theme::kLight), out_(std::move(out)) {
+    io::ensure_directory(out_);
+  }
+  void plot(const std::string& name, const Plot& p) {
+    render::write_plot(out_ / (name + ".png"), canvas_, p);
+    written_.push_back(name);
+  }
+  void frame(const std::string& name, const Frame& f, const render::Layers& layers, const std::string& csv) {
+    render::write_png(out_ / (name + ".png"), render::render_frame(canvas_, f, layers));
+    io::write_atomic(out_ / (name + ".csv"), csv);
+    written_.push_back(name);
+  }
+  void skip(const std::string& name, const std::string& why) { skipped_.push_back(name + ": " + why); }
+  const std::vector<std::string>& written() const { return written_; }
+  const std::vector<std::string>& skipped() const { return skipped_; }
+  const fs::path& out() const { return out_; }
+
+ private:
+  render::Canvas canvas_;
+  fs::path out_;
+  std::vector<std::string> written_, skipped_;
+};
+
+/// Rows of a table where `keep(row)`, as (x, y) columns.
+template <class Keep>
+std::pair<std::vector<double>, std::vector<double>> pick(const CsvTable& t, const std::string& xs, const std::string& ys,
+                                                         Keep keep, double x_scale = 1.0, double y_scale = 1.0) {
+  const std::size_t cx = t.col(xs), cy = t.col(ys);
+  std::vector<double> x, y;
+  for (std::size_t r = 0; r < t.size(); ++r) {
+    if (!keep(r)) continue;
+    const double a = t.num(r, cx), b = t.num(r, cy);
+    if (!std::isfinite(a) || !std::isfinite(b)) continue;
+    x.push_back(a * x_scale), y.push_back(b * y_scale);
+  }
+  return {x, y};
+}
+
+void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
+  const double p0 = run.p0(), mu = run.mu(), t0 = run.t0();
+  if (!std::isfinite(p0)) throw UsageError(run.dir().string() + ": the run's scene has no [protocol]: no figures to draw");
+  // Figure 1 from series.csv and cycles.csv.
+  if (run.has("series.csv")) {
+    const CsvTable& s = run.table("series.csv");
+    const std::size_t stage = s.col("stage"), cyc = s.col("cycle");
+    const auto first40 = [&](std::size_t r) { return s.text(r, stage) == "cycle" && s.num(r, cyc) < 40; };
+    Plot a;
+    a.title = "Fig. 1a: shear stress against shear strain, first 40 cycles";
+    a.x.label = "shear strain γ";
+    a.y.label = "q / p0";
+    auto [g, q] = pick(s, "gamma", "q", first40, 1.0, 1.0 / p0);
+    a.line("q(γ)", g, q).width = 1.5;
+    if (!g.empty()) w.plot("fig1a", a);
+    else w.skip("fig1a", "series.csv has no rows of the cycling stage");
+    Plot c;
+    c.title = "Fig. 1c: shear stress against volume fraction, first 40 cycles";
+    c.x.label = "volume fraction Φ";
+    c.y.label = "q / p0";
+    auto [phi, q2] = pick(s, "phi", "q", first40, 1.0, 1.0 / p0);
+    c.line("q(Φ)", phi, q2).width = 1.5;
+    if (!phi.empty()) w.plot("fig1c", c);
+  } else {
+    w.skip("fig1a, fig1c", "no series.csv ([output] series_every)");
+  }
+  if (run.has("cycles.csv")) {
+    const CsvTable& t = run.table("cycles.csv");
+    const auto all = [](std::size_t) { return true; };
+    Plot b;
+    b.title = "Fig. 1b: accumulated shear strain after N cycles";
+    b.x.label = "cycles N";
+    b.y.label = "γ_N";
+    auto [n, g] = pick(t, "N", "gamma", all);
+    b.line("γ_N", n, g);
+    b.markers("", n, g).size = 6.0;
+    w.plot("fig1b", b);
+    Plot d;
+    d.title = "Fig. 1d: volume fraction after N cycles";
+    d.x.label = "cycles N";
+    d.y.label = "Φ_N";
+    auto [n2, phi] = pick(t, "N", "phi", all);
+    d.line("Φ_N", n2, phi);
+    d.markers("", n2, phi).size = 6.0;
+    w.plot("fig1d", d);
+    Plot f5;
+    f5.title = "Fig. 5: fraction of sliding contacts";
+    f5.x.label = "cycles N";
+    f5.y.label = "n_s";
+    auto [n3, ns] = pick(t, "N", "n_s_mean", all);
+    f5.line("mean over the cycle", n3, ns);
+    auto [n4, ns0] = pick(t, "N", "n_s", all);
+    f5.markers("at the unloaded state", n4, ns0).size = 6.0;
+    w.plot("fig5", f5);
+  } else {
+    w.skip("fig1b, fig1d, fig5", "no cycles.csv ([output] cycles)");
+  }
+  // Figure 3: forces and force loops.
+  std::vector<int> cycles;
+  if (run.has("cycle_contacts.csv")) {
+    const CsvTable& k = run.table("cycle_contacts.csv");
+    const std::size_t cn = k.col("N"), cj = k.col("j");
+    int last = 0;
+    for (std::size_t r = 0; r < k.size(); ++r) last = std::max(last, static_cast<int>(k.num(r, cn)));
+    Plot a;
+    a.title = "Fig. 3a: contact forces at the end of cycle " + std::to_string(last);
+    a.x.label = "normal force f_n (k_n l)";
+    a.y.label = "tangential force f_t (k_n l)";
+    auto [fn, ft] = pick(k, "fn", "ft", [&](std::size_t r) {
+      return static_cast<int>(k.num(r, cn)) == last && !k.text(r, cj).empty() && std::isdigit(static_cast<unsigned char>(k.text(r, cj)[0]));
+    });
+    a.scatter("grain-grain contacts", fn, ft).size = 5.0;
+    const double fmax = fn.empty() ? 1.0 : *std::max_element(fn.begin(), fn.end());
+    if (std::isfinite(mu)) {
+      a.through(0.0, 0.0, fmax, mu * fmax, "|f_t| = μ f_n");
+      a.through(0.0, 0.0, fmax, -mu * fmax);
+    }
+    w.plot("fig3a", a);
+  } else {
+    w.skip("fig3a", "no cycle_contacts.csv ([output] cycle_contacts)");
+  }
+  if (run.has("tracked.csv")) {
+    const CsvTable& t = run.table("tracked.csv");
+    const std::size_t ci = t.col("i"), cj = t.col("j"), ct = t.col("t_over_t0");
+    std::vector<std::pair<int, int>> pairs;
+    for (std::size_t r = 0; r < t.size(); ++r) {
+      const std::pair<int, int> p(static_cast<int>(t.num(r, ci)), static_cast<int>(t.num(r, cj)));
+      if (std::find(pairs.begin(), pairs.end(), p) == pairs.end()) pairs.push_back(p);
+    }
+    const char* names[] = {"fig3b", "fig3c"};
+    for (std::size_t k = 0; k < 2; ++k) {
+      if (k >= pairs.size()) {
+        w.skip(names[k], "fewer than " + std::to_string(k + 1) + " tracked contacts");
+        continue;
+      }
+      const auto [i, j] = pairs[k];
+      const auto mine = [&](std::size_t r) {
+        return static_cast<int>(t.num(r, ci)) == i && static_cast<int>(t.num(r, cj)) == j && t.num(r, ct) <= 4.0;
+      };
+      Plot p;
+      p.title = std::string("Fig. 3") + static_cast<char>('b' + k) + ": force loop of contact " + std::to_string(i) +
+                ":" + std::to_string(j) + ", first two cycles";
+      p.x.label = "normal force f_n (k_n l)";
+      p.y.label = "tangential force f_t (k_n l)";
+      auto [fn, ft] = pick(t, "fn", "ft", mine);
+      p.line("(f_n, f_t)", fn, ft).width = 1.5;
+      // Dots at t = 0, t0/2, t0, … (the samples nearest to them).
+      std::vector<double> dx, dy;
+      std::vector<std::string> labels;
+      for (int h = 0; h <= 8; ++h) {
+        double best = 1e300;
+        std::size_t at = t.size();
+        for (std::size_t r = 0; r < t.size(); ++r)
+          if (mine(r) && std::abs(t.num(r, ct) - 0.5 * h) < best) best = std::abs(t.num(r, ct) - 0.5 * h), at = r;
+        if (at == t.size() || best > 0.05) continue;
+        dx.push_back(t.num(at, t.col("fn"))), dy.push_back(t.num(at, t.col("ft")));
+        labels.push_back(format("%g", 0.5 * h) + " t0");
+      }
+      p.markers("t = 0, t0/2, …", dx, dy).labels = labels;
+      const double fmax = fn.empty() ? 1.0 : *std::max_element(fn.begin(), fn.end());
+      if (std::isfinite(mu)) {
+        p.through(0.0, 0.0, fmax, mu * fmax, "|f_t| = μ f_n");
+        p.through(0.0, 0.0, fmax, -mu * fmax);
+      }
+      w.plot(names[k], p);
+      if (k == 0) {
+        Plot x;
+        x.title = "Fig. 3d: plastic slip of contact " + std::to_string(i) + ":" + std::to_string(j);
+        x.x.label = "t / t0";
+        x.y.label = "plastic slip ξ (l)";
+        auto [tt, xi] = pick(t, "t_over_t0", "xi", [&](std::size_t r) {
+          return static_cast<int>(t.num(r, ci)) == i && static_cast<int>(t.num(r, cj)) == j;
+        });
+        x.line("ξ(t)", tt, xi);
+        w.plot("fig3d", x);
+      }
+    }
+    (void)t0;
+  } else {
+    w.skip("fig3b-d", "no tracked.csv ([output] track or track_auto)");
+  }
+  // Figure 4: the ratchet field over the grains.
+  if (run.has("cycle_grains.csv") && run.has("cycle_contacts.csv")) {
+    cycles = run.frame_cycles();
+    const int n = o.cycle >= 0 ? o.cycle : (cycles.empty() ? -1 : cycles.back());
+    if (n < 1) {
+      w.skip("fig4", "no complete cycle yet");
+    } else {
+      const Frame f = run.cycle_frame(n);
+      render::Layers layers = render::Layers::all(render::GrainFill::kNone);
+      layers.forces = false, layers.sliding = false, layers.ratchet = true, layers.strain_set = false;
+      layers.ratchet_gain = o.gain;
+      std::string csv = "# Fig. 4: plastic displacement u = " + format("%g", o.gain) +
+                        " (xi_(N+1) - xi_N) t at the contact points, cycle " + std::to_string(n) + "\nx,y,ux,uy\n";
+      for (const FrameContact& c : f.contacts) {
+        if (!std::isfinite(c.dxi_cycle)) continue;
+        const Vec2 u = o.gain * c.dxi_cycle * c.tangent();
+        csv += g17(c.point.x()) + "," + g17(c.point.y()) + "," + g17(u.x()) + "," + g17(u.y()) + "\n";
+      }
+      w.frame("fig4", f, layers, csv);
+    }
+  } else {
+    w.skip("fig4", "no cycle_grains.csv / cycle_contacts.csv ([output] cycle_contacts)");
+  }
+}
+
+void sweep_figures(const fs::path& dir, Writer& w) {
+  const CsvTable rates = CsvTable::read(dir / "rates.csv");
+  const std::size_t ca = rates.col("amplitude"), cs = rates.col("seed"), cr = rates.col("rate");
+  Plot f2;
+  f2.title = "Fig. 2: ratcheting rate against load amplitude";
+  f2.x.label = "Δσ / p0";
+  f2.y.label = "Δγ / ΔN";
+  f2.x.scale = f2.y.scale = render::Scale::kLog;
+  std::map<int, std::pair<std::vector<double>, std::vector<double>>> by_seed;
+  int dropped = 0;
+  for (std::size_t r = 0; r < rates.size(); ++r) {
+    const double a = rates.num(r, ca), rate = rates.num(r, cr);
+    if (!(rate > 0.0)) {
+      ++dropped;
+      continue;
+    }
+    auto& [x, y] = by_seed[static_cast<int>(rates.num(r, cs))];
+    x.push_back(a), y.push_back(rate);
+  }
+  int m = 0;
+  for (auto& [seed, xy] : by_seed)
+    f2.markers("sample " + std::to_string(seed), xy.first, xy.second, static_cast<render::Marker>(m++ % 6));
+  if (dropped > 0) f2.title += " (" + std::to_string(dropped) + " runs with rate <= 0 not shown)";
+  if (!by_seed.empty()) w.plot("fig2", f2);
+  else w.skip("fig2", "no positive rates in rates.csv");
+  // γ_N and n_s per amplitude, first seed.
+  Plot b, f5;
+  b.title = "Fig. 1b: γ_N against N for each amplitude (first sample)";
+  b.x.label = "cycles N";
+  b.y.label = "γ_N";
+  f5.title = "Fig. 5: fraction of sliding contacts (first sample)";
+  f5.x.label = "cycles N";
+  f5.y.label = "n_s (mean over the cycle)";
+  std::vector<std::string> amps;
+  int seed0 = -1;
+  for (std::size_t r = 0; r < rates.size(); ++r) {
+    if (seed0 < 0) seed0 = static_cast<int>(rates.num(r, cs));
+    if (static_cast<int>(rates.num(r, cs)) == seed0) amps.push_back(rates.text(r, ca));
+  }
+  for (const std::string& a : amps) {
+    const fs::path cycles = dir / ("seed-" + std::to_string(seed0)) / ("amp-" + a) / "cycles.csv";
+    std::error_code ec;
+    if (!fs::exists(cycles, ec)) continue;
+    const CsvTable t = CsvTable::read(cycles);
+    const auto all = [](std::size_t) { return true; };
+    auto [n, g] = pick(t, "N", "gamma", all);
+    b.line("Δσ = " + a + " p0", n, g);
+    auto [n2, ns] = pick(t, "N", "n_s_mean", all);
+    f5.line("Δσ = " + a + " p0", n2, ns);
+  }
+  w.plot("fig1b", b);
+  w.plot("fig5", f5);
+}
+
+int run_figures_command(const FiguresOptions& o) {
+  const fs::path dir(o.dir);
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw UsageError(o.dir + ": no such directory");
+  Writer w(o, dir / "figures");
+  if (fs::exists(dir / "rates.csv", ec)) {
+    sweep_figures(dir, w);
+  } else {
+    const RunDir run(dir);
+    run_figures(run, w, o);
+  }
+  std::printf("wrote %zu figures into %s:", w.written().size(), w.out().c_str());
+  for (const std::string& n : w.written()) std::printf(" %s", n.c_str());
+  std::printf(" (each .png with its .csv)\n");
+  for (const std::string& s : w.skipped()) std::printf("  skipped %s\n", s.c_str());
+  return 0;
+}
+
+}  // namespace
+
+void add_figures_command(CLI::App& app, Runner& run) {
+  auto o = std::make_shared<FiguresOptions>();
+  CLI::App* sub = app.add_subcommand("figures", "Draw the paper's figures from a run or sweep directory");
+  sub->add_option("dir", o->dir, "run directory (ratchet run) or sweep directory (ratchet sweep)")->required();
+  sub->add_option("--width", o->width, "image width in px")->check(CLI::Range(64, 8192))->capture_default_str();
+  sub->add_option("--height", o->height, "image height in px")->check(CLI::Range(64, 8192))->capture_default_str();
+  sub->add_option("--cycle", o->cycle, "Fig. 4: the cycle whose ratchet field is drawn (default: the last)")
+      ->check(CLI::Range(1, 100000000));
+  sub->add_option("--gain", o->gain, "Fig. 4: arrow length per unit of plastic slip")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  sub->add_flag("--dark", o->dark, "dark theme");
+  sub->footer(
+      "Example: ratchet figures out/paper\n"
+      "Writes DIR/figures/fig*.png, each with the CSV it was drawn from (fig1a-d, fig3a-d, fig4, fig5 from a run;\n"
+      "fig2, fig1b, fig5 from a sweep). A figure whose data the run did not record is skipped with the reason.");
+  sub->callback([o, &run] { run = [o] { return run_figures_command(*o); }; });
+}
+
+}  // namespace ratchet::app

@@ -1,0 +1,68 @@
+// Reading a run directory back (for `ratchet figures`, `ratchet render`, `ratchet inspect`): its
+// scene (from run.json's scene text), its CSV tables by column name, and Frames of its cycle ends.
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "ratchet/sim/frame.h"
+#include "scene/scene_file.h"
+
+namespace ratchet::app {
+
+/// A CSV table of a run: '#' lines skipped, the first other line the column names.
+class CsvTable {
+ public:
+  /// Reads `path`; throws UsageError (exit 2) naming the file if it is missing or has no header.
+  static CsvTable read(const std::filesystem::path& path);
+  std::size_t size() const { return rows_.size(); }
+  bool has(const std::string& column) const;
+  /// The index of a column; throws UsageError naming the file and the column.
+  std::size_t col(const std::string& column) const;
+  /// The number in a cell (NaN when empty).
+  double num(std::size_t row, std::size_t col) const;
+  const std::string& text(std::size_t row, std::size_t col) const { return rows_[row][col]; }
+  /// A whole column as numbers.
+  std::vector<double> column(const std::string& name) const;
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+  std::vector<std::string> columns_;
+  std::vector<std::vector<std::string>> rows_;
+};
+
+/// The unescaped value of a string field of run.json ("" when absent).
+std::string json_string_field(const std::string& json, const std::string& key);
+
+class RunDir {
+ public:
+  /// Opens a run directory: run.json must be there and hold the scene text. Throws UsageError.
+  explicit RunDir(std::filesystem::path dir);
+  const std::filesystem::path& dir() const { return dir_; }
+  const SceneFile& scene() const { return *scene_; }
+  bool has(const std::string& file) const;
+  /// A table of the run (cached). Throws UsageError if it is missing.
+  const CsvTable& table(const std::string& file) const;
+  /// The cycle numbers N of cycle_grains.csv (sorted).
+  std::vector<int> frame_cycles() const;
+  /// The Frame at the end of cycle N, from cycle_grains.csv and cycle_contacts.csv (contacts carry
+  /// dξ over cycle N). Throws UsageError when the run has no such cycle.
+  Frame cycle_frame(int n) const;
+  /// p0, μ and t0 of the scene's protocol (NaN when absent).
+  double p0() const;
+  double mu() const;
+  double t0() const;
+
+ private:
+  std::filesystem::path dir_;
+  std::unique_ptr<SceneFile> scene_;
+  std::shared_ptr<const std::vector<ConvexPolygon>> shapes_;
+  mutable std::map<std::string, CsvTable> tables_;
+};
+
+}  // namespace ratchet::app
