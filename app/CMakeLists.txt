@@ -13,6 +13,7 @@ add_executable(ratchet
   commands/experiment.cpp
   commands/sweep.cpp
   commands/figures.cpp
+  commands/render_run.cpp
   rundir/run_dir.cpp
   commands/bench_contacts.cpp
   commands/bench_step.cpp

@@ -19,6 +19,7 @@ void add_run_command(CLI::App& app, Runner& run);
 void add_bench_step_command(CLI::App& bench, Runner& run);
 void add_sweep_command(CLI::App& app, Runner& run);
 void add_figures_command(CLI::App& app, Runner& run);
+void add_render_command(CLI::App& app, Runner& run);
 void add_bench_render_command(CLI::App& bench, Runner& run);
 
 }  // namespace ratchet::app

@@ -160,9 +160,9 @@ Frame RunDir::cycle_frame(int n) const {
     c.normal = Vec2(k.num(r, knx), k.num(r, kny));
     c.fn = k.num(r, kfn), c.ft = k.num(r, kft), c.xi = k.num(r, kxi), c.dxi_cycle = k.num(r, kdxi);
     c.sliding = k.text(r, ksl) == "1";
-    if (c.wall < 0) ++f.grains[static_cast<std::size_t>(c.i)].coordination, ++f.grains[static_cast<std::size_t>(c.j)].coordination;
     f.contacts.push_back(c);
   }
+  derive_grain_fields(f);
   // Walls: the box of the cycles table at this step.
   if (has("cycles.csv")) {
     const CsvTable& cy2 = table("cycles.csv");

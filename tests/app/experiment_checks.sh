@@ -130,5 +130,32 @@ case $check in
     "$ratchet" figures "$work/nosuch" >/dev/null 2>"$work/err.txt"
     [ $? -eq 2 ] && [ "$(wc -l <"$work/err.txt")" -eq 1 ] || fail "a missing directory: not exit 2 with one line"
     exit 0 ;;
+  render_sequence)
+    "$ratchet" run "$scene" -o "$work/A" >/dev/null 2>&1 || fail "run exited $?"
+    "$ratchet" render "$work/A" --fill stress >"$work/out.txt" 2>&1 || fail "render exited $?: $(cat "$work/out.txt")"
+    # One frame per cycle end, N = 0..3, each a 1280 × 960 PNG.
+    [ "$(ls "$work/A/frames" | grep -c '^frame_.*\.png$')" -eq 4 ] || fail "not 4 frames: $(ls "$work/A/frames")"
+    [ "$(od -An -tx1 -j16 -N8 "$work/A/frames/frame_000003.png" | tr -d ' \n')" = 00000500000003c0 ] || fail "frame is not 1280 x 960"
+    # The same run rendered twice: byte-identical frames.
+    "$ratchet" render "$work/A" --fill stress -o "$work/again" >/dev/null 2>&1 || fail "second render exited $?"
+    cmp -s "$work/A/frames/frame_000002.png" "$work/again/frame_000002.png" || fail "frames differ between two renders"
+    # Fewer layers, a smaller file (less ink); an unknown layer is refused.
+    "$ratchet" render "$work/A" --layers grains -o "$work/plain" >/dev/null 2>&1 || fail "plain render exited $?"
+    [ "$(stat -c %s "$work/plain/frame_000002.png")" -lt "$(stat -c %s "$work/A/frames/frame_000002.png")" ] || fail "grains only is not smaller"
+    "$ratchet" render "$work/A" --layers grains,bogus >/dev/null 2>"$work/err.txt"
+    [ $? -eq 2 ] && grep -q 'unknown layer "bogus"' "$work/err.txt" || fail "bad layer: $(cat "$work/err.txt")"
+    # --mp4: a video with ffmpeg, else exit 1 and one line saying it is not installed (frames kept).
+    "$ratchet" render "$work/A" --mp4 >"$work/out.txt" 2>"$work/err.txt"; rc=$?
+    if command -v ffmpeg >/dev/null; then
+      [ $rc -eq 0 ] && [ -s "$work/A/frames.mp4" ] || fail "--mp4 with ffmpeg: exit $rc, $(cat "$work/err.txt")"
+    else
+      [ $rc -eq 1 ] && [ "$(wc -l <"$work/err.txt")" -eq 1 ] && grep -q 'ffmpeg is not installed' "$work/err.txt" || fail "--mp4 without ffmpeg: $(cat "$work/err.txt")"
+      [ -s "$work/A/frames/frame_000000.png" ] || fail "frames lost"
+    fi
+    # A scene's states.csv and contacts.csv as the source.
+    "$ratchet" run "$src/assets/scenes/lattice.toml" -o "$work/L" >/dev/null 2>&1 || fail "lattice run exited $?"
+    "$ratchet" render "$work/L" --every 10 >"$work/out.txt" 2>&1 || fail "states render exited $?: $(cat "$work/out.txt")"
+    grep -q 'one per recorded step' "$work/out.txt" || fail "states source not used"
+    exit 0 ;;
   *) fail "unknown check $check" ;;
 esac

@@ -32,6 +32,22 @@ std::vector<Vec2> Frame::vertices(int i) const {
   return out;
 }
 
+void derive_grain_fields(Frame& f) {
+  std::vector<Mat2> moment(f.grains.size(), Mat2::Zero());
+  for (FrameGrain& g : f.grains) g.coordination = 0;
+  for (const FrameContact& c : f.contacts) {
+    const auto i = static_cast<std::size_t>(c.i);
+    const Vec2 force = c.fn * c.normal + c.ft * c.tangent();  // on i
+    moment[i] += (c.point - f.grains[i].position) * force.transpose();
+    if (c.wall >= 0) continue;
+    const auto j = static_cast<std::size_t>(c.j);
+    ++f.grains[i].coordination, ++f.grains[j].coordination;
+    moment[j] -= (c.point - f.grains[j].position) * force.transpose();
+  }
+  for (std::size_t i = 0; i < f.grains.size(); ++i)
+    f.grains[i].mean_stress = -0.5 * moment[i].trace() / (*f.shapes)[i].area();
+}
+
 std::shared_ptr<const std::vector<ConvexPolygon>> share_shapes(const World& world) {
   auto shapes = std::make_shared<std::vector<ConvexPolygon>>();
   shapes->reserve(static_cast<std::size_t>(world.grain_count()));

@@ -97,6 +97,10 @@ struct FrameReference {
 Frame make_frame(const World& world, const FrameReference& ref = {},
                  std::shared_ptr<const std::vector<ConvexPolygon>> shapes = nullptr);
 
+/// Sets each grain's coordination and mean stress from the frame's contacts, with the elastic
+/// forces f_n n + f_t t (for a Frame read back from tables, which do not hold the viscous part).
+void derive_grain_fields(Frame& frame);
+
 /// The shapes of a world, to share between its frames.
 std::shared_ptr<const std::vector<ConvexPolygon>> share_shapes(const World& world);
 

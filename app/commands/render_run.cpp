@@ -1,0 +1,209 @@
+// `ratchet render RUN_DIR`: a PNG sequence of a recorded run with the layers chosen (issue 5).
+// Frames come from the run's tables: one per cycle end (cycle_grains.csv + cycle_contacts.csv,
+// which carry each contact's plastic-slip change over the cycle for the ratchet arrows), or one per
+// recorded step of states.csv + contacts.csv (the scene's [output] states_every / contacts_every).
+// Drawing and PNG encoding run on render::Sequence's threads; --mp4 assembles a video with ffmpeg.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "commands/commands.h"
+#include "ratchet/render/sequence.h"
+#include "rundir/run_dir.h"
+
+namespace ratchet::app {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct RenderOptions {
+  std::string dir;
+  std::string out;  ///< default RUN_DIR/frames
+  std::string source = "auto";
+  std::vector<std::string> layers = {"grains", "walls", "forces", "sliding", "ratchet", "strain", "hud", "scale"};
+  std::string fill = "none";
+  int width = 1280, height = 960;
+  int every = 1;  ///< every k-th frame of the source
+  bool dark = false, mp4 = false;
+  double fps = 10.0;
+  double gain = 500.0;
+};
+
+render::Layers layers_of(const RenderOptions& o) {
+  render::Layers l;
+  l.grains = l.walls = l.forces = l.sliding = l.ratchet = l.strain_set = l.hud = l.scale_bar = false;
+  for (const std::string& name : o.layers) {
+    if (name == "grains") l.grains = true;
+    else if (name == "walls") l.walls = true;
+    else if (name == "forces") l.forces = true;
+    else if (name == "sliding") l.sliding = true;
+    else if (name == "ratchet") l.ratchet = true;
+    else if (name == "strain") l.strain_set = true;
+    else if (name == "hud") l.hud = true;
+    else if (name == "scale") l.scale_bar = true;
+    else
+      throw UsageError("--layers: unknown layer \"" + name +
+                       "\" (grains, walls, forces, sliding, ratchet, strain, hud, scale)");
+  }
+  const std::map<std::string, render::GrainFill> fills = {{"none", render::GrainFill::kNone},
+                                                          {"rotation", render::GrainFill::kRotation},
+                                                          {"displacement", render::GrainFill::kDisplacement},
+                                                          {"coordination", render::GrainFill::kCoordination},
+                                                          {"stress", render::GrainFill::kMeanStress}};
+  const auto it = fills.find(o.fill);
+  if (it == fills.end()) throw UsageError("--fill: \"" + o.fill + "\" is not one of none, rotation, displacement, coordination, stress");
+  l.fill = it->second;
+  l.ratchet_gain = o.gain;
+  return l;
+}
+
+/// Frames of states.csv + contacts.csv: every step that has grain rows.
+std::vector<Frame> state_frames(const RunDir& run, int every) {
+  const CsvTable& s = run.table("states.csv");
+  const bool with_contacts = run.has("contacts.csv");
+  const std::size_t cs = s.col("step"), ck = s.col("kind"), ci = s.col("id"), cx = s.col("x"), cy = s.col("y"),
+                    ca = s.col("angle");
+  auto shapes = std::make_shared<std::vector<ConvexPolygon>>();
+  for (const GrainDef& g : run.scene().scene.grains) shapes->push_back(g.shape);
+  const std::size_t n = shapes->size();
+  std::map<std::int64_t, Frame> frames;
+  std::vector<Vec2> first_pos(n);
+  std::vector<double> first_angle(n);
+  std::int64_t first_step = -1;
+  static const char* kSides[] = {"bottom", "top", "left", "right"};
+  for (std::size_t r = 0; r < s.size(); ++r) {
+    const auto step = static_cast<std::int64_t>(s.num(r, cs));
+    Frame& f = frames[step];
+    if (f.grains.empty()) f.grains.resize(n), f.shapes = shapes, f.step = step, f.time = step * run.scene().scene.dt;
+    if (first_step < 0) first_step = step;
+    if (s.text(r, ck) == "grain") {
+      const auto i = static_cast<std::size_t>(std::atoi(s.text(r, ci).c_str()));
+      if (i >= n) throw UsageError(s.path().string() + ": grain id out of range for the run's scene");
+      f.grains[i].position = Vec2(s.num(r, cx), s.num(r, cy));
+      f.grains[i].angle = s.num(r, ca);
+      if (step == first_step) first_pos[i] = f.grains[i].position, first_angle[i] = f.grains[i].angle;
+      f.grains[i].displacement = f.grains[i].position - first_pos[i];
+      f.grains[i].rotation = f.grains[i].angle - first_angle[i];
+    } else {
+      for (int k = 0; k < 4; ++k)
+        if (s.text(r, ci) == kSides[k]) f.walls[static_cast<std::size_t>(k)] = k <= 1 ? s.num(r, cy) : s.num(r, cx);
+    }
+  }
+  if (with_contacts) {
+    const CsvTable& c = run.table("contacts.csv");
+    const std::size_t ks = c.col("step"), ki = c.col("i"), kj = c.col("j"), kx = c.col("x"), ky = c.col("y"),
+                      knx = c.col("nx"), kny = c.col("ny"), kfn = c.col("fn"), kft = c.col("ft"),
+                      kxe = c.col("xi_elastic"), kxt = c.col("xi_total"), ksl = c.col("sliding");
+    for (std::size_t r = 0; r < c.size(); ++r) {
+      const auto it = frames.find(static_cast<std::int64_t>(c.num(r, ks)));
+      if (it == frames.end()) continue;
+      FrameContact fc;
+      fc.i = std::atoi(c.text(r, ki).c_str());
+      fc.wall = -1;
+      for (int k = 0; k < 4; ++k)
+        if (c.text(r, kj) == kSides[k]) fc.wall = k;
+      fc.j = fc.wall >= 0 ? -1 - fc.wall : std::atoi(c.text(r, kj).c_str());
+      fc.point = Vec2(c.num(r, kx), c.num(r, ky));
+      fc.normal = Vec2(c.num(r, knx), c.num(r, kny));
+      fc.fn = c.num(r, kfn), fc.ft = c.num(r, kft), fc.xi = c.num(r, kxt) - c.num(r, kxe);
+      fc.sliding = c.text(r, ksl) == "1";
+      it->second.contacts.push_back(fc);
+    }
+  }
+  for (auto& [step, f] : frames) derive_grain_fields(f);
+  std::vector<Frame> out;
+  int k = 0;
+  for (auto& [step, f] : frames)
+    if (k++ % every == 0) out.push_back(std::move(f));
+  return out;
+}
+
+int run_render(const RenderOptions& o) {
+  const RunDir run(o.dir);
+  const render::Layers layers = layers_of(o);
+  std::string source = o.source;
+  if (source == "auto") source = run.has("cycle_grains.csv") ? "cycles" : "states";
+  if (source != "cycles" && source != "states") throw UsageError("--source: \"" + o.source + "\" is not auto, cycles or states");
+  const fs::path out = o.out.empty() ? run.dir() / "frames" : fs::path(o.out);
+
+  // Frames from the tables (file order); the colour scale of a fill is fixed over the sequence.
+  std::vector<Frame> frames;
+  if (source == "cycles") {
+    const std::vector<int> cycles = run.frame_cycles();
+    for (std::size_t k = 0; k < cycles.size(); k += static_cast<std::size_t>(o.every)) frames.push_back(run.cycle_frame(cycles[k]));
+  } else {
+    if (!run.has("states.csv"))
+      throw UsageError(run.dir().string() + ": no states.csv to render (the scene's [output] states_every), and no cycle_grains.csv");
+    frames = state_frames(run, o.every);
+  }
+  if (frames.empty()) throw UsageError(run.dir().string() + ": no frames to render");
+  render::SequenceOptions so;
+  so.directory = out;
+  so.width = o.width, so.height = o.height;
+  so.theme = o.dark ? render::Theme::kDark : render::Theme::kLight;
+  so.layers = layers;
+  if (layers.fill != render::GrainFill::kNone) {
+    double lo = 1e300, hi = -1e300;
+    for (const Frame& f : frames) {
+      const auto [a, b] = render::fill_range(render::grain_values(f, layers.fill), layers.fill, layers);
+      lo = std::min(lo, a), hi = std::max(hi, b);
+    }
+    so.layers.fill_range = std::make_pair(lo, hi);
+  }
+  // Old frames of an earlier render would mix with this one's.
+  std::error_code ec;
+  if (fs::is_directory(out, ec))
+    for (const fs::directory_entry& e : fs::directory_iterator(out, ec))
+      if (e.path().filename().string().starts_with("frame_") && e.path().extension() == ".png") fs::remove(e.path(), ec);
+  render::Sequence seq(so);
+  for (Frame& f : frames) seq.push(std::move(f));
+  seq.finish();
+  const render::SequenceStats st = seq.stats();
+  std::printf("wrote %d frames (%s, %dx%d) into %s: %.1f ms drawing, %.1f ms encoding per frame\n", st.written,
+              source == "cycles" ? "one per cycle end" : "one per recorded step", o.width, o.height, out.c_str(),
+              1e3 * st.render_seconds / st.written, 1e3 * st.encode_seconds / st.written);
+  if (o.mp4) {
+    const Result<fs::path> video = render::assemble_mp4(out, o.fps);
+    if (!video) {
+      std::fprintf(stderr, "ratchet: --mp4: %s\n", video.error().c_str());
+      return 1;
+    }
+    std::printf("wrote %s\n", video.value().c_str());
+  }
+  return 0;
+}
+
+}  // namespace
+
+void add_render_command(CLI::App& app, Runner& run) {
+  auto o = std::make_shared<RenderOptions>();
+  CLI::App* sub = app.add_subcommand("render", "Draw a recorded run as a PNG sequence (and an mp4 with ffmpeg)");
+  sub->add_option("dir", o->dir, "run directory")->required();
+  sub->add_option("-o,--out", o->out, "frame directory (default: RUN_DIR/frames)");
+  sub->add_option("--source", o->source, "auto, cycles (one frame per cycle end) or states (states.csv steps)")
+      ->capture_default_str();
+  sub->add_option("--layers", o->layers, "layers to draw: grains, walls, forces, sliding, ratchet, strain, hud, scale")
+      ->delimiter(',')
+      ->capture_default_str();
+  sub->add_option("--fill", o->fill, "grain fill: none, rotation, displacement, coordination, stress")->capture_default_str();
+  sub->add_option("--width", o->width, "frame width in px")->check(CLI::Range(64, 8192))->capture_default_str();
+  sub->add_option("--height", o->height, "frame height in px")->check(CLI::Range(64, 8192))->capture_default_str();
+  sub->add_option("--every", o->every, "every k-th frame of the source")->check(CLI::Range(1, 1000000))->capture_default_str();
+  sub->add_option("--gain", o->gain, "ratchet arrows: length per unit of plastic slip")->check(CLI::PositiveNumber)->capture_default_str();
+  sub->add_flag("--dark", o->dark, "dark theme");
+  sub->add_flag("--mp4", o->mp4, "assemble the frames into RUN_DIR/frames.mp4 with ffmpeg");
+  sub->add_option("--fps", o->fps, "frames per second of the video")->check(CLI::PositiveNumber)->capture_default_str();
+  sub->footer(
+      "Example: ratchet render out/paper --layers grains,walls,forces,sliding --fill stress --mp4\n"
+      "Writes frame_000000.png, ... into RUN_DIR/frames (drawing and encoding on their own threads).");
+  sub->callback([o, &run] { run = [o] { return run_render(*o); }; });
+}
+
+}  // namespace ratchet::app
