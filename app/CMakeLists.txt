@@ -17,6 +17,7 @@ add_executable(ratchet
   rundir/run_dir.cpp
   commands/bench_contacts.cpp
   commands/bench_step.cpp
+  commands/prepared_state.cpp
   commands/bench_render.cpp
 )
 target_include_directories(ratchet PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -1,5 +1,5 @@
 // `ratchet bench render`: what drawing costs on the paper's 400-grain sample in its compressed
-// state (the state `ratchet bench step` caches in out/bench/step-compressed.bin, reused here): ms
+// state (the state `ratchet bench step` caches in out/bench/prepared-stages.bin, reused here): ms
 // per frame at 1280 × 960 and 1920 × 1080 with every layer on, drawing and PNG encoding apart
 // (medians), the frames per second of a render::Sequence written while the World steps on, and
 // how much a frame every 1/20 of a cycle slows the stepping down (measured in the same run).
@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "commands/commands.h"
+#include "commands/prepared_state.h"
 #include "io/atomic_file.h"
 #include "ratchet/render/layers.h"
 #include "ratchet/render/png.h"
@@ -48,38 +49,10 @@ double median(std::vector<double> v) {
   return v.empty() ? 0.0 : v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
 
-World create_or_throw(const SceneDef& s) {
-  Result<World> w = World::create(s);
-  if (!w) throw std::runtime_error("bench render: " + w.error());
-  return std::move(w).value();
-}
-
 void advance_or_throw(World& w, std::int64_t steps) {
   if (!w.advance(steps)) throw std::runtime_error("bench render: " + w.failure()->message);
 }
 
-/// The compressed sample: the cache of `bench step` when it is from this scene, else prepared (and cached).
-World compressed_state(const RenderBenchOptions& o, const SceneDef& scene) {
-  World w = create_or_throw(scene);
-  const std::filesystem::path cache = std::filesystem::path(o.cache) / "step-compressed.bin";
-  if (std::filesystem::exists(cache)) {
-    const std::string bytes = io::read_file(cache);
-    const auto* p = reinterpret_cast<const std::uint8_t*>(bytes.data());
-    if (w.restore_state(std::span<const std::uint8_t>(p, bytes.size())).ok() &&
-        w.step_count() == o.prepare_steps)
-      return w;
-  }
-  w = create_or_throw(scene);
-  w.set_threads(2);
-  std::printf("preparing the compressed state: %lld steps of %s (cached in %s) ...\n",
-              static_cast<long long>(o.prepare_steps), o.scene.c_str(), cache.string().c_str());
-  std::fflush(stdout);
-  advance_or_throw(w, o.prepare_steps);
-  io::ensure_directory(o.cache);
-  const std::vector<std::uint8_t> bytes = w.save_state();
-  io::write_atomic(cache, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
-  return w;
-}
 
 /// What a Frame is measured against: the state at construction (displacement, rotation, ξ), the
 /// central strain set, and HUD readings.
@@ -161,7 +134,7 @@ SizeResult measure_size(const Frame& frame, int width, int height, int n,
 
 int run_render_bench(const RenderBenchOptions& o) {
   const SceneFile file = load_scene_file(o.scene);
-  World world = compressed_state(o, file.scene);
+  World world = prepared_state(file, o.prepare_steps, o.cache);
   world.set_threads(o.threads);
   const double p0 = world.wall(WallSide::kTop).stress > 0.0 ? world.wall(WallSide::kTop).stress : 1.0;
   const auto shapes = share_shapes(world);

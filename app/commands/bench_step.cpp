@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "commands/commands.h"
+#include "commands/prepared_state.h"
 #include "io/atomic_file.h"
 #include "ratchet/sim/protocol/protocol.h"
 #include "ratchet/sim/world/world.h"
@@ -38,17 +39,6 @@ World create_or_throw(const SceneDef& s) {
 
 /// The scene's grains and walls moved to where `w` has them, at rest: a compressed packing that a
 /// variant scene (other effects) can start from.
-SceneDef at_state_of(const World& w, SceneDef s) {
-  for (int i = 0; i < w.grain_count(); ++i) {
-    s.grains[i].position = w.position(i);
-    s.grains[i].angle = w.angle(i);
-    s.grains[i].velocity = Vec2::Zero();
-    s.grains[i].omega = 0.0;
-  }
-  for (int k = 0; k < kWallCount; ++k)
-    if (s.walls[k]) s.walls[k]->position = w.wall(static_cast<WallSide>(k)).position;
-  return s;
-}
 
 struct Measured {
   double us_per_step = 0.0;
@@ -80,45 +70,7 @@ int run_step_bench(const StepBenchOptions& o) {
   SceneDef scene = file.scene;
 
   // The compressed state: from the cache if it was written from this scene, otherwise prepared.
-  World prepared = create_or_throw(scene);
-  const std::filesystem::path cache = std::filesystem::path(o.cache) / "step-compressed.bin";
-  bool cached = false;
-  if (std::filesystem::exists(cache)) {
-    const std::string bytes = io::read_file(cache);
-    const auto* p = reinterpret_cast<const std::uint8_t*>(bytes.data());
-    cached = prepared.restore_state(std::span<const std::uint8_t>(p, bytes.size())).ok() &&
-             (file.protocol ? prepared.step_count() > 0 : prepared.step_count() == o.prepare_steps);
-  }
-  if (!cached) {
-    prepared = create_or_throw(scene);
-    prepared.set_threads(2);
-    const auto t0 = std::chrono::steady_clock::now();
-    if (file.protocol) {
-      // The scene's own preparation: its stages up to the first cycling stage (settle, compress).
-      std::printf("preparing the compressed state: the stages of %s before cycling (cached in %s) ...\n",
-                  o.scene.c_str(), cache.string().c_str());
-      std::fflush(stdout);
-      Result<Protocol> made = Protocol::create(*file.protocol, scene);
-      if (!made) throw std::runtime_error("bench step: " + made.error());
-      Protocol protocol = std::move(made).value();
-      while (!protocol.done() && protocol.stage().kind != StageKind::kCycle) {
-        protocol.prepare(prepared);
-        if (!prepared.step()) throw std::runtime_error("bench step: " + prepared.failure()->message);
-        if (protocol.after_step(prepared).failed) throw std::runtime_error("bench step: " + protocol.failure());
-      }
-      protocol.prepare(prepared);  // the loads of the measured steps: the start of cycling
-    } else {
-      std::printf("preparing the compressed state: %lld steps of %s (cached in %s) ...\n",
-                  static_cast<long long>(o.prepare_steps), o.scene.c_str(), cache.string().c_str());
-      std::fflush(stdout);
-      if (!prepared.advance(o.prepare_steps)) throw std::runtime_error("bench step: " + prepared.failure()->message);
-    }
-    std::printf("  prepared in %.1f s\n",
-                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-    io::ensure_directory(o.cache);
-    const std::vector<std::uint8_t> bytes = prepared.save_state();
-    io::write_atomic(cache, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
-  }
+  const World prepared = prepared_state(file, o.prepare_steps, o.cache);
   const SceneDef full = at_state_of(prepared, scene);
   const int z_contacts = prepared.contact_count();
   std::printf("state: %d grains, %d grain-grain contacts (Z = %.2f), kinetic energy %.3g\n", prepared.grain_count(),

@@ -68,7 +68,7 @@ case $check in
       [ "$(grep -c "^$v " "$work/out.txt")" -eq 2 ] || fail "rows for '$v' missing"
     done
     grep -q "phases (us/step): predict neighbours contacts walls integrate" "$work/out.txt" || fail "phase header missing"
-    [ -s "$work/cache/step-compressed.bin" ] || fail "compressed state not cached"
+    [ -s "$work/cache/prepared-200-steps.bin" ] || fail "compressed state not cached"
     "$ratchet" bench step --scene "$scenes/lattice.toml" --prepare-steps 200 --steps 50 --cache "$work/cache" >"$work/out2.txt" || fail "second bench step exited $?"
     grep -q "preparing" "$work/out2.txt" && fail "cached state not reused"
     exit 0 ;;
