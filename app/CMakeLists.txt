@@ -14,6 +14,7 @@ add_executable(ratchet
   commands/sweep.cpp
   commands/figures.cpp
   commands/render_run.cpp
+  commands/inspect.cpp
   rundir/run_dir.cpp
   commands/bench_contacts.cpp
   commands/bench_step.cpp

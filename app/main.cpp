@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   ratchet::app::add_sweep_command(app, run);
   ratchet::app::add_figures_command(app, run);
   ratchet::app::add_render_command(app, run);
+  ratchet::app::add_inspect_command(app, run);
   CLI::App* bench = app.add_subcommand("bench", "Benchmarks: print what a part of Ratchet costs");
   bench->require_subcommand(1);
   bench->footer("Example: ratchet bench contacts --pairs 2000 --reps 15");

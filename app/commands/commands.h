@@ -20,6 +20,7 @@ void add_bench_step_command(CLI::App& bench, Runner& run);
 void add_sweep_command(CLI::App& app, Runner& run);
 void add_figures_command(CLI::App& app, Runner& run);
 void add_render_command(CLI::App& app, Runner& run);
+void add_inspect_command(CLI::App& app, Runner& run);
 void add_bench_render_command(CLI::App& bench, Runner& run);
 
 }  // namespace ratchet::app

@@ -157,5 +157,24 @@ case $check in
     "$ratchet" render "$work/L" --every 10 >"$work/out.txt" 2>&1 || fail "states render exited $?: $(cat "$work/out.txt")"
     grep -q 'one per recorded step' "$work/out.txt" || fail "states source not used"
     exit 0 ;;
+  inspect_contacts)
+    "$ratchet" run "$scene" -o "$work/A" >/dev/null 2>&1 || fail "run exited $?"
+    "$ratchet" inspect "$work/A" --top 2 >"$work/out.txt" 2>&1 || fail "inspect exited $?: $(cat "$work/out.txt")"
+    [ "$(grep -c '^Contact [0-9]*:[0-9]*, followed from' "$work/out.txt")" -eq 2 ] || fail "not two summaries: $(cat "$work/out.txt")"
+    grep -q ' l per cycle' "$work/out.txt" || fail "no net slip per cycle"
+    # The first summary is the contact with the largest |net slip| per cycle, and its net slip is the
+    # change of xi in tracked.csv from its first to its last sample.
+    pair=$(sed -n 's/^Contact \([0-9]*\):\([0-9]*\),.*/\1 \2/p' "$work/out.txt" | head -1)
+    set -- $pair
+    want=$(rows "$work/A/tracked.csv" | awk -F, -v i="$1" -v j="$2" '$5==i && $6==j {if (!n++) a=$12; b=$12} END {printf "%.3e", b-a}')
+    grep -q "Its net plastic slip is $want l" "$work/out.txt" || fail "net slip is not $want: $(head -1 "$work/out.txt")"
+    for f in loop xi; do
+      [ -s "$work/A/inspect/contact-$1-$2-$f.png" ] && [ -s "$work/A/inspect/contact-$1-$2-$f.csv" ] || fail "no $f plot"
+    done
+    "$ratchet" inspect "$work/A" --contact "$2:$1" >/dev/null 2>&1 || fail "--contact J:I of a tracked pair failed"
+    "$ratchet" inspect "$work/A" --contact 0:63 >/dev/null 2>"$work/err.txt"
+    [ $? -eq 2 ] && [ "$(wc -l <"$work/err.txt")" -eq 1 ] && grep -q 'not tracked' "$work/err.txt" || fail "untracked contact: $(cat "$work/err.txt")"
+    "$ratchet" inspect "$work/A" --contact 1:2 --top 1 >/dev/null 2>&1; [ $? -eq 2 ] || fail "both --contact and --top accepted"
+    exit 0 ;;
   *) fail "unknown check $check" ;;
 esac
