@@ -10,7 +10,9 @@ int main(int argc, char** argv) {
   CLI::App app{"Ratchet: slow cyclic deformation of polygonal granular packings (2D DEM)", "ratchet"};
   app.set_version_flag("--version", std::string("ratchet ") + RATCHET_VERSION);
   app.require_subcommand(1);
-  app.footer("Example: ratchet sample --nx 20 --ny 20 --seed 1 -o out/sample");
+  app.footer(
+      "Example: ratchet run assets/scenes/paper.toml -o out/paper --cycles 4 && ratchet figures out/paper\n"
+      "Each subcommand has its own --help with an example.");
 
   ratchet::app::Runner run;
   ratchet::app::add_sample_command(app, run);

@@ -764,11 +764,12 @@ void add_run_command(CLI::App& app, Runner& run) {
       ->check(CLI::Range(std::int64_t{1}, std::int64_t{1} << 62))
       ->group("");
   sub->footer(
-      "Example: ratchet run assets/scenes/impact.toml -o out/impact\n"
-      "Writes states.csv, contacts.csv (cadences from the scene's [output]), run.json and checkpoint.bin;\n"
-      "a killed run continues with --resume and ends with the same files. Exit codes: 0 done, 1 the run\n"
-      "failed (numerical failure: checkpoint-last-good.bin is written; or an I/O error), 2 bad usage or "
-      "scene.");
+      "Example: ratchet run assets/scenes/paper.toml -o out/paper --cycles 4\n"
+      "Writes the scene's tables (states.csv, contacts.csv; with a [protocol]: series.csv, cycles.csv,\n"
+      "cycle_contacts.csv, cycle_grains.csv, tracked.csv), run.json, checkpoint.bin and a stage-<name>.bin at each\n"
+      "stage end; a killed run continues with --resume and ends with the same files. Exit codes: 0 done, 1 the run\n"
+      "failed (numerical failure: checkpoint-last-good.bin is written; a stage that did not come to rest; an I/O\n"
+      "error), 2 bad usage or scene.");
   sub->callback([opts, &run] { run = [opts] { return run_scene(*opts); }; });
 }
 
