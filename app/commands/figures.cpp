@@ -127,6 +127,11 @@ void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
     d.line("Φ_N", n2, phi);
     d.markers("", n2, phi).size = 6.0;
     w.plot("fig1d", d);
+    const RateReading rr = ratchet_rate(t);
+    std::printf("%s: %d cycles; at N = 0: phi %.4f, Z %.3f; at N = %d: gamma %.4e, phi %.4f, Z %.3f; ratcheting rate "
+                "(slope of gamma_N over N >= %d) %.3e per cycle\n",
+                run.dir().c_str(), rr.cycles, rr.phi0, rr.z0, rr.cycles, rr.gamma, rr.phi, rr.z, (rr.cycles + 1) / 2,
+                rr.rate);
     Plot f5;
     f5.title = "Fig. 5: fraction of sliding contacts";
     f5.x.label = "cycles N";

@@ -27,6 +27,7 @@
 #include "commands/commands.h"
 #include "io/atomic_file.h"
 #include "io/text.h"
+#include "rundir/run_dir.h"
 #include "scene/scene_file.h"
 
 namespace ratchet::app {
@@ -87,50 +88,11 @@ pid_t spawn(const std::string& exe, const std::vector<std::string>& args, const 
   return pid;
 }
 
-struct Rate {
-  double rate = std::nan("");
-  int cycles = 0;
-  double gamma = std::nan(""), phi0 = std::nan(""), phi = std::nan("");
-};
-
-/// The rate of a finished run from its cycles.csv (columns by name).
-Rate read_rate(const fs::path& dir) {
-  Rate r;
+/// The rate of a finished run from its cycles.csv (NaN when it has none).
+RateReading read_rate(const fs::path& dir) {
   std::error_code ec;
-  if (!fs::exists(dir / "cycles.csv", ec)) return r;
-  std::istringstream in(io::read_file(dir / "cycles.csv"));
-  std::string line;
-  std::vector<std::string> cols;
-  std::vector<std::pair<double, double>> ng;
-  std::vector<double> phis;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    std::vector<std::string> f;
-    std::stringstream ss(line);
-    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
-    if (cols.empty()) {
-      cols = f;
-      continue;
-    }
-    const auto col = [&](const char* name) {
-      const auto it = std::find(cols.begin(), cols.end(), name);
-      const std::size_t k = static_cast<std::size_t>(it - cols.begin());
-      return it == cols.end() || k >= f.size() || f[k].empty() ? std::nan("") : std::strtod(f[k].c_str(), nullptr);
-    };
-    ng.emplace_back(col("N"), col("gamma"));
-    phis.push_back(col("phi"));
-  }
-  if (ng.empty()) return r;
-  r.cycles = static_cast<int>(ng.back().first);
-  r.gamma = ng.back().second, r.phi0 = phis.front(), r.phi = phis.back();
-  double sn = 0, sg = 0, snn = 0, sng = 0;
-  int m = 0;
-  for (const auto& [n, g] : ng) {
-    if (n < 0.5 * r.cycles || n < 1) continue;
-    sn += n, sg += g, snn += n * n, sng += n * g, ++m;
-  }
-  if (m >= 2) r.rate = (m * sng - sn * sg) / (m * snn - sn * sn);
-  return r;
+  if (!fs::exists(dir / "cycles.csv", ec)) return {};
+  return ratchet_rate(CsvTable::read(dir / "cycles.csv"));
 }
 
 int run_sweep(const SweepOptions& o) {
@@ -233,18 +195,18 @@ int run_sweep(const SweepOptions& o) {
   std::printf("\n%-10s %7s %7s %24s %12s %9s %9s\n", "dsigma/p0", "samples", "cycles", "rate (mean +- sd)", "gamma_N",
               "phi_0", "phi_N");
   for (const double a : o.amplitudes) {
-    std::vector<Rate> rs;
+    std::vector<RateReading> rs;
     for (const std::int64_t seed : o.seeds) {
-      const Rate r = read_rate(dir / ("seed-" + std::to_string(seed)) / amp_name(a));
+      const RateReading r = read_rate(dir / ("seed-" + std::to_string(seed)) / amp_name(a));
       csv += format("%g", a) + "," + std::to_string(seed) + "," + std::to_string(r.cycles) + "," + g17(r.rate) + "," +
              g17(r.gamma) + "," + g17(r.phi0) + "," + g17(r.phi) + "\n";
       if (std::isfinite(r.rate)) rs.push_back(r);
     }
     double mean = 0, sd = 0, g = 0, p0 = 0, p = 0;
-    for (const Rate& r : rs) mean += r.rate, g += r.gamma, p0 += r.phi0, p += r.phi;
+    for (const RateReading& r : rs) mean += r.rate, g += r.gamma, p0 += r.phi0, p += r.phi;
     const double n = static_cast<double>(rs.size());
     if (n > 0) mean /= n, g /= n, p0 /= n, p /= n;
-    for (const Rate& r : rs) sd += (r.rate - mean) * (r.rate - mean);
+    for (const RateReading& r : rs) sd += (r.rate - mean) * (r.rate - mean);
     sd = n > 1 ? std::sqrt(sd / (n - 1)) : 0.0;
     const int cycles = rs.empty() ? 0 : rs.front().cycles;
     const std::string rate = rs.empty() ? "-" : format("%.3e", mean) + " +- " + format("%.1e", sd);

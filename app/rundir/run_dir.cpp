@@ -61,6 +61,22 @@ std::vector<double> CsvTable::column(const std::string& name) const {
   return v;
 }
 
+RateReading ratchet_rate(const CsvTable& t) {
+  RateReading r;
+  if (t.size() == 0) return r;
+  const std::vector<double> n = t.column("N"), g = t.column("gamma"), phi = t.column("phi"), z = t.column("Z");
+  r.cycles = static_cast<int>(n.back());
+  r.gamma = g.back(), r.phi0 = phi.front(), r.phi = phi.back(), r.z0 = z.front(), r.z = z.back();
+  double sn = 0, sg = 0, snn = 0, sng = 0;
+  int m = 0;
+  for (std::size_t k = 0; k < n.size(); ++k) {
+    if (n[k] < 0.5 * r.cycles || n[k] < 1 || !std::isfinite(g[k])) continue;
+    sn += n[k], sg += g[k], snn += n[k] * n[k], sng += n[k] * g[k], ++m;
+  }
+  if (m >= 2) r.rate = (m * sng - sn * sg) / (m * snn - sn * sn);
+  return r;
+}
+
 std::string json_string_field(const std::string& json, const std::string& key) {
   const std::string tag = "\"" + key + "\": \"";
   std::size_t at = json.find(tag);

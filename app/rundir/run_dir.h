@@ -3,6 +3,7 @@
 #pragma once
 
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <memory>
 #include <optional>
@@ -38,6 +39,17 @@ class CsvTable {
 
 /// The unescaped value of a string field of run.json ("" when absent).
 std::string json_string_field(const std::string& json, const std::string& key);
+
+/// What a run's cycles.csv says about ratcheting: the rate is the least-squares slope of γ_N
+/// against N over the second half of the cycles (N ≥ N_max / 2, N ≥ 1) [choice].
+struct RateReading {
+  double rate = std::numeric_limits<double>::quiet_NaN();
+  int cycles = 0;
+  double gamma = std::numeric_limits<double>::quiet_NaN();  ///< γ at the last cycle
+  double phi0 = std::numeric_limits<double>::quiet_NaN(), phi = std::numeric_limits<double>::quiet_NaN();
+  double z0 = std::numeric_limits<double>::quiet_NaN(), z = std::numeric_limits<double>::quiet_NaN();
+};
+RateReading ratchet_rate(const CsvTable& cycles);
 
 class RunDir {
  public:
