@@ -275,7 +275,7 @@ void sweep_figures(const fs::path& dir, Writer& w) {
   int m = 0;
   for (auto& [seed, xy] : by_seed)
     f2.markers("sample " + std::to_string(seed), xy.first, xy.second, static_cast<render::Marker>(m++ % 6));
-  if (dropped > 0) f2.title += " (" + std::to_string(dropped) + " runs with rate <= 0 not shown)";
+  if (dropped > 0) f2.title += " (" + std::to_string(dropped) + (dropped == 1 ? " run" : " runs") + " with rate <= 0 not shown)";
   if (!by_seed.empty()) w.plot("fig2", f2);
   else w.skip("fig2", "no positive rates in rates.csv");
   // γ_N and n_s per amplitude, first seed.
