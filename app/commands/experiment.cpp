@@ -141,7 +141,25 @@ void Experiment::begin_cycling(const World& world, ExperimentRows& out) {
     const PackingReading pk = measure_packing(world);
     const Vec2 centre(world.wall(WallSide::kLeft).position + 0.5 * pk.width,
                       world.wall(WallSide::kBottom).position + 0.5 * pk.height);
-    Result<StrainGauge> g = StrainGauge::create(reference_, centre, file_->measure.strain_radius);
+    // The set: centroids within the radius, rattlers left out [choice]. A grain with fewer than two
+    // grain–grain contacts carries no load and can drift through its pore at constant velocity
+    // (nothing damps it); in the set, such a drift reads as a steady strain of the packing.
+    std::vector<int> contacts(reference_.size(), 0);
+    world.for_each_contact([&](const ContactView& c) {
+      if (c.wall >= 0) return;
+      ++contacts[static_cast<std::size_t>(c.i)], ++contacts[static_cast<std::size_t>(c.j)];
+    });
+    std::vector<int> ids;
+    rattlers_ = 0;
+    for (std::size_t i = 0; i < reference_.size(); ++i) {
+      if ((reference_[i] - centre).norm() > file_->measure.strain_radius) continue;
+      if (contacts[i] < file_->measure.min_contacts) {
+        ++rattlers_;
+        continue;
+      }
+      ids.push_back(static_cast<int>(i));
+    }
+    Result<StrainGauge> g = StrainGauge::create_from_ids(reference_, std::move(ids));
     if (!g) throw std::runtime_error("cannot measure strain: " + g.error() + " (measure.strain_radius = " +
                                      format("%g", file_->measure.strain_radius) + ")");
     gauge_ = std::move(g).value();

@@ -71,6 +71,9 @@ class Experiment {
   double last_gamma() const { return last_gamma_; }
   double last_phi() const { return last_phi_; }
   const std::vector<std::pair<int, int>>& tracked() const { return tracked_; }
+  /// Grains of the strain set (0 before cycling) and the rattlers left out of it.
+  int strain_set_size() const { return gauge_ ? static_cast<int>(gauge_->ids().size()) : 0; }
+  int rattlers() const { return rattlers_; }
   /// The head-up display and references for a Frame of the current state.
   FrameHud hud(const World& world) const;
   /// Valid while this Experiment lives and does not step.
@@ -117,6 +120,7 @@ class Experiment {
   std::vector<std::pair<int, int>> tracked_;  ///< chosen (explicit, then automatic)
   bool tracked_chosen_ = false;
   std::string last_completed_;
+  int rattlers_ = 0;  ///< left out of the strain set at the start of cycling (not saved: reporting only)
 
   // Per cycle (not saved: checkpoints are taken at cycle ends only while cycling).
   double ns_sum_ = 0.0;

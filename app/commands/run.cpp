@@ -610,6 +610,8 @@ class Run {
         if (st.kind == StageKind::kCycle) spc = 2.0 * st.t0 / file_.scene.dt;
       const double sps = wall_seconds_ > 0.0 ? static_cast<double>(this_run) / wall_seconds_ : 0.0;
       field("wall_seconds_per_cycle", spc > 0.0 && sps > 0.0 ? format("%.6g", spc / sps) : std::string("null"));
+      field("strain_set", "{\"grains\": " + std::to_string(exp_->strain_set_size()) +
+                              ", \"rattlers_left_out\": " + std::to_string(exp_->rattlers()) + "}");
       field("gamma", json_number(exp_->last_gamma()));
       field("phi", json_number(exp_->last_phi()));
       std::string tracked;

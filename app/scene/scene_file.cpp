@@ -548,10 +548,12 @@ void read_output(const Table& top, OutputDef& o, bool protocol, int grains) {
 }
 
 void read_measure(const Table& top, MeasureDef& m, bool protocol) {
-  const std::optional<Table> t = top.table("measure", {"strain_radius"});
+  const std::optional<Table> t = top.table("measure", {"strain_radius", "min_contacts"});
   if (!t) return;
   t->only_if("strain_radius", protocol, "a [protocol]");
+  t->only_if("min_contacts", protocol, "a [protocol]");
   m.strain_radius = t->number("strain_radius", "ℓ", Bound::kPositive).value_or(m.strain_radius);
+  m.min_contacts = static_cast<int>(t->integer("min_contacts", "contacts", 0, 100).value_or(m.min_contacts));
 }
 
 StageDef read_stage(const Table& t) {

@@ -41,6 +41,7 @@ struct OutputDef {
 /// What the measurements need.
 struct MeasureDef {
   double strain_radius = 10.0;  ///< the strain set: centroids within this of the centre (unit: ℓ)
+  int min_contacts = 2;         ///< ... with at least this many grain–grain contacts (no rattlers)
 };
 
 /// A loaded scene: the model for sim, and the run's length and outputs for app.
