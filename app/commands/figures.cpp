@@ -265,6 +265,7 @@ void sweep_figures(const fs::path& dir, Writer& w) {
   int dropped = 0;
   for (std::size_t r = 0; r < rates.size(); ++r) {
     const double a = rates.num(r, ca), rate = rates.num(r, cr);
+    if (!(a > 0.0)) continue;  // the unloaded control has no place on a log axis
     if (!(rate > 0.0)) {
       ++dropped;
       continue;

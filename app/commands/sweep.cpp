@@ -236,9 +236,9 @@ void add_sweep_command(CLI::App& app, Runner& run) {
   sub->add_option("scene", o->scene, "scene with [protocol] stages")->capture_default_str();
   sub->add_option("-o,--out", o->out, "sweep directory (default: out/sweep)");
   sub->add_option("--seeds", o->seeds, "Voronoi seeds, one sample each")->delimiter(',')->capture_default_str();
-  sub->add_option("--amplitudes", o->amplitudes, "load amplitudes dsigma/p0")
+  sub->add_option("--amplitudes", o->amplitudes, "load amplitudes dsigma/p0 (0: an unloaded control)")
       ->delimiter(',')
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   sub->add_option("--cycles", o->cycles, "cycles per run (default: the scene's)")->check(CLI::Range(1, 100000000));
   sub->add_option("--t0", o->t0, "loading half-period t0 in t_s (default: the scene's)")->check(CLI::PositiveNumber);
