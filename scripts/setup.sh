@@ -38,7 +38,7 @@ cmake --build "$build" --parallel "$(nproc)"
 
 if [ "$mode" = run ]; then
   # The main job: the paper's experiment on its 400-grain sample, shortened to 4 load cycles
-  # (about 2 minutes here). A completed main job is left as it is and an interrupted one resumed;
+  # (about 4 minutes on an idle 2-core machine). A completed main job is left as it is and an interrupted one resumed;
   # if that is not possible (another scene text, another --cycles), it runs afresh.
   job=(run assets/scenes/paper.toml -o out/paper --cycles 4 --threads 2)
   "$build/app/ratchet" "${job[@]}" --resume 2>/dev/null || "$build/app/ratchet" "${job[@]}"
