@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   ratchet::app::add_sweep_command(app, run);
   ratchet::app::add_figures_command(app, run);
   ratchet::app::add_render_command(app, run);
+  ratchet::app::add_serve_command(app, run);
   ratchet::app::add_inspect_command(app, run);
   CLI::App* bench = app.add_subcommand("bench", "Benchmarks: print what a part of Ratchet costs");
   bench->require_subcommand(1);
@@ -27,6 +28,7 @@ int main(int argc, char** argv) {
   ratchet::app::add_bench_contacts_command(*bench, run);
   ratchet::app::add_bench_step_command(*bench, run);
   ratchet::app::add_bench_render_command(*bench, run);
+  ratchet::app::add_bench_accuracy_command(*bench, run);
 
   try {
     app.parse(argc, argv);

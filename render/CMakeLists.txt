@@ -39,6 +39,7 @@ add_library(ratchet_render STATIC
   src/plot/plot_csv.cpp
   src/sequence/sequence.cpp
   src/sequence/mp4.cpp
+  src/ui/inspector_panel.cpp
 )
 target_include_directories(ratchet_render PUBLIC include PRIVATE src)
 target_include_directories(ratchet_render SYSTEM PRIVATE /usr/include/imgui/backends ${_backend_out})

@@ -17,7 +17,14 @@ packages=(
   libeigen3-dev libcgal-dev libgmp-dev libmpfr-dev catch2 libcli11-dev libbox2d-dev
   clang libclang-rt-14-dev
   libosmesa6-dev libimgui-dev libstb-dev zlib1g-dev fonts-dejavu-core libtomlplusplus-dev libcpp-httplib-dev
+  libjpeg62-turbo-dev
 )
+# The browser test of `ratchet serve` (tests/browser) drives Debian's Chromium with playwright-core
+# from npm; only the test command needs them (Node.js from Debian unless one is already installed).
+if [ "$mode" = test ]; then
+  packages+=(chromium)
+  command -v npm > /dev/null || packages+=(nodejs npm)
+fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -43,5 +50,12 @@ if [ "$mode" = run ]; then
   job=(run assets/scenes/paper.toml -o out/paper --cycles 4 --threads 2)
   "$build/app/ratchet" "${job[@]}" --resume 2>/dev/null || "$build/app/ratchet" "${job[@]}"
 else
+  # playwright-core for the browser test, at the version package-lock.json pins; skipped when present.
+  (
+    cd tests/browser
+    want=$(sed -n 's/.*"playwright-core": "\([0-9.]*\)".*/\1/p' package.json)
+    have=$(sed -n 's/.*"version": "\([0-9.]*\)".*/\1/p' node_modules/playwright-core/package.json 2>/dev/null || true)
+    [ "$want" = "$have" ] || npm ci --no-audit --no-fund --loglevel=error
+  )
   ctest --test-dir "$build" --output-on-failure --parallel "$(nproc)"
 fi

@@ -63,6 +63,13 @@ foreach(check experiment_stages_and_tables experiment_auto_tracked_slid experime
   add_test(NAME "cli: ${check}" COMMAND bash ${_exp} ${check} $<TARGET_FILE:ratchet> ${CMAKE_CURRENT_BINARY_DIR}/cli_${check} ${CMAKE_SOURCE_DIR})
 endforeach()
 
+# The inspector in a real browser (issue 6): `ratchet serve` driven by headless Chromium through
+# playwright-core (tests/browser; scripts/setup.sh installs both). Alone, so that its latency
+# measurement does not share the cores with other tests.
+add_test(NAME "browser: serve" COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/browser/run.sh $<TARGET_FILE:ratchet> ${CMAKE_SOURCE_DIR}
+                                       ${CMAKE_CURRENT_BINARY_DIR}/browser_serve)
+set_tests_properties("browser: serve" PROPERTIES RUN_SERIAL TRUE TIMEOUT 600)
+
 # libFuzzer needs clang: the fuzz target is a separate CMake build with clang++, driven from here.
 if(RATCHET_FUZZ)
   find_program(RATCHET_CLANGXX NAMES clang++ clang++-14)
@@ -87,3 +94,15 @@ if(RATCHET_FUZZ)
     message(WARNING "clang++ not found: the overlap fuzzer is not built (apt-get install clang libclang-rt-14-dev)")
   endif()
 endif()
+
+# `ratchet bench accuracy` (issue 7): the study's helpers and a small, fast study on paper_small.toml
+# in-process (test_accuracy.cpp), and the command as a user calls it (accuracy_checks.sh).
+add_executable(ratchet_accuracy_tests app/test_accuracy.cpp)
+target_link_libraries(ratchet_accuracy_tests PRIVATE ratchet_accuracy Catch2::Catch2WithMain)
+target_compile_definitions(ratchet_accuracy_tests PRIVATE RATCHET_SCENES_DIR="${CMAKE_SOURCE_DIR}/assets/scenes"
+                           RATCHET_ACCURACY_TEST_DIR="${CMAKE_CURRENT_BINARY_DIR}/accuracy_study")
+catch_discover_tests(ratchet_accuracy_tests TEST_PREFIX "unit: ")
+set(_acc ${CMAKE_CURRENT_SOURCE_DIR}/app/accuracy_checks.sh)
+foreach(check accuracy_writes_table_plot_recommendation accuracy_bad_usage_exits_2)
+  add_test(NAME "cli: ${check}" COMMAND bash ${_acc} ${check} $<TARGET_FILE:ratchet> ${CMAKE_CURRENT_BINARY_DIR}/cli_${check} ${CMAKE_SOURCE_DIR})
+endforeach()

@@ -22,5 +22,7 @@ void add_figures_command(CLI::App& app, Runner& run);
 void add_render_command(CLI::App& app, Runner& run);
 void add_inspect_command(CLI::App& app, Runner& run);
 void add_bench_render_command(CLI::App& bench, Runner& run);
+void add_bench_accuracy_command(CLI::App& bench, Runner& run);
+void add_serve_command(CLI::App& app, Runner& run);
 
 }  // namespace ratchet::app

@@ -176,6 +176,10 @@ Canvas::FrameStats Canvas::last_frame_stats() const {
   return impl_->stats;
 }
 
+void Canvas::set_pointer(const Pointer& pointer) {
+  impl_->pointer = pointer;
+}
+
 void Canvas::resize(int width, int height) {
   check_size(width, height);
   if (in_frame()) throw std::logic_error("Canvas::resize during a frame");
@@ -194,6 +198,15 @@ void Canvas::begin() {
     ImGui::SetCurrentContext(m.imgui);
     ImGuiIO& io = ImGui::GetIO();
     io.DisplaySize = ImVec2(static_cast<float>(m.width), static_cast<float>(m.height));
+    if (m.pointer) {  // Dear ImGui 1.86: the input state is set directly (no AddMousePosEvent)
+      const Pointer& p = *m.pointer;
+      io.MousePos = ImVec2(static_cast<float>(std::clamp(p.pos.x, -1e30, 1e30)),
+                           static_cast<float>(std::clamp(p.pos.y, -1e30, 1e30)));
+      io.MouseDown[0] = p.down;
+      io.MouseWheel = static_cast<float>(p.wheel);
+      io.DeltaTime = static_cast<float>(std::clamp(p.dt, 1e-4, 1.0));
+      m.pointer.reset();
+    }
     ImGui_ImplOpenGL3_NewFrame();
     ImGui::NewFrame();
     m.draw = ImGui::GetBackgroundDrawList();

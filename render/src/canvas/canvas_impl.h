@@ -5,6 +5,7 @@
 #include <imgui.h>
 
 #include <mutex>
+#include <optional>
 #include <vector>
 
 #include "ratchet/render/canvas.h"
@@ -37,6 +38,7 @@ struct Canvas::Impl {
   std::unique_lock<std::mutex> frame;  // the process-wide frame lock, held between begin() and end()
   std::vector<ImVec2> scratch;         // points converted to ImGui's floats
   Canvas::FrameStats stats;
+  std::optional<Canvas::Pointer> pointer;  // for the next begin() (set_pointer)
 
   void make_current();
 };

@@ -150,6 +150,15 @@ class Canvas {
   /// The same, into `out` (its buffer is reused).
   void end(Image& out);
   bool in_frame() const;
+  /// Interactive use (`ratchet serve`): the pointer as Dear ImGui should see it in the next frame,
+  /// applied by the next begin(). A canvas that is never given one sees no pointer.
+  struct Pointer {
+    PixelPos pos{-1e30, -1e30};  ///< in this canvas's pixels; far outside = no pointer here
+    bool down = false;           ///< the primary button
+    double wheel = 0.0;          ///< wheel steps in this frame (+ = away from the user)
+    double dt = 1.0 / 60.0;      ///< time since the previous frame (unit: s), > 0
+  };
+  void set_pointer(const Pointer& pointer);
   /// What the last frame sent to OpenGL: anti-aliased shapes are triangles plus their fringes.
   struct FrameStats {
     int vertices = 0, triangles = 0;
