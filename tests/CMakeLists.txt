@@ -63,6 +63,11 @@ foreach(check experiment_stages_and_tables experiment_auto_tracked_slid experime
   add_test(NAME "cli: ${check}" COMMAND bash ${_exp} ${check} $<TARGET_FILE:ratchet> ${CMAKE_CURRENT_BINARY_DIR}/cli_${check} ${CMAKE_SOURCE_DIR})
 endforeach()
 
+# Every `build/app/ratchet` command of the README, in the README's order, on the 64-grain scene
+# (issue 6, §4: none of them rots).
+add_test(NAME "cli: readme_commands" COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/app/readme_commands.sh $<TARGET_FILE:ratchet>
+                                             ${CMAKE_CURRENT_BINARY_DIR}/cli_readme_commands ${CMAKE_SOURCE_DIR})
+
 # The inspector in a real browser (issue 6): `ratchet serve` driven by headless Chromium through
 # playwright-core (tests/browser; scripts/setup.sh installs both). Alone, so that its latency
 # measurement does not share the cores with other tests.

@@ -192,7 +192,10 @@ void Inspector::draw_and_publish(bool input) {
     settle_frame_ = true;
     return;
   }
-  if (world_dirty_ || !has_layout_ || (world_stale_ && (!input || ms_since(world_drawn_at_) >= o_.step_budget_ms)))
+  // An input frame answers the pointer: the world is redrawn only when the input changed it (a
+  // layer, a selection) or its picture is older than input_world_ms, so a press over the panel
+  // costs the panel and the JPEG, not the 400-grain frame.
+  if (world_dirty_ || !has_layout_ || (world_stale_ && (!input || ms_since(world_drawn_at_) >= o_.input_world_ms)))
     render_world();
   // The two canvases side by side, then JPEG.
   const int w = o_.frame_width + o_.panel_width, h = o_.height;

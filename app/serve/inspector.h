@@ -34,6 +34,8 @@ struct InspectorOptions {
   /// While playing, stepping stops after this long so a frame is drawn (unit: ms).
   int step_budget_ms = 40;
   int min_frame_ms = 33;          ///< frames at most this often while playing (~30 fps)
+  /// A frame answering input redraws a stale (but unchanged) world only when it is this old (unit: ms).
+  int input_world_ms = 100;
   int replay_frame_ms = 150;      ///< replay: a new cycle at most this often while playing
   std::size_t history_capacity = 4000;  ///< samples kept of the selected contact (a ring)
 };

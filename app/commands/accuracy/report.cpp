@@ -79,7 +79,7 @@ std::vector<std::string> findings(const Study& st) {
                 " t_s: gamma_K = " + num("%.6e", ref.gamma_k()) + ", Phi_K = " + num("%.6f", ref.phi) +
                 ", dgamma_K = " + num("%.4e", ref.dgamma()) + ", mean |f_n| = " + num("%.5e", ref.mean_fn) +
                 " k_n l, " + std::to_string(ref.dxi.size()) + " contacts in the ratchet field; " +
-                num("%.1f", ref.seconds_per_cycle()) + " s per cycle.");
+                num("%.1f", ref.seconds_per_cycle()) + " CPU s per cycle (" + num("%.1f", ref.wall_seconds_per_cycle()) + " s wall).");
   if (st.reference_vs_verify) {
     const Errors& e = *st.reference_vs_verify;
     // The smallest error of any other setting against the finer run.
@@ -155,7 +155,7 @@ std::vector<std::string> findings(const Study& st) {
     const Row& r = st.rows[static_cast<std::size_t>(st.recommended)];
     out.push_back("Recommendation (tolerance " + pct(st.tolerance) +
                   " on gamma_K): " + r.outcome.setting.label() + ", error " + pct(r.vs_reference.gamma) +
-                  ", " + num("%.2f", r.outcome.seconds_per_cycle()) + " s per cycle, " +
+                  ", " + num("%.2f", r.outcome.seconds_per_cycle()) + " CPU s per cycle, " +
                   num("%.1f", ref_cost / r.outcome.seconds_per_cycle()) + "x less than the reference.");
   } else {
     out.push_back("Recommendation: no setting keeps gamma_K within " + pct(st.tolerance) +
@@ -165,7 +165,7 @@ std::vector<std::string> findings(const Study& st) {
     const Row& b = st.rows[static_cast<std::size_t>(st.base)];
     out.push_back("The scene's own setting (" + b.outcome.setting.label() + "): " +
                   (b.outcome.ok ? "error " + pct(b.vs_reference.gamma) + " on gamma_K, " +
-                                      num("%.2f", b.outcome.seconds_per_cycle()) + " s per cycle, " +
+                                      num("%.2f", b.outcome.seconds_per_cycle()) + " CPU s per cycle, " +
                                       num("%.1f", ref_cost / b.outcome.seconds_per_cycle()) +
                                       "x less than the reference" +
                                       (b.on_front ? " (on the Pareto front)." : " (not on the Pareto front).")
@@ -187,7 +187,7 @@ Figure make_figure(const Study& st) {
   render::Plot& p = f.plot;
   p.title = "What accuracy costs: " + one_line(st.scene_name) + ", gamma after " + std::to_string(st.cycles) +
             " cycles";
-  p.x.label = "wall time per cycle (s)";
+  p.x.label = "CPU time per cycle (s)";
   p.x.scale = render::Scale::kLog;
   p.y.label = "relative error of gamma_K against the reference";
   p.y.scale = render::Scale::kLog;
@@ -299,7 +299,7 @@ void draw_labels(render::Canvas& canvas, const render::PlotLayout& l, const Figu
 
 std::string summary(const Study& st) {
   std::string s = "\n" + std::string(46, ' ') +
-                  " s/cycle   us/step   err gamma_K  err Phi_K  err dgamma_K  err |f_n|  "
+                  " CPU s/cyc  us/step   err gamma_K  err Phi_K  err dgamma_K  err |f_n|  "
                   "err dxi (shared)    front\n";
   for (const Row& r : st.rows) {
     const Outcome& o = r.outcome;
@@ -331,7 +331,8 @@ void write_report(const Study& st) {
                     " cycles from the prepared sample after a hold of " + format("%g", st.hold) +
                     " t_s; reference " + ref_row(st).outcome.setting.label() + "\n";
   csv +=
-      "# units: dt, t0 in t_s; skin in l; s_per_cycle in s (wall time of the cycling, " +
+      "# units: dt, t0 in t_s; skin in l; s_per_cycle in s (CPU time of the cycling, all threads: what a "
+      "setting costs, steadier than the wall time on a shared machine; wall_s_per_cycle beside it, " +
       std::to_string(ref_row(st).outcome.threads) +
       " thread(s)); mean_fn in k_n l. err_*: against the reference: relative for gamma_K, dgamma_K (the last "
       "cycle's), mean_fn; absolute for phi; relative L2 over the shared contacts for dxi (each contact's "
@@ -345,7 +346,7 @@ void write_report(const Study& st) {
       "setting,integrator,dt,t0,skin,status,cycles,steps,s_per_cycle,us_per_step,gamma,phi,dgamma,mean_fn,"
       "err_gamma,err_phi,err_dgamma,err_fn,err_xi,shared_contacts,reference_contacts,dt_err_gamma,state_hash,"
       "pareto,"
-      "reference,recommended,cached\n";
+      "reference,recommended,cached,wall_s_per_cycle\n";
   for (std::size_t i = 0; i < st.rows.size(); ++i) {
     const Row& r = st.rows[i];
     const Outcome& o = r.outcome;
@@ -359,7 +360,7 @@ void write_report(const Study& st) {
            std::to_string(e.shared) + "," + std::to_string(e.reference_n) + "," +
            csv_num(r.in_dt_sweep ? r.vs_dt_reference.gamma : kNaN) + "," + hex(o.state_hash) + "," +
            (r.on_front ? "1" : "0") + "," + (static_cast<int>(i) == st.reference ? "1" : "0") + "," +
-           (static_cast<int>(i) == st.recommended ? "1" : "0") + "," + (o.cached ? "1" : "0") + "\n";
+           (static_cast<int>(i) == st.recommended ? "1" : "0") + "," + (o.cached ? "1" : "0") + "," + csv_num(o.wall_seconds_per_cycle()) + "\n";
   }
   io::write_atomic(st.dir / "accuracy.csv", csv);
 
@@ -373,7 +374,7 @@ void write_report(const Study& st) {
       " (relative for γ_K, Δγ_K and ⟨|f_n|⟩, absolute for Φ_K, relative L2 over the shared contacts "
       "for the ratchet field Δξ). ● = on the Pareto front of cost against the error of γ_K.\n\n";
   md +=
-      "| setting | s/cycle | µs/step | γ_K | err γ_K | err Φ_K | err Δγ_K | err ⟨\\|f_n\\|⟩ | err Δξ "
+      "| setting | CPU s/cycle | µs/step | γ_K | err γ_K | err Φ_K | err Δγ_K | err ⟨\\|f_n\\|⟩ | err Δξ "
       "(contacts) | front |\n"
       "|---|---|---|---|---|---|---|---|---|---|\n";
   for (std::size_t i = 0; i < st.rows.size(); ++i) {

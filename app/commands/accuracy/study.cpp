@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <ctime>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -194,6 +195,14 @@ Grid make_grid(const SceneDef& scene, double scene_t0, const Options& o) {
 
 namespace {
 
+/// This process's CPU time, every thread (unit: s).
+double cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+
 World create_or_throw(const SceneDef& s, const char* what) {
   Result<World> w = World::create(s);
   if (!w) throw std::runtime_error(std::string("bench accuracy: ") + what + ": " + w.error());
@@ -360,8 +369,9 @@ Outcome run_setting(const SceneFile& file, const StageDef& cycle_stage, const Wo
       plastic_slip_by_key(w);  // K = 1: the start of cycling
   const std::int64_t total = protocol.steps_per_cycle() * K + o.hold_steps;
   const auto start = std::chrono::steady_clock::now();
+  const double cpu_start = cpu_seconds();
   auto last_log = start;
-  double measuring = 0.0;  // seconds spent in the per-cycle readings, not part of the cost
+  double measuring = 0.0, measuring_cpu = 0.0;  // spent in the per-cycle readings, not part of the cost
   for (;;) {
     protocol.prepare(w);
     if (!w.step()) {
@@ -375,9 +385,11 @@ Outcome run_setting(const SceneFile& file, const StageDef& cycle_stage, const Wo
     }
     if (ev.cycle_end) {
       const auto m0 = std::chrono::steady_clock::now();
+      const double c0 = cpu_seconds();
       o.gamma.push_back(strain_reading(gauge.measure(positions(w)).gradient - gradient_start).gamma);
       if (ev.cycles_done == K - 1) xi_start = plastic_slip_by_key(w);
       measuring += std::chrono::duration<double>(std::chrono::steady_clock::now() - m0).count();
+      measuring_cpu += cpu_seconds() - c0;
     }
     if (protocol.done()) {
       o.ok = true;
@@ -396,7 +408,8 @@ Outcome run_setting(const SceneFile& file, const StageDef& cycle_stage, const Wo
       }
     }
   }
-  o.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() - measuring;
+  o.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() - measuring;
+  o.seconds = cpu_seconds() - cpu_start - measuring_cpu;
   o.steps = w.step_count() - o.hold_steps;
   if (!o.ok) return o;
   o.phi = measure_packing(w).phi;
@@ -431,7 +444,8 @@ std::string to_text(const Outcome& o, const std::string& study_key) {
   std::string failure = one_line(o.failure);
   s += "failure " + failure + "\n";
   s += "cycles " + std::to_string(o.cycles) + "\nsteps " + std::to_string(o.steps) + "\n";
-  s += "seconds " + g17(o.seconds) + "\nthreads " + std::to_string(o.threads) + "\n";
+  s += "seconds " + g17(o.seconds) + "\nwall_seconds " + g17(o.wall_seconds) + "\nthreads " +
+       std::to_string(o.threads) + "\n";
   s += "gamma";
   for (const double v : o.gamma) s += " " + g17(v);
   s += "\nphi " + g17(o.phi) + "\nmean_fn " + g17(o.mean_fn) + "\ncontacts " + std::to_string(o.contacts) +
@@ -482,6 +496,10 @@ std::optional<Outcome> read_cached(const fs::path& path, const Setting& st, cons
       ls >> o.steps;
     } else if (key == "seconds") {
       ls >> o.seconds;
+    } else if (key == "wall_seconds") {
+      std::string v;
+      ls >> v;
+      o.wall_seconds = std::strtod(v.c_str(), nullptr);
     } else if (key == "threads") {
       ls >> o.threads;
     } else if (key == "gamma") {

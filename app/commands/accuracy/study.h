@@ -61,7 +61,10 @@ struct Outcome {
   std::string failure;  ///< why a run failed (a numerical failure: e.g. the time step is unstable)
   int cycles = 0;
   std::int64_t steps = 0;  ///< steps of the cycling
-  double seconds = 0.0;    ///< wall time of the cycling steps (unit: s)
+  /// CPU time of the cycling steps, all threads (unit: s): what the setting costs. On a machine
+  /// shared with other jobs it is steadier than the wall time, which is kept beside it.
+  double seconds = 0.0;
+  double wall_seconds = kNaN;  ///< wall time of the same steps (unit: s)
   int threads = 1;
   std::vector<double> gamma;  ///< γ_N at the end of cycle N = 0 … K (γ_0 = 0)
   double phi = kNaN;          ///< Φ after K cycles
@@ -75,6 +78,7 @@ struct Outcome {
   bool cached = false;           ///< read back from an earlier invocation (its cost is from then)
 
   double seconds_per_cycle() const { return cycles > 0 ? seconds / cycles : kNaN; }
+  double wall_seconds_per_cycle() const { return cycles > 0 ? wall_seconds / cycles : kNaN; }
   double us_per_step() const { return steps > 0 ? seconds / static_cast<double>(steps) * 1e6 : kNaN; }
   double gamma_k() const { return gamma.empty() ? kNaN : gamma.back(); }
   /// Δγ of the last cycle, γ_K − γ_{K−1}.
