@@ -10,6 +10,8 @@ add_executable(ratchet
   io/atomic_file.cpp
   commands/sample.cpp
   commands/run.cpp
+  commands/run_frames.cpp
+  commands/frame_layers.cpp
   commands/experiment.cpp
   commands/sweep.cpp
   commands/figures.cpp

@@ -14,8 +14,10 @@
 #include <vector>
 
 #include "commands/commands.h"
+#include "commands/frame_layers.h"
 #include "ratchet/render/sequence.h"
 #include "rundir/run_dir.h"
+#include "scene/frame_names.h"
 
 namespace ratchet::app {
 
@@ -27,7 +29,7 @@ struct RenderOptions {
   std::string dir;
   std::string out;  ///< default RUN_DIR/frames
   std::string source = "auto";
-  std::vector<std::string> layers = {"grains", "walls", "forces", "sliding", "ratchet", "strain", "hud", "scale"};
+  std::vector<std::string> layers = default_frame_layers();
   std::string fill = "none";
   int width = 1280, height = 960;
   int every = 1;  ///< every k-th frame of the source
@@ -35,34 +37,6 @@ struct RenderOptions {
   double fps = 10.0;
   double gain = 500.0;
 };
-
-render::Layers layers_of(const RenderOptions& o) {
-  render::Layers l;
-  l.grains = l.walls = l.forces = l.sliding = l.ratchet = l.strain_set = l.hud = l.scale_bar = false;
-  for (const std::string& name : o.layers) {
-    if (name == "grains") l.grains = true;
-    else if (name == "walls") l.walls = true;
-    else if (name == "forces") l.forces = true;
-    else if (name == "sliding") l.sliding = true;
-    else if (name == "ratchet") l.ratchet = true;
-    else if (name == "strain") l.strain_set = true;
-    else if (name == "hud") l.hud = true;
-    else if (name == "scale") l.scale_bar = true;
-    else
-      throw UsageError("--layers: unknown layer \"" + name +
-                       "\" (grains, walls, forces, sliding, ratchet, strain, hud, scale)");
-  }
-  const std::map<std::string, render::GrainFill> fills = {{"none", render::GrainFill::kNone},
-                                                          {"rotation", render::GrainFill::kRotation},
-                                                          {"displacement", render::GrainFill::kDisplacement},
-                                                          {"coordination", render::GrainFill::kCoordination},
-                                                          {"stress", render::GrainFill::kMeanStress}};
-  const auto it = fills.find(o.fill);
-  if (it == fills.end()) throw UsageError("--fill: \"" + o.fill + "\" is not one of none, rotation, displacement, coordination, stress");
-  l.fill = it->second;
-  l.ratchet_gain = o.gain;
-  return l;
-}
 
 /// Frames of states.csv + contacts.csv: every step that has grain rows.
 std::vector<Frame> state_frames(const RunDir& run, int every) {
@@ -127,7 +101,7 @@ std::vector<Frame> state_frames(const RunDir& run, int every) {
 
 int run_render(const RenderOptions& o) {
   const RunDir run(o.dir);
-  const render::Layers layers = layers_of(o);
+  const render::Layers layers = frame_layers(o.layers, o.fill, o.gain);
   std::string source = o.source;
   if (source == "auto") source = run.has("cycle_grains.csv") ? "cycles" : "states";
   if (source != "cycles" && source != "states") throw UsageError("--source: \"" + o.source + "\" is not auto, cycles or states");

@@ -10,6 +10,11 @@
 // --resume restores checkpoint.bin at step c, keeps the rows of steps <= c of each CSV, drops the
 // rest (rows past c, a torn last line) and goes on appending: the rows are a function of the
 // state, and the state after c is the same as in an uninterrupted run, so the files are too.
+//
+// Frames ([output] frames_every, frames_per_cycle; commands/run_frames.h) go through a
+// render::Sequence: frames/frame_%06d.png, drawn and encoded on its threads, and frames.csv, one of
+// the growing CSVs above. A checkpoint first waits for the frames pushed so far to be on disk; a
+// resumed run numbers on from the frames.csv rows it keeps and draws the later frames again.
 #include <unistd.h>
 
 #include <array>
@@ -31,6 +36,7 @@
 #include "io/atomic_file.h"
 #include "io/text.h"
 #include "commands/experiment.h"
+#include "commands/run_frames.h"
 #include "ratchet/sim/world/world.h"
 #include "scene/scene_file.h"
 
@@ -293,6 +299,8 @@ class Run {
                         kTrackedHeader, nullptr);
     csvs_[6] = make_csv("cycle_grains.csv", out.cycle_contacts ? 1 : 0, "every grain at each cycle's end", "",
                         kCycleGrainsHeader, nullptr);
+    csvs_[7] = make_csv("frames.csv", out.frames() ? 1 : 0, "one row per frame of frames/frame_%06d.png", "",
+                        kFramesHeader, nullptr);
     for (std::size_t k = 2; k < csvs_.size(); ++k) csvs_[k].rows_at_every_output = false;
     if (o_.cycles > 0 && !file_.protocol) throw UsageError("--cycles: " + o_.scene + " has no [protocol] stages");
     if (file_.protocol && o_.cycles > 0)
@@ -328,6 +336,7 @@ class Run {
     for (const std::string& name : run_files()) fs::remove(dir_ / name, ec);
     for (const fs::directory_entry& e : fs::directory_iterator(dir_, ec))
       if (is_stage_checkpoint(e.path().filename().string())) fs::remove(e.path(), ec);
+    RunFrames::remove_from(RunFrames::directory(dir_), 0);
     remove_temporaries();
     write_json("running");
     for (Csv& c : csvs_) {
@@ -336,10 +345,13 @@ class Run {
       c.file = std::make_unique<io::AppendFile>(partial(c));
     }
     first_step_ = world_.step_count();
+    if (file_.output.frames()) frames_ = std::make_unique<RunFrames>(file_.output, world_, dir_, 0);
     if (exp_) {
       rows_exp_.clear();
       exp_->start(world_, rows_exp_);
     }
+    if (frames_ && frames_->due(world_, exp_ ? &*exp_ : nullptr))
+      frames_->push(world_, exp_ ? &*exp_ : nullptr, frame_rows_);
     write_rows();
     checkpoint();
     return advance();
@@ -412,12 +424,38 @@ class Run {
                          std::to_string(step));
       io::write_atomic(partial(c), kept);
       c.file = std::make_unique<io::AppendFile>(partial(c));
+      if (&c == &csvs_[7]) resume_frames(kept, step);
     }
     std::error_code ec;
     fs::remove(dir_ / kLastGood, ec);
     remove_temporaries();
     stopped_at_stage_ = false;  // a resumed run goes on past the stage it stopped after
     return advance();
+  }
+
+  /// The frames of a resumed run: numbered on from the rows frames.csv keeps (`kept`, cut at the
+  /// checkpoint's step); the frames numbered beyond them (steps after the checkpoint) are removed
+  /// and will be drawn again.
+  void resume_frames(const std::string& kept, std::int64_t step) {
+    int count = 0;
+    long last = -1;
+    for (std::size_t at = 0; at < kept.size();) {
+      const std::size_t end = kept.find('\n', at);
+      if (kept[at] >= '0' && kept[at] <= '9') {
+        const char* comma = std::strchr(kept.c_str() + at, ',');
+        last = comma ? std::strtol(comma + 1, nullptr, 10) : -1;
+        ++count;
+      }
+      at = end == std::string::npos ? kept.size() : end + 1;
+    }
+    const fs::path frames = RunFrames::directory(dir_);
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%06d.png", count - 1);
+    if (last != count - 1 || (count > 0 && !fs::exists(frames / name)))
+      throw UsageError(frames.string() + ": does not hold the " + std::to_string(count) +
+                       " frames frames.csv lists up to the checkpoint's step " + std::to_string(step));
+    RunFrames::remove_from(frames, count);
+    frames_ = std::make_unique<RunFrames>(file_.output, world_, dir_, count);
   }
 
   /// Steps to the end, writing rows and checkpoints on the way.
@@ -432,6 +470,13 @@ class Run {
       }
       const std::int64_t step = world_.step_count();
       bool want_checkpoint = step % o_.checkpoint_every == 0;
+      // A frame of this step's state: a cycle's frame before the protocol's events (it belongs to
+      // the cycle that ran), the others after them.
+      bool framed = false;
+      if (frames_ && frames_->due_in_cycle(world_, exp_ ? &*exp_ : nullptr)) {
+        frames_->push(world_, &*exp_, frame_rows_);
+        framed = true;
+      }
       if (exp_) {
         rows_exp_.clear();
         const ProtocolEvents ev = exp_->after_step(world_, rows_exp_);
@@ -449,6 +494,8 @@ class Run {
         }
         want_checkpoint = want_checkpoint && exp_->can_checkpoint();
       }
+      if (frames_ && !framed && frames_->due(world_, exp_ ? &*exp_ : nullptr))
+        frames_->push(world_, exp_ ? &*exp_ : nullptr, frame_rows_);
       write_rows();
       if (exp_ && rows_exp_stage_done_ && exp_->can_checkpoint()) {
         // stage-<name>.bin: where a later run can start from (--start-from).
@@ -468,6 +515,7 @@ class Run {
     }
     progress.clear();
     progress_ = nullptr;
+    if (frames_) frames_->finish();
     wall_seconds_ = progress.elapsed();
     for (Csv& c : csvs_)
       if (c.file) c.file->finish(dir_ / c.name), c.file.reset();
@@ -514,6 +562,14 @@ class Run {
 
   int failed(double wall_seconds, const std::string& why, std::int64_t at_step) {
     wall_seconds_ = wall_seconds;
+    // The frames up to the failure, for a look at what went wrong; an error of theirs is dropped:
+    // the run's own failure is the one to report.
+    if (frames_) {
+      try {
+        frames_->finish();
+      } catch (const std::exception&) {
+      }
+    }
     for (Csv& c : csvs_)
       if (c.file) c.file->finish(dir_ / c.name), c.file.reset();
     const bool numerical = world_.failure().has_value();
@@ -545,16 +601,19 @@ class Run {
         c.rows(world_, rows_);
         c.file->append(rows_);
       } else {
-        const std::string* rows[] = {&rows_exp_.series, &rows_exp_.cycles, &rows_exp_.cycle_contacts,
-                                     &rows_exp_.tracked, &rows_exp_.cycle_grains};
+        const std::string* rows[] = {&rows_exp_.series,  &rows_exp_.cycles,       &rows_exp_.cycle_contacts,
+                                     &rows_exp_.tracked, &rows_exp_.cycle_grains, &frame_rows_};
         if (!rows[k - 2]->empty()) c.file->append(*rows[k - 2]);
       }
     }
     rows_exp_.clear();
+    frame_rows_.clear();
   }
 
-  /// The CSVs up to now made durable and published, then checkpoint.bin, then run.json.
+  /// The frames pushed so far on disk, the CSVs up to now made durable and published, then
+  /// checkpoint.bin, then run.json.
   void checkpoint() {
+    if (frames_) frames_->wait();
     for (Csv& c : csvs_)
       if (c.file) io::copy_atomic(partial(c), dir_ / c.name, c.file->sync());
     write_checkpoint(kCheckpoint, exp_state_bytes());
@@ -635,6 +694,11 @@ class Run {
     field("states_every", std::to_string(file_.output.states_every));
     field("contacts_every", std::to_string(file_.output.contacts_every));
     field("series_every", std::to_string(file_.output.series_every));
+    if (frames_)
+      field("frames", "{\"every\": " + std::to_string(file_.output.frames_every) + ", \"per_cycle\": " +
+                          std::to_string(file_.output.frames_per_cycle) + ", \"size\": [" +
+                          std::to_string(frames_->width()) + ", " + std::to_string(frames_->height()) +
+                          "], \"written\": " + std::to_string(frames_->next_index()) + "}");
     j += "  \"scene_text\": " + json_string(file_.text) + "\n}\n";
     io::write_atomic(dir_ / kRunJson, j);
   }
@@ -673,6 +737,16 @@ class Run {
     for (const Csv& c : csvs_)
       if (c.every > 0) files += c.name + ", ";
     std::printf("  wrote %s/{%s%s, %s}\n", dir_.c_str(), files.c_str(), kRunJson, kCheckpoint);
+    if (frames_) {
+      const render::SequenceStats st = frames_->stats();
+      const double per = st.written > 0 ? 1e3 / st.written : 0.0;
+      std::printf(
+          "  frames                %d (%d this run, %dx%d) in %s: %s ms drawing, %s ms encoding per frame, "
+          "%s s waiting for the queue\n",
+          frames_->next_index(), st.written, frames_->width(), frames_->height(),
+          RunFrames::directory(dir_).c_str(), format("%.1f", per * st.render_seconds).c_str(),
+          format("%.1f", per * st.encode_seconds).c_str(), format("%.2f", st.push_wait_seconds).c_str());
+    }
   }
 
   /// A CSV and its header: a line naming the scene and what it holds, `notes`, the column line.
@@ -713,9 +787,11 @@ class Run {
   SceneFile file_;
   World world_;
   fs::path dir_;
-  std::array<Csv, 7> csvs_;
+  std::array<Csv, 8> csvs_;  // states, contacts, the Experiment's five tables, frames
   std::optional<Experiment> exp_;
   ExperimentRows rows_exp_;
+  std::unique_ptr<RunFrames> frames_;  // after file_ and world_: its Sequence finishes first
+  std::string frame_rows_;             // frames.csv rows of this step
   bool rows_exp_stage_done_ = false;
   bool stopped_at_stage_ = false;
   std::string rows_;
@@ -768,7 +844,8 @@ void add_run_command(CLI::App& app, Runner& run) {
   sub->footer(
       "Example: ratchet run assets/scenes/paper.toml -o out/paper --cycles 4\n"
       "Writes the scene's tables (states.csv, contacts.csv; with a [protocol]: series.csv, cycles.csv,\n"
-      "cycle_contacts.csv, cycle_grains.csv, tracked.csv), run.json, checkpoint.bin and a stage-<name>.bin at each\n"
+      "cycle_contacts.csv, cycle_grains.csv, tracked.csv; with [output] frames_every or frames_per_cycle:\n"
+      "frames/frame_%06d.png and frames.csv), run.json, checkpoint.bin and a stage-<name>.bin at each\n"
       "stage end; a killed run continues with --resume and ends with the same files. Exit codes: 0 done, 1 the run\n"
       "failed (numerical failure: checkpoint-last-good.bin is written; a stage that did not come to rest; an I/O\n"
       "error), 2 bad usage or scene.");

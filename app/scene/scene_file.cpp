@@ -56,6 +56,11 @@ std::string join_quoted(const std::vector<std::string_view>& words) {
   return out;
 }
 
+template <std::size_t N>
+std::vector<std::string_view> as_list(const std::array<std::string_view, N>& names) {
+  return std::vector<std::string_view>(names.begin(), names.end());
+}
+
 std::string show(double v) {
   std::ostringstream s;
   s << v;
@@ -513,11 +518,87 @@ std::int64_t read_run(const Table& top, double dt, bool protocol, int& checkpoin
   return std::max<std::int64_t>(1, static_cast<std::int64_t>(steps));
 }
 
-void read_output(const Table& top, OutputDef& o, bool protocol, int grains) {
-  const std::optional<Table> t =
-      top.table("output", {"states_every", "contacts_every", "series_every", "cycles", "cycle_contacts", "track",
-                           "track_auto", "track_select_cycles", "track_samples_per_cycle"});
+/// [output] frames_*: PNG frames written while the run steps (see OutputDef).
+///   frames_every      integer ≥ 0 (steps): a frame at every step that is a multiple of it
+///   frames_per_cycle  integer ≥ 0 (frames per load cycle): while cycling, n evenly spaced frames a
+///                     cycle, each cycle's start included, plus the end of the last cycle; needs a
+///                     [protocol] with a "cycle" stage, and n ≤ 2 t0 / dt
+///   frames_size       [width, height] integers (px), each 64 … 8192; default [1280, 960]
+///   frames_layers     array of layer names (kFrameLayerNames), at least one; default every layer
+///   frames_fill       string, one of kGrainFillNames; default "none"
+/// The last three only with frames_every or frames_per_cycle.
+void read_frames(const Table& t, OutputDef& o, const ProtocolDef* protocol, double dt) {
+  o.frames_every = t.integer("frames_every", "steps", 0).value_or(o.frames_every);
+  o.frames_per_cycle = static_cast<int>(
+      t.integer("frames_per_cycle", "frames per cycle", 0, INT_MAX).value_or(o.frames_per_cycle));
+  if (o.frames_per_cycle > 0) {
+    if (!protocol)
+      t.fail("frames_per_cycle",
+             "needs a [protocol] with a \"cycle\" stage (frames are spaced over its load cycles)");
+    bool cycling = false;
+    for (const StageDef& st : protocol->stages) {
+      if (st.kind != StageKind::kCycle) continue;
+      cycling = true;
+      const double spc = std::round(2.0 * st.t0 / dt);
+      if (static_cast<double>(o.frames_per_cycle) > spc)
+        t.fail("frames_per_cycle", "must be ≤ the steps of a cycle (2 t0 / dt = " + show(spc) +
+                                       " in stage '" + st.name + "'), got " +
+                                       std::to_string(o.frames_per_cycle));
+    }
+    if (!cycling) t.fail("frames_per_cycle", "needs a [[protocol.stage]] with kind = \"cycle\"");
+  }
+  for (const char* key : {"frames_size", "frames_layers", "frames_fill"})
+    t.only_if(key, o.frames(), "frames_every or frames_per_cycle");
+  if (const toml::node* n = t.get("frames_size")) {
+    const toml::array* a = n->as_array();
+    if (!a || a->size() != 2)
+      t.fail("frames_size",
+             "expected [width, height] in px, got " +
+                 (a ? "an array of " + std::to_string(a->size()) : std::string(type_name(*n))));
+    int* const side[] = {&o.frames_width, &o.frames_height};
+    for (std::size_t k = 0; k < 2; ++k) {
+      const toml::node& e = *a->get(k);
+      const std::string what = t.path("frames_size") + "[" + std::to_string(k) + "]";
+      if (!e.is_integer()) t.fail_at(e, what + ": expected an integer (px), got " + type_name(e));
+      const std::int64_t v = e.as_integer()->get();
+      if (v < 64 || v > 8192)
+        t.fail_at(e, what + ": must be between 64 and 8192 px, got " + std::to_string(v));
+      *side[k] = static_cast<int>(v);
+    }
+  }
+  if (const toml::node* n = t.get("frames_layers")) {
+    const toml::array* a = n->as_array();
+    if (!a) t.fail("frames_layers", std::string("expected an array of layer names, got ") + type_name(*n));
+    if (a->empty())
+      t.fail("frames_layers", "must name at least one layer of " + join_quoted(as_list(kFrameLayerNames)));
+    o.frames_layers.clear();
+    for (std::size_t k = 0; k < a->size(); ++k) {
+      const toml::node& e = *a->get(k);
+      const std::string what = t.path("frames_layers") + "[" + std::to_string(k) + "]";
+      if (!e.is_string()) t.fail_at(e, what + ": expected a layer name (a string), got " + type_name(e));
+      const std::string& name = e.as_string()->get();
+      if (std::find(kFrameLayerNames.begin(), kFrameLayerNames.end(), name) == kFrameLayerNames.end())
+        t.fail_at(e, what + ": unknown layer \"" + name + "\"; expected one of " +
+                         join_quoted(as_list(kFrameLayerNames)));
+      o.frames_layers.push_back(name);
+    }
+  }
+  if (const std::optional<std::string> fill = t.string("frames_fill")) {
+    if (std::find(kGrainFillNames.begin(), kGrainFillNames.end(), *fill) == kGrainFillNames.end())
+      t.fail("frames_fill",
+             "unknown value \"" + *fill + "\"; expected one of " + join_quoted(as_list(kGrainFillNames)));
+    o.frames_fill = *fill;
+  }
+}
+
+void read_output(const Table& top, OutputDef& o, const ProtocolDef* protocol_def, double dt, int grains) {
+  const bool protocol = protocol_def != nullptr;
+  const std::optional<Table> t = top.table(
+      "output", {"states_every", "contacts_every", "series_every", "cycles", "cycle_contacts", "track",
+                 "track_auto", "track_select_cycles", "track_samples_per_cycle", "frames_every",
+                 "frames_per_cycle", "frames_size", "frames_layers", "frames_fill"});
   if (!t) return;
+  read_frames(*t, o, protocol_def, dt);
   o.states_every = t->integer("states_every", "steps", 0).value_or(o.states_every);
   o.contacts_every = t->integer("contacts_every", "steps", 0).value_or(o.contacts_every);
   for (const char* key : {"series_every", "cycles", "cycle_contacts", "track", "track_auto"})
@@ -658,7 +739,8 @@ SceneFile parse_scene(std::string_view text, const std::string& path) {
   file.protocol = read_protocol(top);
   const bool protocol = file.protocol.has_value();
   file.steps = read_run(top, s.dt, protocol, file.checkpoint_cycles);
-  read_output(top, file.output, protocol, static_cast<int>(s.grains.size()));
+  read_output(top, file.output, protocol ? &*file.protocol : nullptr, s.dt,
+              static_cast<int>(s.grains.size()));
   read_measure(top, file.measure, protocol);
   // What needs more than one field at a time (walls that need their neighbours, …).
   if (const std::string why = validate(s); !why.empty())

@@ -15,6 +15,7 @@
 #include "commands/commands.h"
 #include "ratchet/sim/protocol/protocol.h"
 #include "ratchet/sim/world/scene_def.h"
+#include "scene/frame_names.h"
 
 namespace ratchet::app {
 
@@ -36,6 +37,18 @@ struct OutputDef {
   int track_auto = 0;                ///< ... and/or the k that slid most in the first cycles
   int track_select_cycles = 1;       ///< cycles the automatic choice looks at
   int track_samples_per_cycle = 200; ///< rows per tracked contact per cycle
+
+  // Frames: PNGs written while the run steps, RUN_DIR/frames/frame_%06d.png numbered in order, and
+  // RUN_DIR/frames.csv, one row per frame (its step, number and HUD readings).
+  std::int64_t frames_every = 0;  ///< a frame at each step that is a multiple (unit: steps; 0 = none)
+  /// While cycling, n frames per load cycle at in-cycle steps ceil(k · 2t0/dt / n), k = 0 … n − 1
+  /// (each cycle's start is k = 0), and one at the end of the last cycle (unit: frames per cycle;
+  /// 0 = none; needs a [protocol] with a "cycle" stage, n ≤ 2t0/dt).
+  int frames_per_cycle = 0;
+  int frames_width = 1280, frames_height = 960;  ///< frames_size (unit: px), each 64 … 8192
+  std::vector<std::string> frames_layers = default_frame_layers();  ///< names of scene/frame_names.h
+  std::string frames_fill = "none";                                 ///< a name of kGrainFillNames
+  bool frames() const { return frames_every > 0 || frames_per_cycle > 0; }
 };
 
 /// What the measurements need.

@@ -176,5 +176,68 @@ case $check in
     [ $? -eq 2 ] && [ "$(wc -l <"$work/err.txt")" -eq 1 ] && grep -q 'not tracked' "$work/err.txt" || fail "untracked contact: $(cat "$work/err.txt")"
     "$ratchet" inspect "$work/A" --contact 1:2 --top 1 >/dev/null 2>&1; [ $? -eq 2 ] || fail "both --contact and --top accepted"
     exit 0 ;;
+  run_writes_frames)
+    # paper_small.toml with frames (its [output] table is last, so appended keys go into it): a frame every
+    # 5000 steps and 4 a cycle (every 1000 steps while cycling), 320 x 240, filled by stress.
+    cp "$scene" "$work/frames.toml"
+    printf 'frames_every = 5000\nframes_per_cycle = 4\nframes_size = [320, 240]\nframes_fill = "stress"\n' >>"$work/frames.toml"
+    "$ratchet" run "$scene" -o "$work/A" >/dev/null 2>&1 || fail "run without frames exited $?"
+    "$ratchet" run "$work/frames.toml" -o "$work/F" >"$work/F.out" 2>&1 || fail "run with frames exited $?: $(cat "$work/F.out")"
+    # The frames expected: every multiple of 5000 up to the last step, and the cycling stage's start + 1000 k,
+    # k = 0..12 (4 a cycle, 3 cycles, and the end of the last), one frame per step, numbered in step order.
+    start=$(rows "$work/A/cycles.csv" | head -1 | cut -d, -f1)
+    end=$(json_field "$work/A" steps_done)
+    awk -v s="$start" -v e="$end" 'BEGIN { for (k = 0; k <= e; k += 5000) print k; for (k = 0; k <= 12; k++) print s + 1000 * k }' |
+      sort -n | uniq >"$work/want_steps.txt"
+    rows "$work/F/frames.csv" | cut -d, -f1 >"$work/got_steps.txt"
+    cmp -s "$work/want_steps.txt" "$work/got_steps.txt" || fail "frames.csv steps: $(tr '\n' ' ' <"$work/got_steps.txt"), expected $(tr '\n' ' ' <"$work/want_steps.txt")"
+    n=$(wc -l <"$work/want_steps.txt")
+    [ "$(rows "$work/F/frames.csv" | cut -d, -f2 | tr '\n' ' ')" = "$(seq -s ' ' 0 $((n - 1))) " ] || fail "frames.csv numbers are not 0..$((n - 1))"
+    [ "$(ls "$work/F/frames" | grep -c '^frame_[0-9]*\.png$')" -eq "$n" ] || fail "not $n frames: $(ls "$work/F/frames" | tr '\n' ' ')"
+    [ "$(ls "$work/F/frames" | grep -vc '^frame_[0-9]*\.png$')" -eq 0 ] || fail "other files in frames/: $(ls "$work/F/frames")"
+    for f in "$work/F/frames/"frame_*.png; do
+      [ "$(od -An -tx1 -N8 "$f" | tr -d ' \n')" = 89504e470d0a1a0a ] || fail "$f is not a PNG"
+      [ "$(od -An -tx1 -j12 -N12 "$f" | tr -d ' \n')" = 4948445200000140000000f0 ] || fail "$f: IHDR is not 320 x 240"
+    done
+    # The last cycle's end: the cycling stage, cycle 3, t/t0 = 6.
+    rows "$work/F/frames.csv" | awk -F, -v s="$start" '$1 == s + 12000 { exit !($4 == "cycle" && $5 == 3 && $6 == 6) }' ||
+      fail "the last cycle's frame: $(rows "$work/F/frames.csv" | grep "^$((start + 12000)),")"
+    # The run's other outputs are the same with and without frames.
+    for f in series.csv cycles.csv cycle_contacts.csv cycle_grains.csv tracked.csv checkpoint.bin; do
+      cmp -s "$work/A/$f" "$work/F/$f" || fail "$f differs with frames"
+    done
+    [ "$(json_field "$work/A" state_hash)" = "$(json_field "$work/F" state_hash)" ] || fail "state hash differs with frames"
+    # Stopped half-way through cycle 2 (as if killed: frames past the checkpoint written, a stray temporary),
+    # then resumed: the same frames, byte for byte, and the same frames.csv.
+    "$ratchet" run "$work/frames.toml" -o "$work/B" --stop-after $((start + 4000 + 2500)) >/dev/null 2>&1 || fail "run B exited $?"
+    touch "$work/B/frames/frame_000099.png" "$work/B/frames/frame_000003.png.tmp.1.2"
+    "$ratchet" run --resume "$work/frames.toml" -o "$work/B" >"$work/B.out" 2>&1 || fail "resume B exited $?: $(cat "$work/B.out")"
+    # Killed for real (kill -9) once a few frames are out, then resumed.
+    "$ratchet" run "$work/frames.toml" -o "$work/K" >/dev/null 2>&1 &
+    pid=$!
+    for _ in $(seq 1 600); do [ -e "$work/K/frames/frame_000010.png" ] && break; sleep 0.05; done
+    kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
+    "$ratchet" run --resume "$work/frames.toml" -o "$work/K" >"$work/K.out" 2>&1 || fail "resume K exited $?: $(cat "$work/K.out")"
+    for r in B K; do
+      [ "$(ls "$work/F/frames")" = "$(ls "$work/$r/frames")" ] || fail "$r: another frame set after resume: $(ls "$work/$r/frames" | tr '\n' ' ')"
+      for f in "$work/F/frames/"*.png; do cmp -s "$f" "$work/$r/frames/${f##*/}" || fail "$r: ${f##*/} differs after resume"; done
+      cmp -s "$work/F/frames.csv" "$work/$r/frames.csv" || fail "$r: frames.csv differs after resume"
+      cmp -s "$work/F/cycles.csv" "$work/$r/cycles.csv" || fail "$r: cycles.csv differs after resume"
+    done
+    # Bad values: exit 2, one line at file:line:column.
+    line=$(($(wc -l <"$scene") + 1))
+    bad() {  # NAME SCENE_TEXT_FILE EXPECTED_MESSAGE_PART
+      "$ratchet" run "$2" -o "$work/bad_$1" >/dev/null 2>"$work/err.txt"
+      rc=$?
+      [ $rc -eq 2 ] || fail "$1: exit $rc, expected 2"
+      [ "$(wc -l <"$work/err.txt")" -eq 1 ] && grep -q -- "$3" "$work/err.txt" || fail "$1: $(cat "$work/err.txt")"
+    }
+    { cat "$scene"; echo 'frames_every = -1'; } >"$work/neg.toml"
+    bad negative "$work/neg.toml" "neg.toml:$line:16: output.frames_every: must be ≥ 0, got -1"
+    { cat "$scene"; echo 'frames_every = 100'; echo 'frames_layers = ["grains", "bogus"]'; } >"$work/layer.toml"
+    bad layer "$work/layer.toml" "layer.toml:$((line + 1)):28: output.frames_layers\[1\]: unknown layer \"bogus\""
+    printf '[[grains.polygon]]\nvertices = [[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]]\nposition = [0.0, 0.5]\n[run]\nsteps = 10\n[output]\nframes_per_cycle = 10\n' >"$work/noprot.toml"
+    bad no_protocol "$work/noprot.toml" "noprot.toml:7:20: output.frames_per_cycle: needs a \[protocol\]"
+    exit 0 ;;
   *) fail "unknown check $check" ;;
 esac

@@ -1,10 +1,14 @@
 // The scene-file loader (app/scene/scene_file.cpp): what a valid file becomes, and the one-line
 // "file:line:column: message" of each class of bad input.
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "ratchet/sim/geometry/voronoi.h"
 #include "scene/scene_file.h"
@@ -417,4 +421,91 @@ TEST_CASE("every shipped scene in assets/scenes loads", "[app][scene]") {
     CHECK(f->steps <= 200'000);  // each runs in a few seconds
   }
   CHECK(count >= 8);
+}
+
+TEST_CASE("[output] frames_*: cadences, size, layers and fill, each bad value at its position",
+          "[app][scene]") {
+  // paper_small.toml ends with its [output] table: what is appended goes into it, from line `next`.
+  std::ifstream in(std::string(RATCHET_SCENES_DIR) + "/paper_small.toml");
+  REQUIRE(in);
+  const std::string paper((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  REQUIRE(paper.ends_with("track_samples_per_cycle = 200\n"));
+  const std::string next = std::to_string(std::count(paper.begin(), paper.end(), '\n') + 1);
+  const auto paper_error = [&](const std::string& tail) {
+    try {
+      parse_scene(paper + tail, "t.toml");
+    } catch (const SceneError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+
+  SECTION("defaults: no frames; the size, layers and fill of `ratchet render`") {
+    const SceneFile f = parse_scene(paper, "t.toml");
+    CHECK_FALSE(f.output.frames());
+    CHECK(f.output.frames_width == 1280);
+    CHECK(f.output.frames_height == 960);
+    CHECK(f.output.frames_layers == std::vector<std::string>{"grains", "walls", "forces", "sliding",
+                                                             "ratchet", "strain", "hud", "scale"});
+    CHECK(f.output.frames_fill == "none");
+  }
+  SECTION("every key read") {
+    const SceneFile f =
+        parse_scene(paper +
+                        "frames_every = 500\nframes_per_cycle = 20\nframes_size = [640, 480]\n"
+                        "frames_layers = [\"grains\", \"forces\"]\nframes_fill = \"stress\"\n",
+                    "t.toml");
+    CHECK(f.output.frames());
+    CHECK(f.output.frames_every == 500);
+    CHECK(f.output.frames_per_cycle == 20);
+    CHECK(f.output.frames_width == 640);
+    CHECK(f.output.frames_height == 480);
+    CHECK(f.output.frames_layers == std::vector<std::string>{"grains", "forces"});
+    CHECK(f.output.frames_fill == "stress");
+  }
+  SECTION("bad values, at the value (or the array element)") {
+    CHECK(paper_error("frames_every = -1\n") ==
+          "t.toml:" + next + ":16: output.frames_every: must be ≥ 0, got -1");
+    CHECK(paper_error("frames_every = 1.5\n") ==
+          "t.toml:" + next + ":16: output.frames_every: expected an integer (steps), got a float");
+    CHECK(paper_error("frames_per_cycle = 4001\n") ==
+          "t.toml:" + next +
+              ":20: output.frames_per_cycle: must be ≤ the steps of a cycle (2 t0 / dt = 4000 in stage "
+              "'cycle'), got 4001");
+    CHECK(paper_error("frames_every = 10\nframes_size = [1280]\n") ==
+          "t.toml:" + std::to_string(std::stoi(next) + 1) +
+              ":15: output.frames_size: expected [width, height] in px, got an array of 1");
+    CHECK(paper_error("frames_every = 10\nframes_size = [1280, 32]\n") ==
+          "t.toml:" + std::to_string(std::stoi(next) + 1) +
+              ":22: output.frames_size[1]: must be between 64 and 8192 px, got 32");
+    CHECK_THAT(
+        paper_error("frames_every = 10\nframes_layers = [\"grains\", \"bogus\"]\n"),
+        StartsWith(
+            "t.toml:" + std::to_string(std::stoi(next) + 1) +
+            ":28: output.frames_layers[1]: unknown layer \"bogus\"; expected one of \"grains\", \"walls\""));
+    CHECK(paper_error("frames_every = 10\nframes_layers = []\n") ==
+          "t.toml:" + std::to_string(std::stoi(next) + 1) +
+              ":17: output.frames_layers: must name at least one layer of \"grains\", \"walls\", \"forces\", "
+              "\"sliding\", \"ratchet\", \"strain\", \"hud\", \"scale\"");
+    CHECK_THAT(paper_error("frames_every = 10\nframes_fill = \"pressure\"\n"),
+               StartsWith("t.toml:" + std::to_string(std::stoi(next) + 1) +
+                          ":15: output.frames_fill: unknown value \"pressure\"; expected one of \"none\""));
+    CHECK(paper_error("frames_fill = \"stress\"\n") ==
+          "t.toml:" + next + ":15: output.frames_fill: only allowed with frames_every or frames_per_cycle");
+  }
+  SECTION("frames_per_cycle needs a [protocol] with a cycling stage") {
+    CHECK(
+        error_of(kBase + "[output]\nframes_per_cycle = 10\n") ==
+        "t.toml:7:20: output.frames_per_cycle: needs a [protocol] with a \"cycle\" stage (frames are spaced "
+        "over its load cycles)");
+    CHECK(error_of(kBase + "[output]\nframes_every = 10\n") == "(no error)");
+    std::string no_cycle = paper;
+    no_cycle.replace(no_cycle.find("kind = \"cycle\""), 14, "kind = \"settle\"");
+    no_cycle.erase(no_cycle.find("cycles = 3\n"), 11);
+    no_cycle.erase(no_cycle.find("t0 = 200.0\n"), 11);
+    no_cycle.erase(no_cycle.find("amplitude = 0.6"), no_cycle.find('\n', no_cycle.find("amplitude = 0.6")) -
+                                                         no_cycle.find("amplitude = 0.6") + 1);
+    CHECK_THAT(error_of(no_cycle + "frames_per_cycle = 10\n"),
+               Contains("output.frames_per_cycle: needs a [[protocol.stage]] with kind = \"cycle\""));
+  }
 }

@@ -58,6 +58,25 @@ TEST_CASE("sequence: writes frame_%06d.png in push order, off the caller's threa
   }
 }
 
+TEST_CASE("sequence: wait() returns once every frame pushed is on disk, and the sequence goes on",
+          "[render][sequence]") {
+  for (int encoders : {0, 1}) {
+    const ScratchDir tmp("seq_wait" + std::to_string(encoders));
+    SequenceOptions o;
+    o.directory = tmp / "frames", o.width = 160, o.height = 120, o.encoders = encoders, o.first_index = 3;
+    Sequence seq(o);
+    seq.wait();  // nothing pushed: returns at once
+    for (int k = 0; k < 3; ++k) seq.push(moving(k));
+    seq.wait();
+    CHECK(seq.stats().written == 3);
+    for (int k = 3; k < 6; ++k) CHECK(std::filesystem::exists(seq.path_of(k)));
+    seq.push(moving(0));
+    seq.finish();
+    CHECK(seq.stats().written == 4);
+    CHECK(std::filesystem::exists(seq.path_of(6)));
+  }
+}
+
 TEST_CASE("sequence: bad options are refused, and write errors reach the caller", "[render][sequence]") {
   // A directory that is a file: refused at once, in one line.
   const ScratchDir tmp("seq_errors");
@@ -75,6 +94,7 @@ TEST_CASE("sequence: bad options are refused, and write errors reach the caller"
   Sequence seq(o);
   std::filesystem::remove_all(o.directory);
   seq.push(moving(0));
+  CHECK_THROWS_AS(seq.wait(), RenderError);  // wait() too
   CHECK_THROWS_AS(seq.finish(), RenderError);
 }
 

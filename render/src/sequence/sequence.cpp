@@ -2,6 +2,10 @@
 // encoder threads → frame_%06d.png. The caller's thread never draws or encodes.
 #include "ratchet/render/sequence.h"
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
@@ -16,6 +20,11 @@ namespace ratchet::render {
 namespace {
 double since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+/// Lowers the calling thread's priority (Linux: niceness is per thread, and threads it starts
+/// inherit it). Best effort: a failure leaves the priority as it was.
+void nice_this_thread(int nice) {
+  if (nice > 0) (void)::setpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)), nice);
 }
 }  // namespace
 
@@ -44,6 +53,7 @@ struct Sequence::Impl {
   std::condition_variable room;              // frames or encoded shrank (or an error)
   std::condition_variable work;              // a frame arrived, or closing
   std::condition_variable images;            // an image arrived, or the render thread is done
+  std::condition_variable written;           // a file was written (or an error)
   std::deque<std::pair<int, Frame>> frames;  // waiting to be drawn
   std::deque<Encoded> encoded;               // drawn, waiting to be encoded
   int next_index = 0;
@@ -58,10 +68,11 @@ void Sequence::Impl::fail(std::exception_ptr e) {
   std::lock_guard<std::mutex> lock(mutex);
   if (!error) error = e;
   closing = true;
-  room.notify_all(), work.notify_all(), images.notify_all();
+  room.notify_all(), work.notify_all(), images.notify_all(), written.notify_all();
 }
 
 void Sequence::Impl::render_loop() {
+  nice_this_thread(options.nice);
   try {
     Canvas canvas(options.width, options.height, options.theme);  // created here: its thread
     Image image;
@@ -85,6 +96,7 @@ void Sequence::Impl::render_loop() {
         write_file_atomic(path_of(job.first), encode_png(image, options.png));
         std::lock_guard<std::mutex> lock(mutex);
         stats.render_seconds += drawn, stats.encode_seconds += since(t1), ++stats.written;
+        written.notify_all();
         continue;
       }
       std::unique_lock<std::mutex> lock(mutex);
@@ -106,6 +118,7 @@ void Sequence::Impl::render_loop() {
 }
 
 void Sequence::Impl::encode_loop() {
+  nice_this_thread(options.nice);
   try {
     for (;;) {
       Encoded job;
@@ -122,6 +135,7 @@ void Sequence::Impl::encode_loop() {
       std::lock_guard<std::mutex> lock(mutex);
       stats.encode_seconds += since(t0);
       ++stats.written;
+      written.notify_all();
     }
   } catch (...) {
     fail(std::current_exception());
@@ -132,6 +146,7 @@ Sequence::Sequence(SequenceOptions options) {
   const SequenceOptions& o = options;
   if (o.queue < 1) throw RenderError("Sequence: the queue must hold at least one frame");
   if (o.encoders < 0) throw RenderError("Sequence: the number of encoder threads must be >= 0");
+  if (o.nice < 0 || o.nice > 19) throw RenderError("Sequence: nice must be in 0..19");
   if (o.width < 1 || o.height < 1 || o.width > Canvas::kMaxSide || o.height > Canvas::kMaxSide)
     throw RenderError("Sequence: frame size " + std::to_string(o.width) + " x " + std::to_string(o.height) +
                       " is out of range 1.." + std::to_string(Canvas::kMaxSide));
@@ -168,6 +183,13 @@ void Sequence::push(Frame frame) {
   m.rethrow();
   m.frames.emplace_back(m.next_index++, std::move(frame));
   m.work.notify_one();
+}
+
+void Sequence::wait() {
+  Impl& m = *impl_;
+  std::unique_lock<std::mutex> lock(m.mutex);
+  m.written.wait(lock, [&] { return m.error || m.stats.written == m.next_index - m.options.first_index; });
+  m.rethrow();
 }
 
 void Sequence::finish() {

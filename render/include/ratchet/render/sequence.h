@@ -25,6 +25,9 @@ struct SequenceOptions {
   int queue = 4;               ///< Frames waiting to be drawn; push() blocks beyond (back-pressure)
   int encoders = 1;            ///< PNG encoder threads, besides the render thread
   int first_index = 0;         ///< number of the first frame's file
+  /// Niceness added to the render and encoder threads (and llvmpipe's threads, which they start),
+  /// 0 … 19: beside a simulation on a busy machine, the drawing yields to the stepping thread.
+  int nice = 0;
 };
 
 /// What a sequence has done so far.
@@ -48,6 +51,10 @@ class Sequence {
   /// Queues a frame; it will be file number first_index + (frames pushed before it). Blocks while
   /// the queue is full. Rethrows the first error of the render or encoder threads.
   void push(Frame frame);
+  /// Blocks until every frame pushed so far is written (the threads go on), then rethrows the
+  /// first error of the threads. A run calls it before a checkpoint, so that a checkpoint never
+  /// counts a frame that is not on disk.
+  void wait();
   /// Draws and writes everything queued, stops the threads, rethrows the first error.
   void finish();
   SequenceStats stats() const;
