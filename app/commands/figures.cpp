@@ -58,6 +58,7 @@ class Writer {
   }
   void skip(const std::string& name, const std::string& why) { skipped_.push_back(name + ": " + why); }
   const std::vector<std::string>& written() const { return written_; }
+  const render::Palette& colors() const { return canvas_.colors(); }
   const std::vector<std::string>& skipped() const { return skipped_; }
   const fs::path& out() const { return out_; }
 
@@ -263,9 +264,13 @@ void sweep_figures(const fs::path& dir, Writer& w) {
   f2.x.scale = f2.y.scale = render::Scale::kLog;
   std::map<int, std::pair<std::vector<double>, std::vector<double>>> by_seed;
   int dropped = 0;
+  std::map<int, double> unloaded;  // the control without load cycles (amplitude 0): the creep floor
   for (std::size_t r = 0; r < rates.size(); ++r) {
     const double a = rates.num(r, ca), rate = rates.num(r, cr);
-    if (!(a > 0.0)) continue;  // the unloaded control has no place on a log axis
+    if (!(a > 0.0)) {  // no place on a log axis: a horizontal line instead
+      if (rate > 0.0) unloaded[static_cast<int>(rates.num(r, cs))] = rate;
+      continue;
+    }
     if (!(rate > 0.0)) {
       ++dropped;
       continue;
@@ -273,9 +278,19 @@ void sweep_figures(const fs::path& dir, Writer& w) {
     auto& [x, y] = by_seed[static_cast<int>(rates.num(r, cs))];
     x.push_back(a), y.push_back(rate);
   }
+  // Each sample's unloaded control in the colour of its markers.
+  const std::vector<render::Color>& colors = w.colors().series;
+  std::map<int, render::Color> color_of;
   int m = 0;
-  for (auto& [seed, xy] : by_seed)
-    f2.markers("sample " + std::to_string(seed), xy.first, xy.second, static_cast<render::Marker>(m++ % 6));
+  for (auto& [seed, xy] : by_seed) {
+    const render::Color c = colors[static_cast<std::size_t>(m) % colors.size()];
+    f2.markers("sample " + std::to_string(seed), xy.first, xy.second, static_cast<render::Marker>(m++ % 6)).color = c;
+    color_of[seed] = c;
+  }
+  for (const auto& [seed, rate] : unloaded) {
+    render::RefLine& line = f2.hline(rate, "sample " + std::to_string(seed) + " unloaded (creep)");
+    if (color_of.count(seed)) line.color = color_of[seed];
+  }
   if (dropped > 0) f2.title += " (" + std::to_string(dropped) + (dropped == 1 ? " run" : " runs") + " with rate <= 0 not shown)";
   if (!by_seed.empty()) w.plot("fig2", f2);
   else w.skip("fig2", "no positive rates in rates.csv");

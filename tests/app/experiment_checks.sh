@@ -124,9 +124,14 @@ case $check in
     # Fig. 1b's CSV is cycles.csv's (N, gamma): the figure shows the run's data.
     [ "$(grep -v '^#' "$work/A/figures/fig1b.csv" | awk -F, '$1=="γ_N" {print $2 "," $3}')" = \
       "$(rows "$work/A/cycles.csv" | cut -d, -f2,5)" ] || fail "fig1b.csv is not the run's gamma_N"
-    "$ratchet" sweep "$scene" --seeds 1,2 --amplitudes 0.01,0.6 --cycles 2 -o "$work/S" >/dev/null 2>&1 || fail "sweep exited $?"
+    "$ratchet" sweep "$scene" --seeds 1,2 --amplitudes 0,0.01,0.6 --cycles 2 -o "$work/S" >/dev/null 2>&1 || fail "sweep exited $?"
     "$ratchet" figures "$work/S" >"$work/out.txt" 2>&1 || fail "sweep figures exited $?: $(cat "$work/out.txt")"
     for f in fig2 fig1b fig5; do [ -s "$work/S/figures/$f.png" ] && [ -s "$work/S/figures/$f.csv" ] || fail "sweep: no $f"; done
+    # Fig. 2: a marker per loaded run, and each sample's unloaded control (rate > 0) as a line at its rate.
+    awk -F, '$1 == 0 && $4 > 0 {print "reference: sample " $2 " unloaded (creep),," $4 ",horizontal"}' \
+      <(grep -v '^#' "$work/S/rates.csv" | tail -n +2) | sort >"$work/want.txt"
+    grep '^reference: sample' "$work/S/figures/fig2.csv" | sort >"$work/got.txt"
+    [ -s "$work/want.txt" ] && cmp -s "$work/want.txt" "$work/got.txt" || fail "fig2: the unloaded controls are not lines at their rates"
     "$ratchet" figures "$work/nosuch" >/dev/null 2>"$work/err.txt"
     [ $? -eq 2 ] && [ "$(wc -l <"$work/err.txt")" -eq 1 ] || fail "a missing directory: not exit 2 with one line"
     exit 0 ;;
