@@ -97,7 +97,12 @@ RateReading read_rate(const fs::path& dir) {
 
 int run_sweep(const SweepOptions& o) {
   const fs::path dir = o.out.empty() ? fs::path("out/sweep") : fs::path(o.out);
-  const std::string text = io::read_file(o.scene);
+  std::string text;
+  try {
+    text = io::read_file(o.scene);
+  } catch (const std::exception&) {  // a scene that cannot be read is bad input (exit 2), as for run
+    throw UsageError(o.scene + ": cannot read file");
+  }
   const SceneFile base = parse_scene(text, o.scene);
   if (!base.protocol) throw UsageError(o.scene + ": a sweep needs a scene with [protocol] stages");
   std::string last_prep;  // the stage before the first cycling stage

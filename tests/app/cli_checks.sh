@@ -37,7 +37,11 @@ case $check in
     exit 0 ;;
   bad_usage_exits_2)
     for args in "sample --nx 0" "sample --bogus" "frobnicate" "bench" "sample --nx abc" "bench contacts --pairs 1" \
-                "run" "run --threads 0 s.toml" "run --checkpoint-every 0 s.toml" "run --bogus s.toml"; do
+                "run" "run --threads 0 s.toml" "run --checkpoint-every 0 s.toml" "run --bogus s.toml" "run nosuch.toml" \
+                "sweep nosuch.toml" "sweep --jobs 0 s.toml" "sweep --seeds x s.toml" "render" "render $work/nosuch" \
+                "figures" "figures $work/nosuch" "inspect" "inspect $work/nosuch --top 2" "inspect $work" "serve" \
+                "serve $work/nosuch" "serve --port 70000 s.toml" "bench step --steps 1" "bench render --frames 0" \
+                "bench accuracy" "bench accuracy nosuch.toml" "sample --seeds 0"; do
       # shellcheck disable=SC2086
       "$ratchet" $args >"$work/out.txt" 2>"$work/err.txt"
       rc=$?
