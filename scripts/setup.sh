@@ -20,9 +20,10 @@ packages=(
   libjpeg62-turbo-dev
 )
 # The browser test of `ratchet serve` (tests/browser) drives Debian's Chromium with playwright-core
-# from npm; only the test command needs them (Node.js from Debian unless one is already installed).
+# from npm, and the test of `ratchet render --mp4` needs ffmpeg; only the test command needs them
+# (Node.js from Debian unless one is already installed).
 if [ "$mode" = test ]; then
-  packages+=(chromium)
+  packages+=(chromium ffmpeg)  # ffmpeg: the render --mp4 test
   command -v npm > /dev/null || packages+=(nodejs npm)
 fi
 missing=()

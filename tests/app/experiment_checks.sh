@@ -149,14 +149,18 @@ case $check in
     [ "$(stat -c %s "$work/plain/frame_000002.png")" -lt "$(stat -c %s "$work/A/frames/frame_000002.png")" ] || fail "grains only is not smaller"
     "$ratchet" render "$work/A" --layers grains,bogus >/dev/null 2>"$work/err.txt"
     [ $? -eq 2 ] && grep -q 'unknown layer "bogus"' "$work/err.txt" || fail "bad layer: $(cat "$work/err.txt")"
-    # --mp4: a video with ffmpeg, else exit 1 and one line saying it is not installed (frames kept).
-    "$ratchet" render "$work/A" --mp4 >"$work/out.txt" 2>"$work/err.txt"; rc=$?
-    if command -v ffmpeg >/dev/null; then
-      [ $rc -eq 0 ] && [ -s "$work/A/frames.mp4" ] || fail "--mp4 with ffmpeg: exit $rc, $(cat "$work/err.txt")"
-    else
-      [ $rc -eq 1 ] && [ "$(wc -l <"$work/err.txt")" -eq 1 ] && grep -q 'ffmpeg is not installed' "$work/err.txt" || fail "--mp4 without ffmpeg: $(cat "$work/err.txt")"
-      [ -s "$work/A/frames/frame_000000.png" ] || fail "frames lost"
-    fi
+    # --mp4 without ffmpeg on PATH: exit 1 and one line saying it is not installed, the frames kept.
+    mkdir -p "$work/nopath"
+    PATH=$work/nopath "$ratchet" render "$work/A" --mp4 -o "$work/nompeg" >"$work/out.txt" 2>"$work/err.txt"; rc=$?
+    [ $rc -eq 1 ] && [ "$(wc -l <"$work/err.txt")" -eq 1 ] && grep -q 'ffmpeg is not installed' "$work/err.txt" ||
+      fail "--mp4 without ffmpeg: exit $rc, $(cat "$work/err.txt")"
+    [ -s "$work/nompeg/frame_000000.png" ] || fail "--mp4 without ffmpeg: frames lost"
+    # With ffmpeg (scripts/setup.sh test installs it): an H.264 video of every frame, at the frames' size.
+    command -v ffprobe >/dev/null || fail "ffmpeg is not installed (scripts/setup.sh test installs it)"
+    "$ratchet" render "$work/A" --mp4 >"$work/out.txt" 2>"$work/err.txt" || fail "--mp4 with ffmpeg: exit $?, $(cat "$work/err.txt")"
+    frames=$(find "$work/A/frames" -name 'frame_*.png' | wc -l)
+    [ "$(ffprobe -v error -count_frames -show_entries stream=codec_name,width,height,nb_read_frames -of csv=p=0 "$work/A/frames.mp4")" = \
+      "h264,1280,960,$frames" ] || fail "frames.mp4 is not $frames H.264 frames of 1280 x 960"
     # A scene's states.csv and contacts.csv as the source.
     "$ratchet" run "$src/assets/scenes/lattice.toml" -o "$work/L" >/dev/null 2>&1 || fail "lattice run exited $?"
     "$ratchet" render "$work/L" --every 10 >"$work/out.txt" 2>&1 || fail "states render exited $?: $(cat "$work/out.txt")"
