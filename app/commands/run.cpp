@@ -38,6 +38,7 @@
 #include "commands/experiment.h"
 #include "commands/run_frames.h"
 #include "ratchet/sim/world/world.h"
+#include "rundir/run_dir.h"
 #include "scene/scene_file.h"
 
 namespace ratchet::app {
@@ -64,6 +65,25 @@ struct RunOptions {
 constexpr const char* kCheckpoint = "checkpoint.bin";
 constexpr const char* kLastGood = "checkpoint-last-good.bin";
 constexpr const char* kRunJson = "run.json";
+
+/// run.json's stages_done entries (JSON strings, as written) of the stages that ended at or before
+/// `step`, the checkpoint's: a resumed run lists every stage of the run, each once.
+std::string stage_log_until(const std::string& array, std::int64_t step) {
+  std::string out;
+  for (std::size_t i = 0; i < array.size(); ++i) {
+    if (array[i] != '"') continue;
+    std::size_t j = i + 1;
+    while (j < array.size() && array[j] != '"') j += array[j] == '\\' ? 2 : 1;
+    if (j >= array.size()) break;
+    const std::string entry = array.substr(i, j - i + 1);
+    const std::size_t at = entry.find(" done at step ");
+    if (at != std::string::npos && std::strtoll(entry.c_str() + at + 14, nullptr, 10) <= step)
+      out += (out.empty() ? "" : ", ") + entry;
+    i = j;
+  }
+  return out;
+}
+
 constexpr char kRunMagic[9] = "RATCHETR";  // a run checkpoint: World bytes + experiment state
 constexpr const char* kStatesHeader = "step,t,kind,id,x,y,angle,vx,vy,omega,stress,force\n";
 constexpr const char* kContactsHeader = "step,t,i,j,x,y,nx,ny,area,fn,ft,xi_elastic,xi_total,sliding\n";
@@ -406,6 +426,7 @@ class Run {
       throw UsageError(cp_path.string() + ": checkpoint at step " + std::to_string(step) +
                        ", past the scene's " + std::to_string(file_.steps) + " steps");
     resumed_from_ = checkpoint_step_ = step;
+    if (exp_) stage_log_ = stage_log_until(json_field(json, "stages_done"), step);
     stopped_at_stage_ = json_field(json, "status") == "\"stopped after stage\"";
     if (json_field(json, "status") == "\"completed\"" && (exp_ ? exp_->protocol().done() : step == file_.steps)) {
       std::printf("%s: the run is already complete (%lld steps, state hash %s); nothing to do\n",
@@ -806,8 +827,21 @@ class Run {
   double wall_seconds_ = 0.0;
 };
 
-int run_scene(const RunOptions& o) {
-  SceneFile file = load_scene_file(o.scene);
+int run_scene(RunOptions o) {
+  // `ratchet run --resume DIR`: the scene is the one the run was started from, as run.json keeps it.
+  SceneFile file;
+  if (o.resume && o.out.empty() && fs::is_directory(o.scene)) {
+    o.out = o.scene;
+    const fs::path json_path = fs::path(o.out) / kRunJson;
+    if (!fs::exists(json_path)) throw UsageError(o.out + ": not a run directory (no " + kRunJson + ")");
+    const std::string json = io::read_file(json_path);
+    const std::string text = json_string_field(json, "scene_text");
+    o.scene = json_string_field(json, "scene_path");
+    if (text.empty() || o.scene.empty()) throw UsageError(json_path.string() + ": holds no scene_text and scene_path");
+    file = parse_scene(text, o.scene);
+  } else {
+    file = load_scene_file(o.scene);
+  }
   auto made = World::create(file.scene);
   if (!made) throw UsageError(o.scene + ": " + made.error());
   World world = std::move(made).value();
@@ -822,7 +856,9 @@ void add_run_command(CLI::App& app, Runner& run) {
   auto opts = std::make_shared<RunOptions>();
   CLI::App* sub =
       app.add_subcommand("run", "Run a scene file and write its states, contacts and checkpoints");
-  sub->add_option("scene", opts->scene, "scene file (TOML, see README.md: Scene files)")->required();
+  sub->add_option("scene", opts->scene,
+                  "scene file (TOML, see README.md: Scene files); with --resume and no -o, a run directory")
+      ->required();
   sub->add_option("-o,--out", opts->out, "run directory (default: out/<scene file stem>)");
   sub->add_option("--threads", opts->threads, "threads for the contact loop (results are the same for any)")
       ->check(CLI::Range(1, 1024))

@@ -62,11 +62,17 @@ case $check in
     # inside the window of cycle 1, before any checkpoint of the cycling stage.
     "$ratchet" run "$scene" -o "$work/B" --stop-after $((start + spc + spc / 2)) >/dev/null 2>&1 || fail "run B exited $?"
     "$ratchet" run "$scene" -o "$work/C" --stop-after $((start + spc / 3)) >/dev/null 2>&1 || fail "run C exited $?"
+    stages() { grep '"stages_done"' "$1/run.json" | grep -o 'stage [a-z]* ([a-z]*) done at step [0-9]*' | tr '\n' ';'; }
+    [ "$(stages "$work/A" | tr -cd ';' | wc -c)" -eq 4 ] || fail "run A: stages_done does not list its 4 stages: $(stages "$work/A")"
     for r in B C; do
       printf '99999999,1,2,3' >>"$work/$r/tracked.csv.partial"  # a torn line of a killed run
-      "$ratchet" run --resume "$scene" -o "$work/$r" >"$work/$r.out" 2>&1 || fail "resume $r exited $?: $(cat "$work/$r.out")"
+      # B as `run --resume SCENE -o DIR`, C as `run --resume DIR` (the scene from its run.json).
+      if [ $r = B ]; then args=("$scene" -o "$work/$r"); else args=("$work/$r"); fi
+      "$ratchet" run --resume "${args[@]}" >"$work/$r.out" 2>&1 || fail "resume $r exited $?: $(cat "$work/$r.out")"
       for f in series cycles cycle_contacts tracked; do cmp -s "$work/A/$f.csv" "$work/$r/$f.csv" || fail "$r: $f.csv differs after resume"; done
       [ "$(json_field "$work/A" state_hash)" = "$(json_field "$work/$r" state_hash)" ] || fail "$r: state hash differs"
+      # run.json lists every stage of the run once, as the uninterrupted run's does.
+      [ "$(stages "$work/A")" = "$(stages "$work/$r")" ] || fail "$r: stages_done $(stages "$work/$r"), expected $(stages "$work/A")"
     done
     exit 0 ;;
   experiment_start_from_stage)
