@@ -86,7 +86,8 @@ int run_bench(const BenchOptions& o) {
     b2Vec2 v[b2_maxPolygonVertices];
     const int n = std::min(sample.grains[g].size(), b2_maxPolygonVertices);
     for (int k = 0; k < n; ++k)
-      v[k].Set(static_cast<float>(sample.grains[g].vertex(k).x()), static_cast<float>(sample.grains[g].vertex(k).y()));
+      v[k].Set(static_cast<float>(sample.grains[g].vertex(k).x()),
+               static_cast<float>(sample.grains[g].vertex(k).y()));
     if (sample.grains[g].size() <= 8) shapes[g].Set(v, n);
   }
   auto xf = [](const Pose& p) {
@@ -132,9 +133,10 @@ int run_bench(const BenchOptions& o) {
   (void)sink;
 
   const double mo = median(t_ours), mw = median(t_world), mb = median(t_box2d);
-  std::printf("ratchet bench contacts: %zu realistic pairs (neighbouring cells of a 20x20 sample, seed %llu,\n"
-              "  each turned by up to ±3°, overlap depth 0.1-1 %% of the size), median of %d repetitions\n\n",
-              pairs.size(), static_cast<unsigned long long>(o.seed), o.reps);
+  std::printf(
+      "ratchet bench contacts: %zu realistic pairs (neighbouring cells of a 20x20 sample, seed %llu,\n"
+      "  each turned by up to ±3°, overlap depth 0.1-1 %% of the size), median of %d repetitions\n\n",
+      pairs.size(), static_cast<unsigned long long>(o.seed), o.reps);
   std::printf("  %-42s %12s %14s\n", "method", "ns/pair", "ratio to Box2D");
   auto row = [&](const char* name, double ns) {
     if (mb > 0.0)
@@ -157,9 +159,14 @@ int run_bench(const BenchOptions& o) {
 
 void add_bench_contacts_command(CLI::App& bench, Runner& run) {
   auto opts = std::make_shared<BenchOptions>();
-  CLI::App* sub = bench.add_subcommand("contacts", "ns per realistic grain pair: Ratchet vs world-frame SH vs Box2D");
-  sub->add_option("--pairs", opts->pairs, "pairs in the set")->check(CLI::Range(10, 1000000))->capture_default_str();
-  sub->add_option("--reps", opts->reps, "timed repetitions (median reported)")->check(CLI::Range(1, 10000))->capture_default_str();
+  CLI::App* sub =
+      bench.add_subcommand("contacts", "ns per realistic grain pair: Ratchet vs world-frame SH vs Box2D");
+  sub->add_option("--pairs", opts->pairs, "pairs in the set")
+      ->check(CLI::Range(10, 1000000))
+      ->capture_default_str();
+  sub->add_option("--reps", opts->reps, "timed repetitions (median reported)")
+      ->check(CLI::Range(1, 10000))
+      ->capture_default_str();
   sub->add_option("--seed", opts->seed, "seed of the Voronoi sample")->capture_default_str();
   sub->footer("Example: ratchet bench contacts --pairs 4000 --reps 25");
   sub->callback([opts, &run] { run = [opts] { return run_bench(*opts); }; });

@@ -53,7 +53,6 @@ void advance_or_throw(World& w, std::int64_t steps) {
   if (!w.advance(steps)) throw std::runtime_error("bench render: " + w.failure()->message);
 }
 
-
 /// What a Frame is measured against: the state at construction (displacement, rotation, ξ), the
 /// central strain set, and HUD readings.
 struct Reference {

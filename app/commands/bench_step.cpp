@@ -73,8 +73,9 @@ int run_step_bench(const StepBenchOptions& o) {
   const World prepared = prepared_state(file, o.prepare_steps, o.cache);
   const SceneDef full = at_state_of(prepared, scene);
   const int z_contacts = prepared.contact_count();
-  std::printf("state: %d grains, %d grain-grain contacts (Z = %.2f), kinetic energy %.3g\n", prepared.grain_count(),
-              z_contacts, 2.0 * z_contacts / prepared.grain_count(), prepared.kinetic_energy());
+  std::printf("state: %d grains, %d grain-grain contacts (Z = %.2f), kinetic energy %.3g\n",
+              prepared.grain_count(), z_contacts, 2.0 * z_contacts / prepared.grain_count(),
+              prepared.kinetic_energy());
 
   struct Variant {
     const char* name;
@@ -86,23 +87,25 @@ int run_step_bench(const StepBenchOptions& o) {
     if (w) w->friction = 0.0;
   variants[2].scene.viscosity.reset();
 
-  std::printf("\n%-13s %7s %9s %11s %11s %8s   %s\n", "variant", "threads", "us/step", "updates/s", "checks/s",
-              "speedup", "phases (us/step): predict neighbours contacts walls integrate");
+  std::printf("\n%-13s %7s %9s %11s %11s %8s   %s\n", "variant", "threads", "us/step", "updates/s",
+              "checks/s", "speedup", "phases (us/step): predict neighbours contacts walls integrate");
   for (const Variant& v : variants) {
     double one = 0.0;
     for (int threads : {1, 2}) {
       const Measured m = measure(v.scene, threads, o.steps);
       if (threads == 1) one = m.us_per_step;
       const double per = 1e6 / static_cast<double>(m.profile.steps);
-      std::printf("%-13s %7d %9.1f %10.2fM %10.2fM %7.2fx   %.1f %.1f %.1f %.1f %.1f\n", v.name, threads, m.us_per_step,
-                  m.updates_per_s / 1e6, m.checks_per_s / 1e6, one / m.us_per_step, m.profile.predict * per,
-                  m.profile.neighbours * per, m.profile.contacts * per, m.profile.walls * per,
-                  m.profile.integrate * per);
+      std::printf("%-13s %7d %9.1f %10.2fM %10.2fM %7.2fx   %.1f %.1f %.1f %.1f %.1f\n", v.name, threads,
+                  m.us_per_step, m.updates_per_s / 1e6, m.checks_per_s / 1e6, one / m.us_per_step,
+                  m.profile.predict * per, m.profile.neighbours * per, m.profile.contacts * per,
+                  m.profile.walls * per, m.profile.integrate * per);
     }
   }
   std::printf(
-      "\nupdates/s: overlapping grain-grain pairs whose force and memory were updated; checks/s: candidate pairs\n"
-      "of the neighbour list tested. Targets (issue 3): >= 8 M updates/s on one core, >= 1.7x with two threads.\n");
+      "\nupdates/s: overlapping grain-grain pairs whose force and memory were updated; checks/s: candidate "
+      "pairs\n"
+      "of the neighbour list tested. Targets (issue 3): >= 8 M updates/s on one core, >= 1.7x with two "
+      "threads.\n");
   return 0;
 }
 
@@ -110,11 +113,14 @@ int run_step_bench(const StepBenchOptions& o) {
 
 void add_bench_step_command(CLI::App& bench, Runner& run) {
   auto o = std::make_shared<StepBenchOptions>();
-  CLI::App* cmd = bench.add_subcommand("step", "Cost of one engine step on the compressed paper sample, per phase");
-  cmd->add_option("--scene", o->scene, "Scene to benchmark (its grains, walls and effects)")->capture_default_str();
-  cmd->add_option("--prepare-steps", o->prepare_steps,
-                  "Steps that compress the sample before measuring (a scene with a [protocol] runs its stages "
-                  "before cycling instead)")
+  CLI::App* cmd =
+      bench.add_subcommand("step", "Cost of one engine step on the compressed paper sample, per phase");
+  cmd->add_option("--scene", o->scene, "Scene to benchmark (its grains, walls and effects)")
+      ->capture_default_str();
+  cmd->add_option(
+         "--prepare-steps", o->prepare_steps,
+         "Steps that compress the sample before measuring (a scene with a [protocol] runs its stages "
+         "before cycling instead)")
       ->capture_default_str()
       ->check(CLI::Range(std::int64_t{0}, std::int64_t{10000000}));
   cmd->add_option("--steps", o->steps, "Measured steps per variant and thread count")

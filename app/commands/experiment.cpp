@@ -14,18 +14,24 @@ namespace ratchet::app {
 using namespace io::text;
 
 const char* const kSeriesHeader =
-    "# units: t in t_s; stresses in k_n (sigma1 vertical, sigma2 horizontal: applied; sigma_<wall>: measured, "
-    "the grains' push over the wall length); width, height in l; gamma, eps_v dimensionless (tension positive); "
+    "# units: t in t_s; stresses in k_n (sigma1 vertical, sigma2 horizontal: applied; sigma_<wall>: "
+    "measured, "
+    "the grains' push over the wall length); width, height in l; gamma, eps_v dimensionless (tension "
+    "positive); "
     "ke in k_n l^2 per grain\n"
-    "step,t,stage,cycle,sigma1,sigma2,p,q,sigma_bottom,sigma_top,sigma_left,sigma_right,width,height,gamma,eps_v,"
+    "step,t,stage,cycle,sigma1,sigma2,p,q,sigma_bottom,sigma_top,sigma_left,sigma_right,width,height,gamma,"
+    "eps_v,"
     "phi,Z,n_s,ke\n";
 const char* const kCyclesHeader =
     "# one row per cycle at the unloaded state (sigma1 = p0); N = 0 is the start of cycling. gamma_N, eps_v: "
-    "strain of the central set since then; dgamma = gamma_N - gamma_(N-1); n_s_mean: n_s averaged over the cycle\n"
+    "strain of the central set since then; dgamma = gamma_N - gamma_(N-1); n_s_mean: n_s averaged over the "
+    "cycle\n"
     "step,N,t,sigma1,gamma,dgamma,eps_v,phi,Z,n_s,n_s_mean,width,height\n";
 const char* const kCycleContactsHeader =
-    "# every contact at the end of cycle N (N = 0: start of cycling). j: the other grain or the wall's side; x, y "
-    "in l; fn, ft in k_n l; xi = xi_total - xi_elastic, the plastic slip (l); dxi = xi - xi at the end of cycle "
+    "# every contact at the end of cycle N (N = 0: start of cycling). j: the other grain or the wall's side; "
+    "x, y "
+    "in l; fn, ft in k_n l; xi = xi_total - xi_elastic, the plastic slip (l); dxi = xi - xi at the end of "
+    "cycle "
     "N-1 (empty if the contact did not exist then)\n"
     "step,N,i,j,x,y,nx,ny,fn,ft,xi,dxi,sliding\n";
 const char* const kTrackedHeader =
@@ -34,7 +40,8 @@ const char* const kTrackedHeader =
     "step,t,cycle,t_over_t0,i,j,sigma1,fn,ft,xi_elastic,xi_total,xi,sliding\n";
 
 const char* const kCycleGrainsHeader =
-    "# every grain at the end of cycle N (N = 0: start of cycling): centroid x, y in l, angle in rad, and the "
+    "# every grain at the end of cycle N (N = 0: start of cycling): centroid x, y in l, angle in rad, and "
+    "the "
     "displacement ux, uy (l) and rotation (rad) since the start of cycling\n"
     "step,N,i,x,y,angle,ux,uy,rotation\n";
 
@@ -71,14 +78,17 @@ struct Read {
 
 }  // namespace
 
-Experiment::Experiment(const SceneFile& file, Protocol protocol) : file_(&file), protocol_(std::move(protocol)) {
+Experiment::Experiment(const SceneFile& file, Protocol protocol)
+    : file_(&file), protocol_(std::move(protocol)) {
   const OutputDef& o = file.output;
   want_strain_ = o.series_every > 0 || o.cycles;
   want_packing_ = o.series_every > 0 || o.cycles;
   tracked_ = o.track;
 }
 
-bool Experiment::cycling() const { return !protocol_.done() && protocol_.stage().kind == StageKind::kCycle; }
+bool Experiment::cycling() const {
+  return !protocol_.done() && protocol_.stage().kind == StageKind::kCycle;
+}
 
 bool Experiment::can_checkpoint() const {
   // Samples of the selection window live in memory only; the window's first step is fine (resume
@@ -108,7 +118,8 @@ std::vector<std::pair<std::uint64_t, double>> Experiment::xi_by_key(const World&
 
 void Experiment::start(const World& world, ExperimentRows& out) {
   if (cycling() && protocol_.stage_steps(world) == 0 && !has_reference_) begin_cycling(world, out);
-  if (file_->output.series_every > 0 && world.step_count() % file_->output.series_every == 0) series_row(world, out);
+  if (file_->output.series_every > 0 && world.step_count() % file_->output.series_every == 0)
+    series_row(world, out);
 }
 
 ProtocolEvents Experiment::after_step(const World& world, ExperimentRows& out) {
@@ -127,7 +138,8 @@ ProtocolEvents Experiment::after_step(const World& world, ExperimentRows& out) {
     last_completed_ = protocol_.def().stages[static_cast<std::size_t>(ev.completed_stage)].name;
     if (cycling()) begin_cycling(world, out);
   }
-  if (file_->output.series_every > 0 && world.step_count() % file_->output.series_every == 0) series_row(world, out);
+  if (file_->output.series_every > 0 && world.step_count() % file_->output.series_every == 0)
+    series_row(world, out);
   return ev;
 }
 
@@ -135,7 +147,8 @@ void Experiment::begin_cycling(const World& world, ExperimentRows& out) {
   has_reference_ = true;
   reference_ = positions(world);
   reference_angle_.resize(reference_.size());
-  for (int i = 0; i < world.grain_count(); ++i) reference_angle_[static_cast<std::size_t>(i)] = world.angle(i);
+  for (int i = 0; i < world.grain_count(); ++i)
+    reference_angle_[static_cast<std::size_t>(i)] = world.angle(i);
   gauge_.reset();
   if (want_strain_) {
     const PackingReading pk = measure_packing(world);
@@ -160,8 +173,9 @@ void Experiment::begin_cycling(const World& world, ExperimentRows& out) {
       ids.push_back(static_cast<int>(i));
     }
     Result<StrainGauge> g = StrainGauge::create_from_ids(reference_, std::move(ids));
-    if (!g) throw std::runtime_error("cannot measure strain: " + g.error() + " (measure.strain_radius = " +
-                                     format("%g", file_->measure.strain_radius) + ")");
+    if (!g)
+      throw std::runtime_error("cannot measure strain: " + g.error() + " (measure.strain_radius = " +
+                               format("%g", file_->measure.strain_radius) + ")");
     gauge_ = std::move(g).value();
   }
   cycle_ = 0;
@@ -187,10 +201,11 @@ void Experiment::cycle_end(const World& world, int n, ExperimentRows& out) {
       out.cycles += std::to_string(step) + ',' + std::to_string(n);
       put_num(out.cycles, world.time());
       // The applied σ1 of this state: the end of cycle n is the start of cycle n + 1 (σ1 = p0).
-      put_num(out.cycles, protocol_.done() ? protocol_.def().p0 : protocol_.sigma1_at(protocol_.stage_time(world)));
-      for (const double v : {sr.gamma, n == 0 ? std::nan("") : dgamma, sr.volumetric, pk.phi, pk.coordination,
-                             pk.sliding_fraction, ns_count_ > 0 ? ns_sum_ / ns_count_ : std::nan(""), pk.width,
-                             pk.height})
+      put_num(out.cycles,
+              protocol_.done() ? protocol_.def().p0 : protocol_.sigma1_at(protocol_.stage_time(world)));
+      for (const double v :
+           {sr.gamma, n == 0 ? std::nan("") : dgamma, sr.volumetric, pk.phi, pk.coordination,
+            pk.sliding_fraction, ns_count_ > 0 ? ns_sum_ / ns_count_ : std::nan(""), pk.width, pk.height})
         put_num(out.cycles, v);
       out.cycles += '\n';
     }
@@ -203,7 +218,8 @@ void Experiment::cycle_end(const World& world, int n, ExperimentRows& out) {
       std::string& o = out.cycle_contacts;
       o += head + std::to_string(c.i) + ',';
       o += c.wall >= 0 ? std::string(to_string(static_cast<WallSide>(c.wall))) : std::to_string(c.j);
-      for (const double v : {c.point.x(), c.point.y(), c.normal.x(), c.normal.y(), c.fn, c.ft, c.plastic_slip()})
+      for (const double v :
+           {c.point.x(), c.point.y(), c.normal.x(), c.normal.y(), c.fn, c.ft, c.plastic_slip()})
         put_num(o, v);
       double dxi = std::nan("");
       if (c.wall < 0) {
@@ -222,7 +238,9 @@ void Experiment::cycle_end(const World& world, int n, ExperimentRows& out) {
       const auto k = static_cast<std::size_t>(i);
       const Vec2 x = world.position(i), u = x - reference_[k];
       o += head + std::to_string(i);
-      for (const double v : {x.x(), x.y(), world.angle(i), u.x(), u.y(), world.angle(i) - reference_angle_[k]}) put_num(o, v);
+      for (const double v :
+           {x.x(), x.y(), world.angle(i), u.x(), u.y(), world.angle(i) - reference_angle_[k]})
+        put_num(o, v);
       o += '\n';
     }
   }
@@ -237,7 +255,8 @@ void Experiment::append_sample(std::uint64_t key, const Sample& s, int cycle, st
   out += ',' + std::to_string(cycle);
   put_num(out, s.t_over_t0);
   out += ',' + std::to_string(key >> 32) + ',' + std::to_string(key & 0xffffffffu);
-  for (const double v : {s.sigma1, s.fn, s.ft, s.xi_elastic, s.xi_total, s.xi_total - s.xi_elastic}) put_num(out, v);
+  for (const double v : {s.sigma1, s.fn, s.ft, s.xi_elastic, s.xi_total, s.xi_total - s.xi_elastic})
+    put_num(out, v);
   out += s.sliding ? ",1\n" : ",0\n";
 }
 
@@ -251,8 +270,9 @@ void Experiment::sample_tracked(const World& world, ExperimentRows& out) {
   world.for_each_contact([&](const ContactView& c) {
     if (c.wall >= 0) return;
     const std::uint64_t key = pair_key(c.i, c.j);
-    const Sample s{world.step_count(), world.time(), t_stage / st.t0, protocol_.sigma1_at(t_stage),
-                   c.fn, c.ft, c.xi_elastic, c.xi_total, c.sliding};
+    const Sample s{
+        world.step_count(), world.time(), t_stage / st.t0, protocol_.sigma1_at(t_stage), c.fn, c.ft,
+        c.xi_elastic,       c.xi_total,   c.sliding};
     if (!tracked_chosen_) {
       window_[key].push_back(s);
       const double xi = c.plastic_slip();
@@ -289,7 +309,8 @@ void Experiment::choose_tracked(ExperimentRows& out) {
     if (auto it = window_.find(key); it != window_.end())
       for (const Sample& s : it->second) rows.push_back({s.step, o, key, &s});
   }
-  std::sort(rows.begin(), rows.end(), [](const Row& a, const Row& b) { return std::tie(a.step, a.order) < std::tie(b.step, b.order); });
+  std::sort(rows.begin(), rows.end(),
+            [](const Row& a, const Row& b) { return std::tie(a.step, a.order) < std::tie(b.step, b.order); });
   const std::int64_t spc = protocol_.steps_per_cycle();
   const std::int64_t start = protocol_.state().stage_start_step;
   for (const Row& r : rows) append_sample(r.key, *r.s, static_cast<int>((r.step - start) / spc), out.tracked);
@@ -310,8 +331,9 @@ void Experiment::series_row(const World& world, ExperimentRows& out) {
   o += ',' + (cycling() ? std::to_string(protocol_.cycle(world)) : std::string());
   for (const double v : {s1, s2, 0.5 * (s1 + s2), 0.5 * (s1 - s2)}) put_num(o, v);
   for (int k = 0; k < kWallCount; ++k) put_num(o, Protocol::wall_stress(world, static_cast<WallSide>(k)));
-  for (const double v : {pk.width, pk.height, strain ? sr.gamma : std::nan(""), strain ? sr.volumetric : std::nan(""),
-                         pk.phi, pk.coordination, pk.sliding_fraction, Protocol::ke_per_grain(world)})
+  for (const double v :
+       {pk.width, pk.height, strain ? sr.gamma : std::nan(""), strain ? sr.volumetric : std::nan(""), pk.phi,
+        pk.coordination, pk.sliding_fraction, Protocol::ke_per_grain(world)})
     put_num(o, v);
   o += '\n';
 }
@@ -345,7 +367,8 @@ FrameReference Experiment::frame_reference(const World& world) const {
 
 Result<bool> Experiment::continue_after(const std::string& name, const World& world) {
   const int k = protocol_.find_stage(name);
-  if (k < 0) return Result<bool>::failure("this scene's protocol has no stage '" + name + "' to continue after");
+  if (k < 0)
+    return Result<bool>::failure("this scene's protocol has no stage '" + name + "' to continue after");
   protocol_.set_state({k + 1, world.step_count(), -1});
   has_reference_ = false;  // start() begins cycling afresh when the next stage cycles
   gauge_.reset();
@@ -361,7 +384,8 @@ std::vector<std::uint8_t> Experiment::save() const {
   b.out.insert(b.out.end(), protocol.begin(), protocol.end());
   b.put(static_cast<std::uint8_t>(has_reference_));
   b.put(static_cast<std::uint64_t>(reference_.size()));
-  for (std::size_t i = 0; i < reference_.size(); ++i) b.put(reference_[i].x()), b.put(reference_[i].y()), b.put(reference_angle_[i]);
+  for (std::size_t i = 0; i < reference_.size(); ++i)
+    b.put(reference_[i].x()), b.put(reference_[i].y()), b.put(reference_angle_[i]);
   const std::vector<int> no_ids;
   const std::vector<int>& ids = gauge_ ? gauge_->ids() : no_ids;
   b.put(static_cast<std::uint64_t>(ids.size()));
@@ -370,7 +394,8 @@ std::vector<std::uint8_t> Experiment::save() const {
   b.put(static_cast<std::uint64_t>(xi_cycle_start_.size()));
   for (const auto& [k, x] : xi_cycle_start_) b.put(k), b.put(x);
   b.put(static_cast<std::uint64_t>(tracked_.size()));
-  for (const auto& [i, j] : tracked_) b.put(static_cast<std::int32_t>(i)), b.put(static_cast<std::int32_t>(j));
+  for (const auto& [i, j] : tracked_)
+    b.put(static_cast<std::int32_t>(i)), b.put(static_cast<std::int32_t>(j));
   b.put(static_cast<std::uint8_t>(tracked_chosen_));
   b.put(static_cast<std::uint64_t>(last_completed_.size()));
   b.out.insert(b.out.end(), last_completed_.begin(), last_completed_.end());
@@ -389,7 +414,8 @@ Result<bool> Experiment::restore(std::span<const std::uint8_t> bytes, const Worl
   std::uint8_t has_ref = 0, chosen = 0;
   std::uint64_t n = 0;
   r.get(has_ref), r.get(n);
-  if (!r.ok || n > static_cast<std::uint64_t>(world.grain_count())) return R::failure("experiment state is corrupt");
+  if (!r.ok || n > static_cast<std::uint64_t>(world.grain_count()))
+    return R::failure("experiment state is corrupt");
   std::vector<Vec2> ref(n);
   std::vector<double> ang(n);
   for (std::size_t i = 0; i < n; ++i) {

@@ -38,7 +38,9 @@ namespace ratchet::app {
 /// The experiment's table rows produced by one step (appended to the run's files).
 struct ExperimentRows {
   std::string series, cycles, cycle_contacts, tracked, cycle_grains;
-  void clear() { series.clear(), cycles.clear(), cycle_contacts.clear(), tracked.clear(), cycle_grains.clear(); }
+  void clear() {
+    series.clear(), cycles.clear(), cycle_contacts.clear(), tracked.clear(), cycle_grains.clear();
+  }
 };
 
 /// Column lines (with unit comments) of the experiment's tables.
@@ -110,14 +112,14 @@ class Experiment {
 
   // Measurement state (saved).
   bool has_reference_ = false;
-  std::vector<Vec2> reference_;          ///< centroids at the start of cycling
+  std::vector<Vec2> reference_;  ///< centroids at the start of cycling
   std::vector<double> reference_angle_;
   std::optional<StrainGauge> gauge_;
-  int cycle_ = 0;                        ///< cycles completed
+  int cycle_ = 0;  ///< cycles completed
   double last_gamma_ = std::numeric_limits<double>::quiet_NaN();
   double last_phi_ = std::numeric_limits<double>::quiet_NaN();
   std::vector<std::pair<std::uint64_t, double>> xi_cycle_start_;  ///< sorted by key
-  std::vector<std::pair<int, int>> tracked_;  ///< chosen (explicit, then automatic)
+  std::vector<std::pair<int, int>> tracked_;                      ///< chosen (explicit, then automatic)
   bool tracked_chosen_ = false;
   std::string last_completed_;
   int rattlers_ = 0;  ///< left out of the strain set at the start of cycling (not saved: reporting only)

@@ -36,7 +36,7 @@ using render::Plot;
 struct FiguresOptions {
   std::string dir;
   int width = 1200, height = 900;
-  int cycle = -1;  ///< fig4: the cycle whose ratchet field is drawn (default: the last)
+  int cycle = -1;       ///< fig4: the cycle whose ratchet field is drawn (default: the last)
   double gain = 500.0;  ///< fig4: arrow length per unit of plastic slip (the paper's 500)
   bool dark = false;
 };
@@ -44,7 +44,8 @@ struct FiguresOptions {
 class Writer {
  public:
   Writer(const FiguresOptions& o, fs::path out)
-      : canvas_(o.width, o.height, o.dark ? render::Theme::kDark : render::Theme::kLight), out_(std::move(out)) {
+      : canvas_(o.width, o.height, o.dark ? render::Theme::kDark : render::Theme::kLight),
+        out_(std::move(out)) {
     io::ensure_directory(out_);
   }
   void plot(const std::string& name, const Plot& p) {
@@ -70,8 +71,9 @@ class Writer {
 
 /// Rows of a table where `keep(row)`, as (x, y) columns.
 template <class Keep>
-std::pair<std::vector<double>, std::vector<double>> pick(const CsvTable& t, const std::string& xs, const std::string& ys,
-                                                         Keep keep, double x_scale = 1.0, double y_scale = 1.0) {
+std::pair<std::vector<double>, std::vector<double>> pick(const CsvTable& t, const std::string& xs,
+                                                         const std::string& ys, Keep keep,
+                                                         double x_scale = 1.0, double y_scale = 1.0) {
   const std::size_t cx = t.col(xs), cy = t.col(ys);
   std::vector<double> x, y;
   for (std::size_t r = 0; r < t.size(); ++r) {
@@ -85,7 +87,8 @@ std::pair<std::vector<double>, std::vector<double>> pick(const CsvTable& t, cons
 
 void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
   const double p0 = run.p0(), mu = run.mu(), t0 = run.t0();
-  if (!std::isfinite(p0)) throw UsageError(run.dir().string() + ": the run's scene has no [protocol]: no figures to draw");
+  if (!std::isfinite(p0))
+    throw UsageError(run.dir().string() + ": the run's scene has no [protocol]: no figures to draw");
   // Figure 1 from series.csv and cycles.csv.
   if (run.has("series.csv")) {
     const CsvTable& s = run.table("series.csv");
@@ -97,8 +100,10 @@ void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
     a.y.label = "q / p0";
     auto [g, q] = pick(s, "gamma", "q", first40, 1.0, 1.0 / p0);
     a.line("q(γ)", g, q).width = 1.5;
-    if (!g.empty()) w.plot("fig1a", a);
-    else w.skip("fig1a", "series.csv has no rows of the cycling stage");
+    if (!g.empty())
+      w.plot("fig1a", a);
+    else
+      w.skip("fig1a", "series.csv has no rows of the cycling stage");
     Plot c;
     c.title = "Fig. 1c: shear stress against volume fraction, first 40 cycles";
     c.x.label = "volume fraction Φ";
@@ -129,10 +134,11 @@ void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
     d.markers("", n2, phi).size = 6.0;
     w.plot("fig1d", d);
     const RateReading rr = ratchet_rate(t);
-    std::printf("%s: %d cycles; at N = 0: phi %.4f, Z %.3f; at N = %d: gamma %.4e, phi %.4f, Z %.3f; ratcheting rate "
-                "(slope of gamma_N over N >= %d) %.3e per cycle\n",
-                run.dir().c_str(), rr.cycles, rr.phi0, rr.z0, rr.cycles, rr.gamma, rr.phi, rr.z, (rr.cycles + 1) / 2,
-                rr.rate);
+    std::printf(
+        "%s: %d cycles; at N = 0: phi %.4f, Z %.3f; at N = %d: gamma %.4e, phi %.4f, Z %.3f; ratcheting rate "
+        "(slope of gamma_N over N >= %d) %.3e per cycle\n",
+        run.dir().c_str(), rr.cycles, rr.phi0, rr.z0, rr.cycles, rr.gamma, rr.phi, rr.z, (rr.cycles + 1) / 2,
+        rr.rate);
     Plot f5;
     f5.title = "Fig. 5: fraction of sliding contacts";
     f5.x.label = "cycles N";
@@ -157,7 +163,8 @@ void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
     a.x.label = "normal force f_n (k_n l)";
     a.y.label = "tangential force f_t (k_n l)";
     auto [fn, ft] = pick(k, "fn", "ft", [&](std::size_t r) {
-      return static_cast<int>(k.num(r, cn)) == last && !k.text(r, cj).empty() && std::isdigit(static_cast<unsigned char>(k.text(r, cj)[0]));
+      return static_cast<int>(k.num(r, cn)) == last && !k.text(r, cj).empty() &&
+             std::isdigit(static_cast<unsigned char>(k.text(r, cj)[0]));
     });
     a.scatter("grain-grain contacts", fn, ft).size = 5.0;
     const double fmax = fn.empty() ? 1.0 : *std::max_element(fn.begin(), fn.end());
@@ -185,11 +192,12 @@ void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
       }
       const auto [i, j] = pairs[k];
       const auto mine = [&](std::size_t r) {
-        return static_cast<int>(t.num(r, ci)) == i && static_cast<int>(t.num(r, cj)) == j && t.num(r, ct) <= 4.0;
+        return static_cast<int>(t.num(r, ci)) == i && static_cast<int>(t.num(r, cj)) == j &&
+               t.num(r, ct) <= 4.0;
       };
       Plot p;
-      p.title = std::string("Fig. 3") + static_cast<char>('b' + k) + ": force loop of contact " + std::to_string(i) +
-                ":" + std::to_string(j) + ", first two cycles";
+      p.title = std::string("Fig. 3") + static_cast<char>('b' + k) + ": force loop of contact " +
+                std::to_string(i) + ":" + std::to_string(j) + ", first two cycles";
       p.x.label = "normal force f_n (k_n l)";
       p.y.label = "tangential force f_t (k_n l)";
       auto [fn, ft] = pick(t, "fn", "ft", mine);
@@ -201,7 +209,8 @@ void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
         double best = 1e300;
         std::size_t at = t.size();
         for (std::size_t r = 0; r < t.size(); ++r)
-          if (mine(r) && std::abs(t.num(r, ct) - 0.5 * h) < best) best = std::abs(t.num(r, ct) - 0.5 * h), at = r;
+          if (mine(r) && std::abs(t.num(r, ct) - 0.5 * h) < best)
+            best = std::abs(t.num(r, ct) - 0.5 * h), at = r;
         if (at == t.size() || best > 0.05) continue;
         dx.push_back(t.num(at, t.col("fn"))), dy.push_back(t.num(at, t.col("ft")));
         labels.push_back(format("%g", 0.5 * h) + " t0");
@@ -241,7 +250,8 @@ void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
       layers.forces = false, layers.sliding = false, layers.ratchet = true, layers.strain_set = false;
       layers.ratchet_gain = o.gain;
       std::string csv = "# Fig. 4: plastic displacement u = " + format("%g", o.gain) +
-                        " (xi_(N+1) - xi_N) t at the contact points, cycle " + std::to_string(n) + "\nx,y,ux,uy\n";
+                        " (xi_(N+1) - xi_N) t at the contact points, cycle " + std::to_string(n) +
+                        "\nx,y,ux,uy\n";
       for (const FrameContact& c : f.contacts) {
         if (!std::isfinite(c.dxi_cycle)) continue;
         const Vec2 u = o.gain * c.dxi_cycle * c.tangent();
@@ -284,16 +294,21 @@ void sweep_figures(const fs::path& dir, Writer& w) {
   int m = 0;
   for (auto& [seed, xy] : by_seed) {
     const render::Color c = colors[static_cast<std::size_t>(m) % colors.size()];
-    f2.markers("sample " + std::to_string(seed), xy.first, xy.second, static_cast<render::Marker>(m++ % 6)).color = c;
+    f2.markers("sample " + std::to_string(seed), xy.first, xy.second, static_cast<render::Marker>(m++ % 6))
+        .color = c;
     color_of[seed] = c;
   }
   for (const auto& [seed, rate] : unloaded) {
     render::RefLine& line = f2.hline(rate, "sample " + std::to_string(seed) + " unloaded (creep)");
     if (color_of.count(seed)) line.color = color_of[seed];
   }
-  if (dropped > 0) f2.title += " (" + std::to_string(dropped) + (dropped == 1 ? " run" : " runs") + " with rate <= 0 not shown)";
-  if (!by_seed.empty()) w.plot("fig2", f2);
-  else w.skip("fig2", "no positive rates in rates.csv");
+  if (dropped > 0)
+    f2.title +=
+        " (" + std::to_string(dropped) + (dropped == 1 ? " run" : " runs") + " with rate <= 0 not shown)";
+  if (!by_seed.empty())
+    w.plot("fig2", f2);
+  else
+    w.skip("fig2", "no positive rates in rates.csv");
   // γ_N and n_s per amplitude, first seed.
   Plot b, f5;
   b.title = "Fig. 1b: γ_N against N for each amplitude (first sample)";
@@ -346,9 +361,14 @@ int run_figures_command(const FiguresOptions& o) {
 void add_figures_command(CLI::App& app, Runner& run) {
   auto o = std::make_shared<FiguresOptions>();
   CLI::App* sub = app.add_subcommand("figures", "Draw the paper's figures from a run or sweep directory");
-  sub->add_option("dir", o->dir, "run directory (ratchet run) or sweep directory (ratchet sweep)")->required();
-  sub->add_option("--width", o->width, "image width in px")->check(CLI::Range(64, 8192))->capture_default_str();
-  sub->add_option("--height", o->height, "image height in px")->check(CLI::Range(64, 8192))->capture_default_str();
+  sub->add_option("dir", o->dir, "run directory (ratchet run) or sweep directory (ratchet sweep)")
+      ->required();
+  sub->add_option("--width", o->width, "image width in px")
+      ->check(CLI::Range(64, 8192))
+      ->capture_default_str();
+  sub->add_option("--height", o->height, "image height in px")
+      ->check(CLI::Range(64, 8192))
+      ->capture_default_str();
   sub->add_option("--cycle", o->cycle, "Fig. 4: the cycle whose ratchet field is drawn (default: the last)")
       ->check(CLI::Range(1, 100000000));
   sub->add_option("--gain", o->gain, "Fig. 4: arrow length per unit of plastic slip")
@@ -357,8 +377,10 @@ void add_figures_command(CLI::App& app, Runner& run) {
   sub->add_flag("--dark", o->dark, "dark theme");
   sub->footer(
       "Example: ratchet figures out/paper\n"
-      "Writes DIR/figures/fig*.png, each with the CSV it was drawn from (fig1a-d, fig3a-d, fig4, fig5 from a run;\n"
-      "fig2, fig1b, fig5 from a sweep). A figure whose data the run did not record is skipped with the reason.");
+      "Writes DIR/figures/fig*.png, each with the CSV it was drawn from (fig1a-d, fig3a-d, fig4, fig5 from a "
+      "run;\n"
+      "fig2, fig1b, fig5 from a sweep). A figure whose data the run did not record is skipped with the "
+      "reason.");
   sub->callback([o, &run] { run = [o] { return run_figures_command(*o); }; });
 }
 

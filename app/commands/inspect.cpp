@@ -46,15 +46,15 @@ struct History {
 
 std::vector<History> read_histories(const RunDir& run) {
   const CsvTable& t = run.table("tracked.csv");
-  const std::size_t ci = t.col("i"), cj = t.col("j"), ct = t.col("t_over_t0"), cfn = t.col("fn"), cft = t.col("ft"),
-                    cxi = t.col("xi"), cc = t.col("cycle"), cs = t.col("sliding");
+  const std::size_t ci = t.col("i"), cj = t.col("j"), ct = t.col("t_over_t0"), cfn = t.col("fn"),
+                    cft = t.col("ft"), cxi = t.col("xi"), cc = t.col("cycle"), cs = t.col("sliding");
   std::vector<History> out;
   for (std::size_t r = 0; r < t.size(); ++r) {
     const int i = static_cast<int>(t.num(r, ci)), j = static_cast<int>(t.num(r, cj));
     auto it = std::find_if(out.begin(), out.end(), [&](const History& h) { return h.i == i && h.j == j; });
     if (it == out.end()) out.push_back({i, j, {}}), it = out.end() - 1;
-    it->samples.push_back({t.num(r, ct), t.num(r, cfn), t.num(r, cft), t.num(r, cxi), static_cast<int>(t.num(r, cc)),
-                           t.text(r, cs) == "1"});
+    it->samples.push_back({t.num(r, ct), t.num(r, cfn), t.num(r, cft), t.num(r, cxi),
+                           static_cast<int>(t.num(r, cc)), t.text(r, cs) == "1"});
   }
   for (History& h : out) {
     const Sample &a = h.samples.front(), &b = h.samples.back();
@@ -66,7 +66,8 @@ std::vector<History> read_histories(const RunDir& run) {
       (d > 0 ? h.forward : h.back) += std::abs(d);
       sliding += h.samples[k].sliding;
     }
-    h.sliding_fraction = h.samples.size() > 1 ? static_cast<double>(sliding) / static_cast<double>(h.samples.size() - 1) : 0.0;
+    h.sliding_fraction =
+        h.samples.size() > 1 ? static_cast<double>(sliding) / static_cast<double>(h.samples.size() - 1) : 0.0;
   }
   return out;
 }
@@ -79,22 +80,24 @@ std::string summary(const History& h, double t0) {
     mode = "never reached the Coulomb limit: it sticks, and its plastic slip does not change";
   } else if (std::min(h.forward, h.back) > 0.1 * total) {
     mode = "slides forward and back: in " + format("%.0f", 100.0 * h.sliding_fraction) +
-           " % of the samples it is at the Coulomb limit, with " + format("%.3g", h.forward) + " l of forward and " +
-           format("%.3g", h.back) + " l of backward slip";
+           " % of the samples it is at the Coulomb limit, with " + format("%.3g", h.forward) +
+           " l of forward and " + format("%.3g", h.back) + " l of backward slip";
   } else {
     mode = std::string("slides in one direction (") + (h.forward >= h.back ? "forward" : "backward") +
-           ") and sticks in between (slip-stick): at the Coulomb limit in " + format("%.0f", 100.0 * h.sliding_fraction) +
-           " % of the samples, " + format("%.3g", std::max(h.forward, h.back)) + " l of slip against " +
+           ") and sticks in between (slip-stick): at the Coulomb limit in " +
+           format("%.0f", 100.0 * h.sliding_fraction) + " % of the samples, " +
+           format("%.3g", std::max(h.forward, h.back)) + " l of slip against " +
            format("%.3g", std::min(h.forward, h.back)) + " l back";
   }
   const Sample &a = h.samples.front(), &b = h.samples.back();
-  return "Contact " + std::to_string(h.i) + ":" + std::to_string(h.j) + ", followed from t = " +
-         format("%.3g", a.t_over_t0) + " t0 to " + format("%.3g", b.t_over_t0) + " t0 (" +
-         std::to_string(h.samples.size()) + " samples, t0 = " + format("%g", t0) + " t_s), " + mode +
-         ". Its net plastic slip is " + format("%.3e", b.xi - a.xi) + " l, " + format("%.3e", h.net_per_cycle) +
-         " l per cycle" + (std::abs(h.net_per_cycle) > 0.0 && std::min(h.forward, h.back) > 0.1 * total
-                               ? ": it ratchets (forward and back slips that do not cancel)."
-                               : ".");
+  return "Contact " + std::to_string(h.i) + ":" + std::to_string(h.j) +
+         ", followed from t = " + format("%.3g", a.t_over_t0) + " t0 to " + format("%.3g", b.t_over_t0) +
+         " t0 (" + std::to_string(h.samples.size()) + " samples, t0 = " + format("%g", t0) + " t_s), " +
+         mode + ". Its net plastic slip is " + format("%.3e", b.xi - a.xi) + " l, " +
+         format("%.3e", h.net_per_cycle) + " l per cycle" +
+         (std::abs(h.net_per_cycle) > 0.0 && std::min(h.forward, h.back) > 0.1 * total
+              ? ": it ratchets (forward and back slips that do not cancel)."
+              : ".");
 }
 
 void write_contact(const History& h, double mu, const fs::path& out, render::Canvas& canvas) {
@@ -142,24 +145,30 @@ int run_inspect(const InspectOptions& o) {
     if (std::sscanf(o.contact.c_str(), "%d%c%d", &i, &colon, &j) != 3 || colon != ':' || i < 0 || j < 0)
       throw UsageError("--contact: \"" + o.contact + "\" is not I:J (two grain ids)");
     if (i > j) std::swap(i, j);
-    const auto it = std::find_if(all.begin(), all.end(), [&](const History& h) { return h.i == i && h.j == j; });
+    const auto it =
+        std::find_if(all.begin(), all.end(), [&](const History& h) { return h.i == i && h.j == j; });
     if (it == all.end()) {
       std::string tracked;
-      for (const History& h : all) tracked += (tracked.empty() ? "" : ", ") + std::to_string(h.i) + ":" + std::to_string(h.j);
-      throw UsageError("--contact " + o.contact + ": not tracked in " + o.dir + " (tracked: " + tracked + ")");
+      for (const History& h : all)
+        tracked += (tracked.empty() ? "" : ", ") + std::to_string(h.i) + ":" + std::to_string(h.j);
+      throw UsageError("--contact " + o.contact + ": not tracked in " + o.dir + " (tracked: " + tracked +
+                       ")");
     }
     chosen.push_back(*it);
   } else {
-    std::sort(all.begin(), all.end(),
-              [](const History& a, const History& b) { return std::abs(a.net_per_cycle) > std::abs(b.net_per_cycle); });
-    chosen.assign(all.begin(), all.begin() + std::min<std::size_t>(all.size(), static_cast<std::size_t>(o.top)));
+    std::sort(all.begin(), all.end(), [](const History& a, const History& b) {
+      return std::abs(a.net_per_cycle) > std::abs(b.net_per_cycle);
+    });
+    chosen.assign(all.begin(),
+                  all.begin() + std::min<std::size_t>(all.size(), static_cast<std::size_t>(o.top)));
   }
   const fs::path out = o.out.empty() ? run.dir() / "inspect" : fs::path(o.out);
   fs::create_directories(out);
   render::Canvas canvas(1000, 750);
   for (const History& h : chosen) {
     write_contact(h, run.mu(), out, canvas);
-    std::printf("%s\n  wrote %s/contact-%d-%d-{loop,xi}.{png,csv}\n\n", summary(h, run.t0()).c_str(), out.c_str(), h.i, h.j);
+    std::printf("%s\n  wrote %s/contact-%d-%d-{loop,xi}.{png,csv}\n\n", summary(h, run.t0()).c_str(),
+                out.c_str(), h.i, h.j);
   }
   return 0;
 }
@@ -168,15 +177,18 @@ int run_inspect(const InspectOptions& o) {
 
 void add_inspect_command(CLI::App& app, Runner& run) {
   auto o = std::make_shared<InspectOptions>();
-  CLI::App* sub = app.add_subcommand("inspect", "The force loop and plastic slip of tracked contacts of a run");
+  CLI::App* sub =
+      app.add_subcommand("inspect", "The force loop and plastic slip of tracked contacts of a run");
   sub->add_option("dir", o->dir, "run directory (its tracked.csv)")->required();
   sub->add_option("--contact", o->contact, "a tracked contact, as I:J (grain ids)");
-  sub->add_option("--top", o->top, "the K tracked contacts with the largest net slip per cycle")->check(CLI::Range(1, 100000));
+  sub->add_option("--top", o->top, "the K tracked contacts with the largest net slip per cycle")
+      ->check(CLI::Range(1, 100000));
   sub->add_option("-o,--out", o->out, "output directory (default: RUN_DIR/inspect)");
   sub->footer(
       "Example: ratchet inspect out/paper --top 2\n"
       "Writes contact-I-J-loop.png (force loop with the Coulomb lines and dots at t = 0, t0/2, ...) and\n"
-      "contact-I-J-xi.png, each with its CSV, and prints how each contact slides and its net slip per cycle.");
+      "contact-I-J-xi.png, each with its CSV, and prints how each contact slides and its net slip per "
+      "cycle.");
   sub->callback([o, &run] { run = [o] { return run_inspect(*o); }; });
 }
 

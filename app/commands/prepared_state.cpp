@@ -19,10 +19,12 @@ World create_or_throw(const SceneDef& s) {
 }
 }  // namespace
 
-World prepared_state(const SceneFile& file, std::int64_t steps_without_protocol, const std::filesystem::path& cache_dir) {
+World prepared_state(const SceneFile& file, std::int64_t steps_without_protocol,
+                     const std::filesystem::path& cache_dir) {
   // One cache per kind of preparation: a protocol's stages, or a step count.
-  const std::string name =
-      file.protocol ? "prepared-stages.bin" : "prepared-" + std::to_string(steps_without_protocol) + "-steps.bin";
+  const std::string name = file.protocol
+                               ? "prepared-stages.bin"
+                               : "prepared-" + std::to_string(steps_without_protocol) + "-steps.bin";
   const std::filesystem::path cache = cache_dir / name;
   World w = create_or_throw(file.scene);
   std::error_code ec;
@@ -53,7 +55,8 @@ World prepared_state(const SceneFile& file, std::int64_t steps_without_protocol,
     std::fflush(stdout);
     if (!w.advance(steps_without_protocol)) throw std::runtime_error("prepare: " + w.failure()->message);
   }
-  std::printf("  prepared in %.1f s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  std::printf("  prepared in %.1f s\n",
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   io::ensure_directory(cache_dir);
   const std::vector<std::uint8_t> bytes = w.save_state();
   io::write_atomic(cache, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
@@ -68,7 +71,8 @@ SceneDef at_state_of(const World& w, SceneDef s) {
     s.grains[static_cast<std::size_t>(i)].omega = 0.0;
   }
   for (int k = 0; k < kWallCount; ++k)
-    if (s.walls[static_cast<std::size_t>(k)]) s.walls[static_cast<std::size_t>(k)]->position = w.wall(static_cast<WallSide>(k)).position;
+    if (s.walls[static_cast<std::size_t>(k)])
+      s.walls[static_cast<std::size_t>(k)]->position = w.wall(static_cast<WallSide>(k)).position;
   s.gravity = w.gravity();  // as the preparation left it (off after compression)
   return s;
 }

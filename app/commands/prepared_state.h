@@ -15,7 +15,8 @@ namespace ratchet::app {
 /// The prepared World: from `cache_dir` if a cache of this scene's preparation is there, otherwise
 /// prepared (2 threads; progress on stdout) and cached. With a [protocol] the World ends with the
 /// loads of the start of cycling. Throws std::runtime_error (exit 1) on a numerical failure.
-World prepared_state(const SceneFile& file, std::int64_t steps_without_protocol, const std::filesystem::path& cache_dir);
+World prepared_state(const SceneFile& file, std::int64_t steps_without_protocol,
+                     const std::filesystem::path& cache_dir);
 
 /// The scene with its grains and walls placed as in `world`, at rest (the memory of contacts is
 /// not part of a SceneDef): a start from which variants of the model (dt, integrator, effects)

@@ -42,8 +42,8 @@ struct RenderOptions {
 std::vector<Frame> state_frames(const RunDir& run, int every) {
   const CsvTable& s = run.table("states.csv");
   const bool with_contacts = run.has("contacts.csv");
-  const std::size_t cs = s.col("step"), ck = s.col("kind"), ci = s.col("id"), cx = s.col("x"), cy = s.col("y"),
-                    ca = s.col("angle");
+  const std::size_t cs = s.col("step"), ck = s.col("kind"), ci = s.col("id"), cx = s.col("x"),
+                    cy = s.col("y"), ca = s.col("angle");
   auto shapes = std::make_shared<std::vector<ConvexPolygon>>();
   for (const GrainDef& g : run.scene().scene.grains) shapes->push_back(g.shape);
   const std::size_t n = shapes->size();
@@ -55,7 +55,8 @@ std::vector<Frame> state_frames(const RunDir& run, int every) {
   for (std::size_t r = 0; r < s.size(); ++r) {
     const auto step = static_cast<std::int64_t>(s.num(r, cs));
     Frame& f = frames[step];
-    if (f.grains.empty()) f.grains.resize(n), f.shapes = shapes, f.step = step, f.time = step * run.scene().scene.dt;
+    if (f.grains.empty())
+      f.grains.resize(n), f.shapes = shapes, f.step = step, f.time = step * run.scene().scene.dt;
     if (first_step < 0) first_step = step;
     if (s.text(r, ck) == "grain") {
       const auto i = static_cast<std::size_t>(std::atoi(s.text(r, ci).c_str()));
@@ -67,7 +68,8 @@ std::vector<Frame> state_frames(const RunDir& run, int every) {
       f.grains[i].rotation = f.grains[i].angle - first_angle[i];
     } else {
       for (int k = 0; k < 4; ++k)
-        if (s.text(r, ci) == kSides[k]) f.walls[static_cast<std::size_t>(k)] = k <= 1 ? s.num(r, cy) : s.num(r, cx);
+        if (s.text(r, ci) == kSides[k])
+          f.walls[static_cast<std::size_t>(k)] = k <= 1 ? s.num(r, cy) : s.num(r, cx);
     }
   }
   if (with_contacts) {
@@ -104,17 +106,21 @@ int run_render(const RenderOptions& o) {
   const render::Layers layers = frame_layers(o.layers, o.fill, o.gain);
   std::string source = o.source;
   if (source == "auto") source = run.has("cycle_grains.csv") ? "cycles" : "states";
-  if (source != "cycles" && source != "states") throw UsageError("--source: \"" + o.source + "\" is not auto, cycles or states");
+  if (source != "cycles" && source != "states")
+    throw UsageError("--source: \"" + o.source + "\" is not auto, cycles or states");
   const fs::path out = o.out.empty() ? run.dir() / "frames" : fs::path(o.out);
 
   // Frames from the tables (file order); the colour scale of a fill is fixed over the sequence.
   std::vector<Frame> frames;
   if (source == "cycles") {
     const std::vector<int> cycles = run.frame_cycles();
-    for (std::size_t k = 0; k < cycles.size(); k += static_cast<std::size_t>(o.every)) frames.push_back(run.cycle_frame(cycles[k]));
+    for (std::size_t k = 0; k < cycles.size(); k += static_cast<std::size_t>(o.every))
+      frames.push_back(run.cycle_frame(cycles[k]));
   } else {
     if (!run.has("states.csv"))
-      throw UsageError(run.dir().string() + ": no states.csv to render (the scene's [output] states_every), and no cycle_grains.csv");
+      throw UsageError(
+          run.dir().string() +
+          ": no states.csv to render (the scene's [output] states_every), and no cycle_grains.csv");
     frames = state_frames(run, o.every);
   }
   if (frames.empty()) throw UsageError(run.dir().string() + ": no frames to render");
@@ -135,14 +141,16 @@ int run_render(const RenderOptions& o) {
   std::error_code ec;
   if (fs::is_directory(out, ec))
     for (const fs::directory_entry& e : fs::directory_iterator(out, ec))
-      if (e.path().filename().string().starts_with("frame_") && e.path().extension() == ".png") fs::remove(e.path(), ec);
+      if (e.path().filename().string().starts_with("frame_") && e.path().extension() == ".png")
+        fs::remove(e.path(), ec);
   render::Sequence seq(so);
   for (Frame& f : frames) seq.push(std::move(f));
   seq.finish();
   const render::SequenceStats st = seq.stats();
-  std::printf("wrote %d frames (%s, %dx%d) into %s: %.1f ms drawing, %.1f ms encoding per frame\n", st.written,
-              source == "cycles" ? "one per cycle end" : "one per recorded step", o.width, o.height, out.c_str(),
-              1e3 * st.render_seconds / st.written, 1e3 * st.encode_seconds / st.written);
+  std::printf("wrote %d frames (%s, %dx%d) into %s: %.1f ms drawing, %.1f ms encoding per frame\n",
+              st.written, source == "cycles" ? "one per cycle end" : "one per recorded step", o.width,
+              o.height, out.c_str(), 1e3 * st.render_seconds / st.written,
+              1e3 * st.encode_seconds / st.written);
   if (o.mp4) {
     const Result<fs::path> video = render::assemble_mp4(out, o.fps);
     if (!video) {
@@ -158,22 +166,36 @@ int run_render(const RenderOptions& o) {
 
 void add_render_command(CLI::App& app, Runner& run) {
   auto o = std::make_shared<RenderOptions>();
-  CLI::App* sub = app.add_subcommand("render", "Draw a recorded run as a PNG sequence (and an mp4 with ffmpeg)");
+  CLI::App* sub =
+      app.add_subcommand("render", "Draw a recorded run as a PNG sequence (and an mp4 with ffmpeg)");
   sub->add_option("dir", o->dir, "run directory")->required();
   sub->add_option("-o,--out", o->out, "frame directory (default: RUN_DIR/frames)");
-  sub->add_option("--source", o->source, "auto, cycles (one frame per cycle end) or states (states.csv steps)")
+  sub->add_option("--source", o->source,
+                  "auto, cycles (one frame per cycle end) or states (states.csv steps)")
       ->capture_default_str();
-  sub->add_option("--layers", o->layers, "layers to draw: grains, walls, forces, sliding, ratchet, strain, hud, scale")
+  sub->add_option("--layers", o->layers,
+                  "layers to draw: grains, walls, forces, sliding, ratchet, strain, hud, scale")
       ->delimiter(',')
       ->capture_default_str();
-  sub->add_option("--fill", o->fill, "grain fill: none, rotation, displacement, coordination, stress")->capture_default_str();
-  sub->add_option("--width", o->width, "frame width in px")->check(CLI::Range(64, 8192))->capture_default_str();
-  sub->add_option("--height", o->height, "frame height in px")->check(CLI::Range(64, 8192))->capture_default_str();
-  sub->add_option("--every", o->every, "every k-th frame of the source")->check(CLI::Range(1, 1000000))->capture_default_str();
-  sub->add_option("--gain", o->gain, "ratchet arrows: length per unit of plastic slip")->check(CLI::PositiveNumber)->capture_default_str();
+  sub->add_option("--fill", o->fill, "grain fill: none, rotation, displacement, coordination, stress")
+      ->capture_default_str();
+  sub->add_option("--width", o->width, "frame width in px")
+      ->check(CLI::Range(64, 8192))
+      ->capture_default_str();
+  sub->add_option("--height", o->height, "frame height in px")
+      ->check(CLI::Range(64, 8192))
+      ->capture_default_str();
+  sub->add_option("--every", o->every, "every k-th frame of the source")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  sub->add_option("--gain", o->gain, "ratchet arrows: length per unit of plastic slip")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   sub->add_flag("--dark", o->dark, "dark theme");
   sub->add_flag("--mp4", o->mp4, "assemble the frames into RUN_DIR/frames.mp4 with ffmpeg");
-  sub->add_option("--fps", o->fps, "frames per second of the video")->check(CLI::PositiveNumber)->capture_default_str();
+  sub->add_option("--fps", o->fps, "frames per second of the video")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   sub->footer(
       "Example: ratchet render out/paper --layers grains,walls,forces,sliding --fill stress --mp4\n"
       "Writes frame_000000.png, ... into RUN_DIR/frames (drawing and encoding on their own threads).");

@@ -33,10 +33,10 @@
 #include <vector>
 
 #include "commands/commands.h"
-#include "io/atomic_file.h"
-#include "io/text.h"
 #include "commands/experiment.h"
 #include "commands/run_frames.h"
+#include "io/atomic_file.h"
+#include "io/text.h"
 #include "ratchet/sim/world/world.h"
 #include "rundir/run_dir.h"
 #include "scene/scene_file.h"
@@ -56,7 +56,7 @@ struct RunOptions {
   int threads = 1;
   bool resume = false;
   std::int64_t checkpoint_every = 10000;
-  std::int64_t stop_after = 0;  ///< testing aid: stop after this step as if killed (0 = never)
+  std::int64_t stop_after = 0;   ///< testing aid: stop after this step as if killed (0 = never)
   std::string stop_after_stage;  ///< end the run when this protocol stage is done
   std::string start_from;        ///< a stage checkpoint (stage-<name>.bin) of another run to start from
   int cycles = 0;                ///< > 0: cycles of every cycling stage, instead of the scene's
@@ -107,8 +107,6 @@ std::string utc_now() {
   std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
   return buf;
 }
-
-
 
 // [SECTION] rows
 
@@ -172,7 +170,8 @@ struct Csv {
 
 /// World bytes alone (a scene without a protocol), or kRunMagic, the World's bytes, the
 /// experiment's state and a checksum.
-std::string pack_checkpoint(const std::vector<std::uint8_t>& world, const std::vector<std::uint8_t>* experiment) {
+std::string pack_checkpoint(const std::vector<std::uint8_t>& world,
+                            const std::vector<std::uint8_t>* experiment) {
   if (!experiment) return std::string(reinterpret_cast<const char*>(world.data()), world.size());
   std::string out(kRunMagic, 8);
   const auto put64 = [&out](std::uint64_t v) { out.append(reinterpret_cast<const char*>(&v), 8); };
@@ -197,7 +196,8 @@ Unpacked unpack_checkpoint(const std::string& bytes, const std::string& path, bo
     if (want_experiment) throw UsageError(path + ": not a checkpoint of a run with a [protocol]");
     return {std::span(data, bytes.size()), {}};
   }
-  if (!want_experiment) throw UsageError(path + ": a checkpoint of a run with a [protocol]; this scene has none");
+  if (!want_experiment)
+    throw UsageError(path + ": a checkpoint of a run with a [protocol]; this scene has none");
   const auto get64 = [&](std::size_t at) {
     std::uint64_t v = 0;
     if (at + 8 <= bytes.size()) std::memcpy(&v, bytes.data() + at, 8);
@@ -206,7 +206,8 @@ Unpacked unpack_checkpoint(const std::string& bytes, const std::string& path, bo
   std::uint64_t h = 1469598103934665603ull;
   if (bytes.size() < 8 + 8 + 8 + 8) throw UsageError(path + ": checkpoint is truncated");
   for (std::size_t k = 0; k + 8 < bytes.size(); ++k) h = (h ^ data[k]) * 1099511628211ull;
-  if (h != get64(bytes.size() - 8)) throw UsageError(path + ": checkpoint is truncated or corrupt (checksum)");
+  if (h != get64(bytes.size() - 8))
+    throw UsageError(path + ": checkpoint is truncated or corrupt (checksum)");
   const std::uint64_t wn = get64(8);
   if (wn > bytes.size() - 32) throw UsageError(path + ": checkpoint is corrupt");
   const std::uint64_t en = get64(16 + wn);
@@ -259,18 +260,21 @@ class Progress {
       if (st.kind == StageKind::kCycle) {
         const double spc = static_cast<double>(p.steps_per_cycle());
         const double cycles_per_min = rate * 60.0 / spc;
-        const double left = (static_cast<double>(st.cycles) * spc - static_cast<double>(p.stage_steps(w))) / rate;
+        const double left =
+            (static_cast<double>(st.cycles) * spc - static_cast<double>(p.stage_steps(w))) / rate;
         line += ", cycle " + std::to_string(p.cycle(w) + 1) + "/" + std::to_string(st.cycles) + ", " +
-                format("%.3g", cycles_per_min) + " cycles/min, " + (rate > 0.0 ? clock_time(left) : "?") + " left";
+                format("%.3g", cycles_per_min) + " cycles/min, " + (rate > 0.0 ? clock_time(left) : "?") +
+                " left";
       } else {
         line += ", t = " + format("%.6g", p.stage_time(w)) + " t_s, kinetic energy per grain " +
-                format("%.3g", Protocol::ke_per_grain(w)) + " (at rest below " + format("%.3g", st.rest_ke) + ")";
+                format("%.3g", Protocol::ke_per_grain(w)) + " (at rest below " + format("%.3g", st.rest_ke) +
+                ")";
       }
       line += ", " + format("%.0f", rate) + " steps/s";
     } else {
       const std::string left = rate > 0.0 ? clock_time(static_cast<double>(total_ - step) / rate) : "?";
-      line = "step " + std::to_string(step) + "/" + std::to_string(total_) + ", t = " + format("%g", w.time()) +
-             ", " + format("%.0f", rate) + " steps/s, " + left + " left";
+      line = "step " + std::to_string(step) + "/" + std::to_string(total_) +
+             ", t = " + format("%g", w.time()) + ", " + format("%.0f", rate) + " steps/s, " + left + " left";
     }
     std::fprintf(stderr, "%s%s: %s%s", tty_ ? "\r" : "", name_.c_str(), line.c_str(), tty_ ? "\033[K" : "\n");
     std::fflush(stderr);
@@ -304,25 +308,31 @@ class Run {
         world_(std::move(world)),
         dir_(o.out.empty() ? fs::path("out") / fs::path(o.scene).stem() : fs::path(o.out)) {
     const OutputDef& out = file_.output;
-    csvs_[0] = make_csv("states.csv", out.states_every, "one row per grain and per wall every " +
-                        std::to_string(out.states_every) + " steps", kStatesNotes, kStatesHeader, append_states);
-    csvs_[1] = make_csv("contacts.csv", out.contacts_every, "one row per active contact every " +
-                        std::to_string(out.contacts_every) + " steps", kContactsNotes, kContactsHeader, append_contacts);
+    csvs_[0] = make_csv("states.csv", out.states_every,
+                        "one row per grain and per wall every " + std::to_string(out.states_every) + " steps",
+                        kStatesNotes, kStatesHeader, append_states);
+    csvs_[1] = make_csv("contacts.csv", out.contacts_every,
+                        "one row per active contact every " + std::to_string(out.contacts_every) + " steps",
+                        kContactsNotes, kContactsHeader, append_contacts);
     csvs_[1].rows_at_every_output = false;  // a step may have no contact
-    csvs_[2] = make_csv("series.csv", out.series_every, "the experiment's readings every " +
-                        std::to_string(out.series_every) + " steps", "", kSeriesHeader, nullptr);
-    csvs_[3] = make_csv("cycles.csv", out.cycles ? 1 : 0, "one row per load cycle", "", kCyclesHeader, nullptr);
-    csvs_[4] = make_csv("cycle_contacts.csv", out.cycle_contacts ? 1 : 0, "every contact at each cycle's end", "",
-                        kCycleContactsHeader, nullptr);
-    csvs_[5] = make_csv("tracked.csv", out.track.empty() && out.track_auto == 0 ? 0 : 1,
-                        "tracked contacts, " + std::to_string(out.track_samples_per_cycle) + " samples a cycle", "",
-                        kTrackedHeader, nullptr);
+    csvs_[2] = make_csv("series.csv", out.series_every,
+                        "the experiment's readings every " + std::to_string(out.series_every) + " steps", "",
+                        kSeriesHeader, nullptr);
+    csvs_[3] =
+        make_csv("cycles.csv", out.cycles ? 1 : 0, "one row per load cycle", "", kCyclesHeader, nullptr);
+    csvs_[4] = make_csv("cycle_contacts.csv", out.cycle_contacts ? 1 : 0, "every contact at each cycle's end",
+                        "", kCycleContactsHeader, nullptr);
+    csvs_[5] =
+        make_csv("tracked.csv", out.track.empty() && out.track_auto == 0 ? 0 : 1,
+                 "tracked contacts, " + std::to_string(out.track_samples_per_cycle) + " samples a cycle", "",
+                 kTrackedHeader, nullptr);
     csvs_[6] = make_csv("cycle_grains.csv", out.cycle_contacts ? 1 : 0, "every grain at each cycle's end", "",
                         kCycleGrainsHeader, nullptr);
     csvs_[7] = make_csv("frames.csv", out.frames() ? 1 : 0, "one row per frame of frames/frame_%06d.png", "",
                         kFramesHeader, nullptr);
     for (std::size_t k = 2; k < csvs_.size(); ++k) csvs_[k].rows_at_every_output = false;
-    if (o_.cycles > 0 && !file_.protocol) throw UsageError("--cycles: " + o_.scene + " has no [protocol] stages");
+    if (o_.cycles > 0 && !file_.protocol)
+      throw UsageError("--cycles: " + o_.scene + " has no [protocol] stages");
     if (file_.protocol && o_.cycles > 0)
       for (StageDef& st : file_.protocol->stages)
         if (st.kind == StageKind::kCycle) st.cycles = o_.cycles;
@@ -333,7 +343,8 @@ class Run {
     }
     if (!exp_ && !o_.stop_after_stage.empty())
       throw UsageError("--stop-after-stage: " + o_.scene + " has no [protocol] stages");
-    if (!exp_ && !o_.start_from.empty()) throw UsageError("--start-from: " + o_.scene + " has no [protocol] stages");
+    if (!exp_ && !o_.start_from.empty())
+      throw UsageError("--start-from: " + o_.scene + " has no [protocol] stages");
     if (exp_ && !o_.stop_after_stage.empty() && exp_->protocol().find_stage(o_.stop_after_stage) < 0)
       throw UsageError("--stop-after-stage: " + o_.scene + " has no stage '" + o_.stop_after_stage + "'");
   }
@@ -405,8 +416,10 @@ class Run {
     if (json_field(json, "scene_text") != json_string(file_.text))
       throw UsageError(dir_.string() + ": " + o_.scene + " is not the scene this run was started from (" +
                        kRunJson + " holds another text)");
-    if (exp_ && json_field(json, "cycles_override") != (o_.cycles > 0 ? std::to_string(o_.cycles) : std::string("null")))
-      throw UsageError(dir_.string() + ": resume with the --cycles this run was started with (run.json: cycles_override " +
+    if (exp_ && json_field(json, "cycles_override") !=
+                    (o_.cycles > 0 ? std::to_string(o_.cycles) : std::string("null")))
+      throw UsageError(dir_.string() +
+                       ": resume with the --cycles this run was started with (run.json: cycles_override " +
                        json_field(json, "cycles_override") + ")");
     const std::string bytes = io::read_file(cp_path);
     const Unpacked u = unpack_checkpoint(bytes, cp_path.string(), exp_.has_value());
@@ -416,8 +429,10 @@ class Run {
       const auto r = exp_->restore(u.experiment, world_);
       if (!r) throw UsageError(cp_path.string() + ": " + r.error());
       started_from_ = json_field(json, "started_from");
-      if (started_from_ == "null") started_from_.clear();
-      else if (started_from_.size() >= 2) started_from_ = started_from_.substr(1, started_from_.size() - 2);
+      if (started_from_ == "null")
+        started_from_.clear();
+      else if (started_from_.size() >= 2)
+        started_from_ = started_from_.substr(1, started_from_.size() - 2);
       const std::string first = json_field(json, "first_step");
       if (!first.empty() && first != "null") first_step_ = std::strtoll(first.c_str(), nullptr, 10);
     }
@@ -428,7 +443,8 @@ class Run {
     resumed_from_ = checkpoint_step_ = step;
     if (exp_) stage_log_ = stage_log_until(json_field(json, "stages_done"), step);
     stopped_at_stage_ = json_field(json, "status") == "\"stopped after stage\"";
-    if (json_field(json, "status") == "\"completed\"" && (exp_ ? exp_->protocol().done() : step == file_.steps)) {
+    if (json_field(json, "status") == "\"completed\"" &&
+        (exp_ ? exp_->protocol().done() : step == file_.steps)) {
       std::printf("%s: the run is already complete (%lld steps, state hash %s); nothing to do\n",
                   dir_.c_str(), static_cast<long long>(step), hex(world_.state_hash()).c_str());
       return 0;
@@ -503,7 +519,8 @@ class Run {
         const ProtocolEvents ev = exp_->after_step(world_, rows_exp_);
         if (ev.failed) {
           progress.clear();
-          return failed(progress.elapsed(), "step " + std::to_string(step) + ": " + exp_->protocol().failure(), step);
+          return failed(progress.elapsed(),
+                        "step " + std::to_string(step) + ": " + exp_->protocol().failure(), step);
         }
         if (exp_->cycling()) want_checkpoint = false;  // while cycling: at cycle ends only
         if (ev.cycle_end && ev.cycles_done % file_.checkpoint_cycles == 0) want_checkpoint = true;
@@ -551,13 +568,14 @@ class Run {
     const StageDef& st = exp_->protocol().def().stages[static_cast<std::size_t>(ev.completed_stage)];
     rows_exp_stage_done_ = true;
     std::string line = "stage " + st.name + " (" + to_string(st.kind) + ") done at step " +
-                       std::to_string(world_.step_count()) + ", t = " + format("%.6g", world_.time()) + " t_s";
+                       std::to_string(world_.step_count()) + ", t = " + format("%.6g", world_.time()) +
+                       " t_s";
     if (st.kind == StageKind::kCycle) {
       line += ": " + std::to_string(st.cycles) + " cycles, gamma = " + format("%.6g", exp_->last_gamma()) +
               ", phi = " + format("%.6g", exp_->last_phi());
     } else {
-      line += ": kinetic energy per grain " + format("%.3g", Protocol::ke_per_grain(world_)) + " k_n l^2 (limit " +
-              format("%.3g", st.rest_ke) + ")";
+      line += ": kinetic energy per grain " + format("%.3g", Protocol::ke_per_grain(world_)) +
+              " k_n l^2 (limit " + format("%.3g", st.rest_ke) + ")";
       const double p0 = exp_->protocol().def().p0;
       line += ", wall stresses/p0";
       for (int k = 0; k < kWallCount; ++k)
@@ -606,8 +624,9 @@ class Run {
     write_json("failed: " + message, numerical ? at_step - 1 : at_step);
     std::fprintf(stderr, "ratchet: %s: %s\n", o_.scene.c_str(), message.c_str());
     if (numerical)
-      std::printf("stopped at step %lld; wrote %s (state of step %lld) and %s\n", static_cast<long long>(at_step),
-                  (dir_ / kLastGood).c_str(), static_cast<long long>(world_.step_count()), (dir_ / kRunJson).c_str());
+      std::printf("stopped at step %lld; wrote %s (state of step %lld) and %s\n",
+                  static_cast<long long>(at_step), (dir_ / kLastGood).c_str(),
+                  static_cast<long long>(world_.step_count()), (dir_ / kRunJson).c_str());
     return 1;
   }
 
@@ -689,14 +708,16 @@ class Run {
       for (const StageDef& st : pr.def().stages)
         if (st.kind == StageKind::kCycle) spc = 2.0 * st.t0 / file_.scene.dt;
       const double sps = wall_seconds_ > 0.0 ? static_cast<double>(this_run) / wall_seconds_ : 0.0;
-      field("wall_seconds_per_cycle", spc > 0.0 && sps > 0.0 ? format("%.6g", spc / sps) : std::string("null"));
+      field("wall_seconds_per_cycle",
+            spc > 0.0 && sps > 0.0 ? format("%.6g", spc / sps) : std::string("null"));
       field("strain_set", "{\"grains\": " + std::to_string(exp_->strain_set_size()) +
                               ", \"rattlers_left_out\": " + std::to_string(exp_->rattlers()) + "}");
       field("gamma", json_number(exp_->last_gamma()));
       field("phi", json_number(exp_->last_phi()));
       std::string tracked;
       for (const auto& [i, jj] : exp_->tracked())
-        tracked += (tracked.empty() ? "" : ", ") + ("[" + std::to_string(i) + ", " + std::to_string(jj) + "]");
+        tracked +=
+            (tracked.empty() ? "" : ", ") + ("[" + std::to_string(i) + ", " + std::to_string(jj) + "]");
       field("tracked", "[" + tracked + "]");
     }
     field("kinetic_energy", json_number(world_.kinetic_energy()));
@@ -740,8 +761,10 @@ class Run {
     world_.for_each_contact([&](const ContactView& c) { ++contacts, wall_contacts += c.wall >= 0; });
     const std::int64_t steps = world_.step_count(), this_run = steps - resumed_from_.value_or(first_step_);
     std::printf("%s: %lld steps", one_line(file_.scene.name).c_str(), static_cast<long long>(steps));
-    if (resumed_from_) std::printf(" (resumed at step %lld)", static_cast<long long>(*resumed_from_));
-    else if (first_step_ > 0) std::printf(" (started from step %lld)", static_cast<long long>(first_step_));
+    if (resumed_from_)
+      std::printf(" (resumed at step %lld)", static_cast<long long>(*resumed_from_));
+    else if (first_step_ > 0)
+      std::printf(" (started from step %lld)", static_cast<long long>(first_step_));
     std::printf(
         ", t = %s t_s, wall time %s s, %s steps/s, %d thread%s\n", format("%g", world_.time()).c_str(),
         format("%.3g", wall_seconds_).c_str(),
@@ -771,8 +794,8 @@ class Run {
   }
 
   /// A CSV and its header: a line naming the scene and what it holds, `notes`, the column line.
-  Csv make_csv(std::string name, std::int64_t every, const std::string& what, const char* notes, const char* columns,
-               void (*rows)(const World&, std::string&)) const {
+  Csv make_csv(std::string name, std::int64_t every, const std::string& what, const char* notes,
+               const char* columns, void (*rows)(const World&, std::string&)) const {
     std::string header = "# ratchet " + name + ": scene \"" + one_line(file_.scene.name) + "\", " + what +
                          " (dt = " + format("%g", file_.scene.dt) + " t_s)\n" + notes + columns;
     return {std::move(name), every, std::move(header), true, rows, nullptr};
@@ -837,7 +860,8 @@ int run_scene(RunOptions o) {
     const std::string json = io::read_file(json_path);
     const std::string text = json_string_field(json, "scene_text");
     o.scene = json_string_field(json, "scene_path");
-    if (text.empty() || o.scene.empty()) throw UsageError(json_path.string() + ": holds no scene_text and scene_path");
+    if (text.empty() || o.scene.empty())
+      throw UsageError(json_path.string() + ": holds no scene_text and scene_path");
     file = parse_scene(text, o.scene);
   } else {
     file = load_scene_file(o.scene);
@@ -882,8 +906,10 @@ void add_run_command(CLI::App& app, Runner& run) {
       "Writes the scene's tables (states.csv, contacts.csv; with a [protocol]: series.csv, cycles.csv,\n"
       "cycle_contacts.csv, cycle_grains.csv, tracked.csv; with [output] frames_every or frames_per_cycle:\n"
       "frames/frame_%06d.png and frames.csv), run.json, checkpoint.bin and a stage-<name>.bin at each\n"
-      "stage end; a killed run continues with --resume and ends with the same files. Exit codes: 0 done, 1 the run\n"
-      "failed (numerical failure: checkpoint-last-good.bin is written; a stage that did not come to rest; an I/O\n"
+      "stage end; a killed run continues with --resume and ends with the same files. Exit codes: 0 done, 1 "
+      "the run\n"
+      "failed (numerical failure: checkpoint-last-good.bin is written; a stage that did not come to rest; an "
+      "I/O\n"
       "error), 2 bad usage or scene.");
   sub->callback([opts, &run] { run = [opts] { return run_scene(*opts); }; });
 }

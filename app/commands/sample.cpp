@@ -70,15 +70,17 @@ int run_sample(const SampleOptions& o) {
 
   std::printf("Voronoi sample %d x %d, cell %g, seed %llu", o.nx, o.ny, o.cell,
               static_cast<unsigned long long>(o.seed));
-  if (o.seeds > 1) std::printf("..%llu (%d samples, averaged)", static_cast<unsigned long long>(o.seed + o.seeds - 1), o.seeds);
+  if (o.seeds > 1)
+    std::printf("..%llu (%d samples, averaged)", static_cast<unsigned long long>(o.seed + o.seeds - 1),
+                o.seeds);
   std::printf("\n\n  %-28s %-14s %s\n", "", "Ratchet", "paper / MODEL.md");
   std::printf("  %-28s %-14d %s\n", "grains per sample", sum.count / o.seeds, "400 (paper)");
   std::printf("  %-28s %-14s %s\n", "mean area (l^2)", fmt("%.4f", sum.mean_area).c_str(), "1 (paper)");
   std::printf("  %-28s %-14s %s\n", "area std dev (l^2)",
               (fmt("%.4f", sum.area_std) + (o.seeds > 1 ? fmt(" ±%.3f", spread_std) : "")).c_str(),
               "0.245 ± 0.015 (MODEL.md; the paper's \"variance 0.36 l^2\" has wrong units)");
-  std::printf("  %-28s %-14s %s\n", "cells with 4-8 edges", fmt("%.2f %%", 100.0 * sum.fraction_4_to_8).c_str(),
-              "98.7 % (paper)");
+  std::printf("  %-28s %-14s %s\n", "cells with 4-8 edges",
+              fmt("%.2f %%", 100.0 * sum.fraction_4_to_8).c_str(), "98.7 % (paper)");
   std::printf("  %-28s %-14s %s\n", "mean edges, all cells", fmt("%.3f", sum.mean_edges).c_str(),
               "~5.8 with clipped border cells (MODEL.md)");
   std::printf("  %-28s %-14s %s\n", "mean edges, bulk cells", fmt("%.3f", sum.mean_edges_bulk).c_str(),
@@ -93,11 +95,12 @@ int run_sample(const SampleOptions& o) {
   io::write_atomic(poly_path, csv.str());
   std::ostringstream js;
   js.precision(10);
-  js << "{\n  \"generator\": \"ratchet " << RATCHET_VERSION << "\",\n  \"nx\": " << o.nx << ",\n  \"ny\": " << o.ny
-     << ",\n  \"cell\": " << o.cell << ",\n  \"first_seed\": " << o.seed << ",\n  \"samples\": " << o.seeds
-     << ",\n  \"mean_area\": " << sum.mean_area << ",\n  \"area_std\": " << sum.area_std
-     << ",\n  \"fraction_4_to_8\": " << sum.fraction_4_to_8 << ",\n  \"mean_edges\": " << sum.mean_edges
-     << ",\n  \"mean_edges_bulk\": " << sum.mean_edges_bulk << ",\n  \"per_sample\": [\n    " << json_samples.str()
+  js << "{\n  \"generator\": \"ratchet " << RATCHET_VERSION << "\",\n  \"nx\": " << o.nx
+     << ",\n  \"ny\": " << o.ny << ",\n  \"cell\": " << o.cell << ",\n  \"first_seed\": " << o.seed
+     << ",\n  \"samples\": " << o.seeds << ",\n  \"mean_area\": " << sum.mean_area
+     << ",\n  \"area_std\": " << sum.area_std << ",\n  \"fraction_4_to_8\": " << sum.fraction_4_to_8
+     << ",\n  \"mean_edges\": " << sum.mean_edges << ",\n  \"mean_edges_bulk\": " << sum.mean_edges_bulk
+     << ",\n  \"per_sample\": [\n    " << json_samples.str()
      << "\n  ],\n  \"polygons\": \"polygons.csv\"\n}\n";
   io::write_atomic(json_path, js.str());
   std::printf("wrote %s and %s\n", poly_path.c_str(), json_path.c_str());
@@ -108,15 +111,19 @@ int run_sample(const SampleOptions& o) {
 
 void add_sample_command(CLI::App& app, Runner& run) {
   auto opts = std::make_shared<SampleOptions>();
-  CLI::App* sub = app.add_subcommand("sample", "Generate the paper's Voronoi sample and compare its statistics");
+  CLI::App* sub =
+      app.add_subcommand("sample", "Generate the paper's Voronoi sample and compare its statistics");
   sub->add_option("--nx", opts->nx, "lattice columns")->check(CLI::Range(1, 2000))->capture_default_str();
   sub->add_option("--ny", opts->ny, "lattice rows")->check(CLI::Range(1, 2000))->capture_default_str();
-  sub->add_option("--cell", opts->cell, "lattice side (unit: l)")->check(CLI::PositiveNumber)->capture_default_str();
+  sub->add_option("--cell", opts->cell, "lattice side (unit: l)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   sub->add_option("--seed", opts->seed, "random seed of the first sample")->capture_default_str();
   sub->add_option("--seeds", opts->seeds, "number of samples (seeds seed, seed+1, ...) to average over")
       ->check(CLI::Range(1, 10000))
       ->capture_default_str();
-  sub->add_option("-o,--out", opts->out, "output directory (polygons.csv, sample.json)")->capture_default_str();
+  sub->add_option("-o,--out", opts->out, "output directory (polygons.csv, sample.json)")
+      ->capture_default_str();
   sub->footer(
       "Example: ratchet sample --seeds 6 -o out/sample\n"
       "polygons.csv columns: seed, grain, vertex, x, y (unit: l), vertices counter-clockwise.");

@@ -110,7 +110,8 @@ int run_sweep(const SweepOptions& o) {
     if (st.kind == StageKind::kCycle) break;
     last_prep = st.name;
   }
-  if (last_prep.empty()) throw UsageError(o.scene + ": a sweep needs preparation stages before the cycling stage");
+  if (last_prep.empty())
+    throw UsageError(o.scene + ": a sweep needs preparation stages before the cycling stage");
   const std::string exe = fs::read_symlink("/proc/self/exe").string();
 
   std::vector<Job> jobs;
@@ -120,8 +121,10 @@ int run_sweep(const SweepOptions& o) {
     SceneVariant prep_v;
     prep_v.seed = seed;
     io::write_atomic(sdir / "scene.toml", scene_variant(text, o.scene, prep_v));
-    Job prep{"seed " + std::to_string(seed) + " prepare", sdir / "prepare",
-             {"run", (sdir / "scene.toml").string(), "-o", (sdir / "prepare").string(), "--stop-after-stage", last_prep}};
+    Job prep{"seed " + std::to_string(seed) + " prepare",
+             sdir / "prepare",
+             {"run", (sdir / "scene.toml").string(), "-o", (sdir / "prepare").string(), "--stop-after-stage",
+              last_prep}};
     const int prep_index = static_cast<int>(jobs.size());
     jobs.push_back(prep);
     for (const double a : o.amplitudes) {
@@ -132,7 +135,8 @@ int run_sweep(const SweepOptions& o) {
       const fs::path adir = sdir / amp_name(a);
       io::ensure_directory(adir);
       io::write_atomic(adir / "scene.toml", scene_variant(text, o.scene, v));
-      Job j{"seed " + std::to_string(seed) + " " + amp_name(a), adir,
+      Job j{"seed " + std::to_string(seed) + " " + amp_name(a),
+            adir,
             {"run", (adir / "scene.toml").string(), "-o", adir.string(), "--start-from",
              (sdir / "prepare" / ("stage-" + last_prep + ".bin")).string()},
             prep_index};
@@ -153,8 +157,9 @@ int run_sweep(const SweepOptions& o) {
       j.args = a;
     }
   }
-  std::printf("sweep: %zu seeds x %zu amplitudes of %s into %s (%zu runs, %d already complete), %d at a time\n",
-              o.seeds.size(), o.amplitudes.size(), o.scene.c_str(), dir.c_str(), jobs.size(), skipped, o.jobs);
+  std::printf(
+      "sweep: %zu seeds x %zu amplitudes of %s into %s (%zu runs, %d already complete), %d at a time\n",
+      o.seeds.size(), o.amplitudes.size(), o.scene.c_str(), dir.c_str(), jobs.size(), skipped, o.jobs);
   std::fflush(stdout);
 
   const auto t_start = std::chrono::steady_clock::now();
@@ -185,26 +190,30 @@ int run_sweep(const SweepOptions& o) {
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
       int finished = 0;
       for (const Job& k : jobs) finished += k.done;
-      std::printf("[%s] %s %s (%d/%zu done)%s\n", clock_time(s).c_str(), j.name.c_str(), j.failed ? "FAILED" : "done",
-                  finished, jobs.size(),
-                  j.failed ? (" see " + (j.dir.parent_path() / (j.dir.filename().string() + ".log")).string()).c_str() : "");
+      std::printf(
+          "[%s] %s %s (%d/%zu done)%s\n", clock_time(s).c_str(), j.name.c_str(), j.failed ? "FAILED" : "done",
+          finished, jobs.size(),
+          j.failed ? (" see " + (j.dir.parent_path() / (j.dir.filename().string() + ".log")).string()).c_str()
+                   : "");
       std::fflush(stdout);
     }
   }
 
   // The rate table.
-  std::string csv = "# ratchet sweep of " + o.scene + ": ratcheting rate = slope of gamma_N over N >= N_max/2\n"
+  std::string csv = "# ratchet sweep of " + o.scene +
+                    ": ratcheting rate = slope of gamma_N over N >= N_max/2\n"
                     "amplitude,seed,cycles,rate,gamma_N,phi_0,phi_N\n";
-  std::string md = "| Δσ/p0 | samples | cycles | rate Δγ/ΔN (mean ± sd) | γ_N (mean) | Φ0 (mean) | Φ_N (mean) |\n"
-                   "|---|---|---|---|---|---|---|\n";
-  std::printf("\n%-10s %7s %7s %24s %12s %9s %9s\n", "dsigma/p0", "samples", "cycles", "rate (mean +- sd)", "gamma_N",
-              "phi_0", "phi_N");
+  std::string md =
+      "| Δσ/p0 | samples | cycles | rate Δγ/ΔN (mean ± sd) | γ_N (mean) | Φ0 (mean) | Φ_N (mean) |\n"
+      "|---|---|---|---|---|---|---|\n";
+  std::printf("\n%-10s %7s %7s %24s %12s %9s %9s\n", "dsigma/p0", "samples", "cycles", "rate (mean +- sd)",
+              "gamma_N", "phi_0", "phi_N");
   for (const double a : o.amplitudes) {
     std::vector<RateReading> rs;
     for (const std::int64_t seed : o.seeds) {
       const RateReading r = read_rate(dir / ("seed-" + std::to_string(seed)) / amp_name(a));
-      csv += format("%g", a) + "," + std::to_string(seed) + "," + std::to_string(r.cycles) + "," + g17(r.rate) + "," +
-             g17(r.gamma) + "," + g17(r.phi0) + "," + g17(r.phi) + "\n";
+      csv += format("%g", a) + "," + std::to_string(seed) + "," + std::to_string(r.cycles) + "," +
+             g17(r.rate) + "," + g17(r.gamma) + "," + g17(r.phi0) + "," + g17(r.phi) + "\n";
       if (std::isfinite(r.rate)) rs.push_back(r);
     }
     double mean = 0, sd = 0, g = 0, p0 = 0, p = 0;
@@ -215,11 +224,11 @@ int run_sweep(const SweepOptions& o) {
     sd = n > 1 ? std::sqrt(sd / (n - 1)) : 0.0;
     const int cycles = rs.empty() ? 0 : rs.front().cycles;
     const std::string rate = rs.empty() ? "-" : format("%.3e", mean) + " +- " + format("%.1e", sd);
-    std::printf("%-10s %7zu %7d %24s %12s %9s %9s\n", format("%g", a).c_str(), rs.size(), cycles, rate.c_str(),
-                rs.empty() ? "-" : format("%.4e", g).c_str(), rs.empty() ? "-" : format("%.4f", p0).c_str(),
-                rs.empty() ? "-" : format("%.4f", p).c_str());
-    md += "| " + format("%g", a) + " | " + std::to_string(rs.size()) + " | " + std::to_string(cycles) + " | " +
-          (rs.empty() ? "-" : format("%.2e", mean) + " ± " + format("%.1e", sd)) + " | " +
+    std::printf("%-10s %7zu %7d %24s %12s %9s %9s\n", format("%g", a).c_str(), rs.size(), cycles,
+                rate.c_str(), rs.empty() ? "-" : format("%.4e", g).c_str(),
+                rs.empty() ? "-" : format("%.4f", p0).c_str(), rs.empty() ? "-" : format("%.4f", p).c_str());
+    md += "| " + format("%g", a) + " | " + std::to_string(rs.size()) + " | " + std::to_string(cycles) +
+          " | " + (rs.empty() ? "-" : format("%.2e", mean) + " ± " + format("%.1e", sd)) + " | " +
           (rs.empty() ? "-" : format("%.3e", g)) + " | " + (rs.empty() ? "-" : format("%.4f", p0)) + " | " +
           (rs.empty() ? "-" : format("%.4f", p)) + " |\n";
   }
@@ -227,7 +236,8 @@ int run_sweep(const SweepOptions& o) {
   io::write_atomic(dir / "rates.md", md);
   std::printf("\nwrote %s and %s\n", (dir / "rates.csv").c_str(), (dir / "rates.md").c_str());
   if (failures > 0) {
-    std::fprintf(stderr, "ratchet: sweep: %d run%s failed (their .log files say why)\n", failures, failures == 1 ? "" : "s");
+    std::fprintf(stderr, "ratchet: sweep: %d run%s failed (their .log files say why)\n", failures,
+                 failures == 1 ? "" : "s");
     return 1;
   }
   return 0;
@@ -237,20 +247,29 @@ int run_sweep(const SweepOptions& o) {
 
 void add_sweep_command(CLI::App& app, Runner& run) {
   auto o = std::make_shared<SweepOptions>();
-  CLI::App* sub = app.add_subcommand("sweep", "Run the paper's grid of samples x amplitudes and print the rate table");
+  CLI::App* sub =
+      app.add_subcommand("sweep", "Run the paper's grid of samples x amplitudes and print the rate table");
   sub->add_option("scene", o->scene, "scene with [protocol] stages")->capture_default_str();
   sub->add_option("-o,--out", o->out, "sweep directory (default: out/sweep)");
-  sub->add_option("--seeds", o->seeds, "Voronoi seeds, one sample each")->delimiter(',')->capture_default_str();
+  sub->add_option("--seeds", o->seeds, "Voronoi seeds, one sample each")
+      ->delimiter(',')
+      ->capture_default_str();
   sub->add_option("--amplitudes", o->amplitudes, "load amplitudes dsigma/p0 (0: an unloaded control)")
       ->delimiter(',')
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  sub->add_option("--cycles", o->cycles, "cycles per run (default: the scene's)")->check(CLI::Range(1, 100000000));
-  sub->add_option("--t0", o->t0, "loading half-period t0 in t_s (default: the scene's)")->check(CLI::PositiveNumber);
-  sub->add_option("--jobs", o->jobs, "runs at a time (each on one thread)")->check(CLI::Range(1, 256))->capture_default_str();
+  sub->add_option("--cycles", o->cycles, "cycles per run (default: the scene's)")
+      ->check(CLI::Range(1, 100000000));
+  sub->add_option("--t0", o->t0, "loading half-period t0 in t_s (default: the scene's)")
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--jobs", o->jobs, "runs at a time (each on one thread)")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
   sub->footer(
-      "Example: ratchet sweep assets/scenes/paper.toml --seeds 1,2 --amplitudes 0.01,0.6 --cycles 4 -o out/sweep\n"
-      "Prepares each seed's sample once, cycles it at every amplitude; started again, it skips completed runs\n"
+      "Example: ratchet sweep assets/scenes/paper.toml --seeds 1,2 --amplitudes 0.01,0.6 --cycles 4 -o "
+      "out/sweep\n"
+      "Prepares each seed's sample once, cycles it at every amplitude; started again, it skips completed "
+      "runs\n"
       "and resumes interrupted ones. Writes rates.csv and rates.md in the sweep directory.");
   sub->callback([o, &run] { run = [o] { return run_sweep(*o); }; });
 }

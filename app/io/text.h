@@ -2,10 +2,10 @@
 // names for CSV comments.
 #pragma once
 
+#include <algorithm>
 #include <cinttypes>
 #include <cmath>
 #include <cstdint>
-#include <algorithm>
 #include <cstdio>
 #include <string>
 #include <string_view>

@@ -64,7 +64,8 @@ std::vector<double> CsvTable::column(const std::string& name) const {
 RateReading ratchet_rate(const CsvTable& t) {
   RateReading r;
   if (t.size() == 0) return r;
-  const std::vector<double> n = t.column("N"), g = t.column("gamma"), phi = t.column("phi"), z = t.column("Z");
+  const std::vector<double> n = t.column("N"), g = t.column("gamma"), phi = t.column("phi"),
+                            z = t.column("Z");
   r.cycles = static_cast<int>(n.back());
   r.gamma = g.back(), r.phi0 = phi.front(), r.phi = phi.back(), r.z0 = z.front(), r.z = z.back();
   double sn = 0, sg = 0, snn = 0, sng = 0;
@@ -89,13 +90,21 @@ std::string json_string_field(const std::string& json, const std::string& key) {
     }
     const char e = json[++at];
     switch (e) {
-      case 'n': out += '\n'; break;
-      case 't': out += '\t'; break;
-      case 'r': out += '\r'; break;
-      case 'u':
-        if (at + 4 < json.size()) out += static_cast<char>(std::stoi(json.substr(at + 1, 4), nullptr, 16)), at += 4;
+      case 'n':
+        out += '\n';
         break;
-      default: out += e;
+      case 't':
+        out += '\t';
+        break;
+      case 'r':
+        out += '\r';
+        break;
+      case 'u':
+        if (at + 4 < json.size())
+          out += static_cast<char>(std::stoi(json.substr(at + 1, 4), nullptr, 16)), at += 4;
+        break;
+      default:
+        out += e;
     }
   }
   return out;
@@ -103,7 +112,8 @@ std::string json_string_field(const std::string& json, const std::string& key) {
 
 RunDir::RunDir(fs::path dir) : dir_(std::move(dir)) {
   std::error_code ec;
-  if (!fs::exists(dir_ / "run.json", ec)) throw UsageError(dir_.string() + ": not a run directory (no run.json)");
+  if (!fs::exists(dir_ / "run.json", ec))
+    throw UsageError(dir_.string() + ": not a run directory (no run.json)");
   const std::string json = io::read_file(dir_ / "run.json");
   const std::string text = json_string_field(json, "scene_text");
   if (text.empty()) throw UsageError((dir_ / "run.json").string() + ": holds no scene_text");
@@ -156,12 +166,12 @@ Frame RunDir::cycle_frame(int n) const {
     ++found;
   }
   if (found != count)
-    throw UsageError(g.path().string() + ": no complete cycle " + std::to_string(n) + " (" + std::to_string(found) +
-                     " of " + std::to_string(count) + " grains)");
+    throw UsageError(g.path().string() + ": no complete cycle " + std::to_string(n) + " (" +
+                     std::to_string(found) + " of " + std::to_string(count) + " grains)");
   f.time = static_cast<double>(f.step) * scene_->scene.dt;
   const std::size_t kn = k.col("N"), ki = k.col("i"), kj = k.col("j"), kx = k.col("x"), ky = k.col("y"),
-                    knx = k.col("nx"), kny = k.col("ny"), kfn = k.col("fn"), kft = k.col("ft"), kxi = k.col("xi"),
-                    kdxi = k.col("dxi"), ksl = k.col("sliding");
+                    knx = k.col("nx"), kny = k.col("ny"), kfn = k.col("fn"), kft = k.col("ft"),
+                    kxi = k.col("xi"), kdxi = k.col("dxi"), ksl = k.col("sliding");
   static const char* kSides[] = {"bottom", "top", "left", "right"};
   for (std::size_t r = 0; r < k.size(); ++r) {
     if (static_cast<int>(k.num(r, kn)) != n) continue;
@@ -201,8 +211,12 @@ Frame RunDir::cycle_frame(int n) const {
   return f;
 }
 
-double RunDir::p0() const { return scene_->protocol ? scene_->protocol->p0 : std::nan(""); }
-double RunDir::mu() const { return scene_->scene.friction ? scene_->scene.friction->mu : std::nan(""); }
+double RunDir::p0() const {
+  return scene_->protocol ? scene_->protocol->p0 : std::nan("");
+}
+double RunDir::mu() const {
+  return scene_->scene.friction ? scene_->scene.friction->mu : std::nan("");
+}
 double RunDir::t0() const {
   if (scene_->protocol)
     for (const StageDef& st : scene_->protocol->stages)

@@ -316,13 +316,15 @@ std::int64_t read_voronoi(const Table& v, std::vector<GrainDef>& grains) {
         if ((grains[i].position - grains[j].position).norm() >
             grains[i].shape.bounding_radius() + grains[j].shape.bounding_radius())
           continue;
-        const Overlap o = overlap(grains[i].shape, pi, grains[j].shape, Pose::from(grains[j].position, grains[j].angle));
+        const Overlap o =
+            overlap(grains[i].shape, pi, grains[j].shape, Pose::from(grains[j].position, grains[j].angle));
         placed = o.kind == OverlapKind::kSeparate || o.kind == OverlapKind::kTouching;
       }
     }
     if (!placed)
-      v.fail("rotation", "grain " + std::to_string(i - first) +
-                             " overlaps a neighbour at every one of 64 random angles; raise spread or lower rotation");
+      v.fail("rotation",
+             "grain " + std::to_string(i - first) +
+                 " overlaps a neighbour at every one of 64 random angles; raise spread or lower rotation");
   }
   return static_cast<std::int64_t>(def.seed);
 }
@@ -414,8 +416,9 @@ std::int64_t read_grains(const Table& top, SceneDef& s) {
     read_polygons(g, allow_overlap, s.grains);
     return -1;
   }
-  return read_voronoi(*g.table("voronoi", {"nx", "ny", "cell", "seed", "spread", "origin", "rotation"}, {"nx", "ny"}),
-                      s.grains);
+  return read_voronoi(
+      *g.table("voronoi", {"nx", "ny", "cell", "seed", "spread", "origin", "rotation"}, {"nx", "ny"}),
+      s.grains);
 }
 
 // [SECTION] walls, effects and the rest
@@ -503,7 +506,8 @@ std::int64_t read_run(const Table& top, double dt, bool protocol, int& checkpoin
     return 0;
   }
   const Table& run = *t;
-  checkpoint_cycles = static_cast<int>(run.integer("checkpoint_cycles", "cycles", 1, INT_MAX).value_or(checkpoint_cycles));
+  checkpoint_cycles =
+      static_cast<int>(run.integer("checkpoint_cycles", "cycles", 1, INT_MAX).value_or(checkpoint_cycles));
   if (protocol) {
     if (run.has("steps")) run.fail("steps", "a scene with a [protocol] runs until its stages are done");
     if (run.has("duration")) run.fail("duration", "a scene with a [protocol] runs until its stages are done");
@@ -607,10 +611,11 @@ void read_output(const Table& top, OutputDef& o, const ProtocolDef* protocol_def
   o.cycles = t->boolean("cycles").value_or(o.cycles);
   o.cycle_contacts = t->boolean("cycle_contacts").value_or(o.cycle_contacts);
   o.track_auto = static_cast<int>(t->integer("track_auto", "contacts", 0, 10000).value_or(o.track_auto));
-  o.track_select_cycles =
-      static_cast<int>(t->integer("track_select_cycles", "cycles", 1, 1000000).value_or(o.track_select_cycles));
-  o.track_samples_per_cycle = static_cast<int>(
-      t->integer("track_samples_per_cycle", "rows per cycle", 1, 1000000).value_or(o.track_samples_per_cycle));
+  o.track_select_cycles = static_cast<int>(
+      t->integer("track_select_cycles", "cycles", 1, 1000000).value_or(o.track_select_cycles));
+  o.track_samples_per_cycle =
+      static_cast<int>(t->integer("track_samples_per_cycle", "rows per cycle", 1, 1000000)
+                           .value_or(o.track_samples_per_cycle));
   if (const toml::node* n = t->get("track")) {
     const toml::array* list = n->as_array();
     if (!list) t->fail("track", std::string("expected an array of [i, j] grain pairs, got ") + type_name(*n));
@@ -620,7 +625,8 @@ void read_output(const Table& top, OutputDef& o, const ProtocolDef* protocol_def
       const std::string what = t->path("track") + "[" + std::to_string(k) + "]";
       if (!pair || pair->size() != 2 || !pair->get(0)->is_integer() || !pair->get(1)->is_integer())
         t->fail_at(e, what + ": expected a pair of grain ids [i, j]");
-      const auto i = pair->get(0)->value<std::int64_t>().value(), j = pair->get(1)->value<std::int64_t>().value();
+      const auto i = pair->get(0)->value<std::int64_t>().value(),
+                 j = pair->get(1)->value<std::int64_t>().value();
       if (i < 0 || j < 0 || i >= grains || j >= grains || i == j)
         t->fail_at(e, what + ": grain ids must be two different ids in [0, " + std::to_string(grains) + ")");
       o.track.emplace_back(static_cast<int>(std::min(i, j)), static_cast<int>(std::max(i, j)));
@@ -641,7 +647,8 @@ StageDef read_stage(const Table& t) {
   StageDef st;
   st.name = *t.string("name");
   st.kind = *t.choice<StageKind>(
-      "kind", {{"settle", StageKind::kSettle}, {"compress", StageKind::kCompress}, {"cycle", StageKind::kCycle}});
+      "kind",
+      {{"settle", StageKind::kSettle}, {"compress", StageKind::kCompress}, {"cycle", StageKind::kCycle}});
   const bool cycle = st.kind == StageKind::kCycle;
   const bool rest = !cycle;
   for (const char* key : {"rest_ke", "hold", "max_duration", "check_every"})
@@ -667,8 +674,9 @@ std::optional<ProtocolDef> read_protocol(const Table& top) {
   if (!t) return std::nullopt;
   ProtocolDef p;
   p.p0 = *t->number("p0", "k_n", Bound::kPositive);
-  for (const Table& st : t->tables("stage", {"name", "kind", "gravity", "rest_ke", "stress_tolerance", "hold",
-                                             "max_duration", "check_every", "cycles", "t0", "amplitude", "phase"},
+  for (const Table& st : t->tables("stage",
+                                   {"name", "kind", "gravity", "rest_ke", "stress_tolerance", "hold",
+                                    "max_duration", "check_every", "cycles", "t0", "amplitude", "phase"},
                                    {"name", "kind"}))
     p.stages.push_back(read_stage(st));
   return p;

@@ -8,9 +8,9 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
-#include <string_view>
 
 #include "commands/commands.h"
 #include "ratchet/sim/protocol/protocol.h"
@@ -34,9 +34,9 @@ struct OutputDef {
   bool cycle_contacts = false;      ///< cycle_contacts.csv: every contact at each cycle's end
   /// tracked.csv: contacts followed through the cycles, by pair (i < j) ...
   std::vector<std::pair<int, int>> track;
-  int track_auto = 0;                ///< ... and/or the k that slid most in the first cycles
-  int track_select_cycles = 1;       ///< cycles the automatic choice looks at
-  int track_samples_per_cycle = 200; ///< rows per tracked contact per cycle
+  int track_auto = 0;                 ///< ... and/or the k that slid most in the first cycles
+  int track_select_cycles = 1;        ///< cycles the automatic choice looks at
+  int track_samples_per_cycle = 200;  ///< rows per tracked contact per cycle
 
   // Frames: PNGs written while the run steps, RUN_DIR/frames/frame_%06d.png numbered in order, and
   // RUN_DIR/frames.csv, one row per frame (its step, number and HUD readings).
@@ -59,8 +59,8 @@ struct MeasureDef {
 
 /// A loaded scene: the model for sim, and the run's length and outputs for app.
 struct SceneFile {
-  std::string path;   ///< as given (used in messages)
-  std::string text;   ///< the file's text, recorded in run.json as the scene as run
+  std::string path;  ///< as given (used in messages)
+  std::string text;  ///< the file's text, recorded in run.json as the scene as run
   SceneDef scene;
   std::int64_t seed = -1;  ///< [grains.voronoi] seed; −1 for explicit grains
   std::int64_t steps = 0;  ///< without a protocol: run.steps, or ceil(run.duration / dt); 0 with one

@@ -10,7 +10,8 @@ std::optional<std::uint64_t> Exchange::push_input(InputEvent event) {
     event.id = next_input_id_++;
     event.received = std::chrono::steady_clock::now();
     // A move replaces a move queued just before it: the inspector only needs where the pointer is.
-    if (event.kind == InputEvent::Kind::kMove && !inputs_.empty() && inputs_.back().kind == InputEvent::Kind::kMove) {
+    if (event.kind == InputEvent::Kind::kMove && !inputs_.empty() &&
+        inputs_.back().kind == InputEvent::Kind::kMove) {
       inputs_.back() = event;
     } else {
       if (inputs_.size() >= kMaxQueuedInputs) return std::nullopt;
@@ -26,7 +27,8 @@ std::optional<PublishedFrame> Exchange::wait_frame(std::uint64_t after, std::chr
   std::unique_lock<std::mutex> lock(mutex_);
   requested_ = true;
   ++waiting_;
-  const bool fresh = frame_cv_.wait_for(lock, timeout, [&] { return stopping_ || (frame_.jpeg && frame_.seq > after); });
+  const bool fresh =
+      frame_cv_.wait_for(lock, timeout, [&] { return stopping_ || (frame_.jpeg && frame_.seq > after); });
   --waiting_;
   last_frame_request_ = std::chrono::steady_clock::now();
   if (!fresh || stopping_) return std::nullopt;

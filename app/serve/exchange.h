@@ -22,8 +22,8 @@ struct InputEvent {
   enum class Kind { kMove, kDown, kUp, kWheel, kLeave };
   Kind kind = Kind::kMove;
   double x = 0.0, y = 0.0;
-  double wheel = 0.0;     ///< kWheel: steps, + = away from the user (scroll up)
-  std::uint64_t id = 0;   ///< set by Exchange::push_input, increasing from 1
+  double wheel = 0.0;                              ///< kWheel: steps, + = away from the user (scroll up)
+  std::uint64_t id = 0;                            ///< set by Exchange::push_input, increasing from 1
   std::chrono::steady_clock::time_point received;  ///< set by Exchange::push_input
 };
 

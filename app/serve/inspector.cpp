@@ -33,8 +33,8 @@ render::Layers initial_layers() {
 
 bool same_layers(const render::Layers& a, const render::Layers& b) {
   return a.grains == b.grains && a.fill == b.fill && a.colour_bar == b.colour_bar && a.walls == b.walls &&
-         a.forces == b.forces && a.sliding == b.sliding && a.ratchet == b.ratchet && a.strain_set == b.strain_set &&
-         a.hud == b.hud && a.scale_bar == b.scale_bar;
+         a.forces == b.forces && a.sliding == b.sliding && a.ratchet == b.ratchet &&
+         a.strain_set == b.strain_set && a.hud == b.hud && a.scale_bar == b.scale_bar;
 }
 }  // namespace
 
@@ -195,12 +195,14 @@ void Inspector::draw_and_publish(bool input) {
   // An input frame answers the pointer: the world is redrawn only when the input changed it (a
   // layer, a selection) or its picture is older than input_world_ms, so a press over the panel
   // costs the panel and the JPEG, not the 400-grain frame.
-  if (world_dirty_ || !has_layout_ || (world_stale_ && (!input || ms_since(world_drawn_at_) >= o_.input_world_ms)))
+  if (world_dirty_ || !has_layout_ ||
+      (world_stale_ && (!input || ms_since(world_drawn_at_) >= o_.input_world_ms)))
     render_world();
   // The two canvases side by side, then JPEG.
   const int w = o_.frame_width + o_.panel_width, h = o_.height;
   composite_.resize(static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 4);
-  const std::size_t fr = static_cast<std::size_t>(o_.frame_width) * 4, pr = static_cast<std::size_t>(o_.panel_width) * 4;
+  const std::size_t fr = static_cast<std::size_t>(o_.frame_width) * 4,
+                    pr = static_cast<std::size_t>(o_.panel_width) * 4;
   for (int y = 0; y < h; ++y) {
     std::uint8_t* row = composite_.data() + static_cast<std::size_t>(y) * (fr + pr);
     std::memcpy(row, frame_image_.rgba.data() + static_cast<std::size_t>(y) * fr, fr);
@@ -213,11 +215,13 @@ void Inspector::draw_and_publish(bool input) {
   ++rate_frames_;
   const double since = duration<double>(Clock::now() - rate_since_).count();
   if (since >= 1.0) {
-    steps_per_s_ = static_cast<double>(rate_steps_) / since, frames_per_s_ = static_cast<double>(rate_frames_) / since;
+    steps_per_s_ = static_cast<double>(rate_steps_) / since,
+    frames_per_s_ = static_cast<double>(rate_frames_) / since;
     rate_steps_ = rate_frames_ = 0;
     rate_since_ = Clock::now();
   }
-  if (last_input_id_ != published_input_id_) input_ms_ = ms_since(last_input_received_), published_input_id_ = last_input_id_;
+  if (last_input_id_ != published_input_id_)
+    input_ms_ = ms_since(last_input_received_), published_input_id_ = last_input_id_;
   ex_.publish(std::move(jpeg), last_input_id_, state_json(ex_.frame_seq() + 1), contacts_json());
   published_at_ = Clock::now();
   steps_left_ = controls_.speed;
@@ -385,7 +389,8 @@ void Inspector::rebuild_plots() {
   xi_plot_ = render::Plot{};
   if (selection_.kind != Selection::Kind::kContact || history_.empty()) return;
   std::vector<double> t, fn, ft, xi;
-  for (const ContactSample& c : history_) t.push_back(c.t), fn.push_back(c.fn), ft.push_back(c.ft), xi.push_back(c.xi);
+  for (const ContactSample& c : history_)
+    t.push_back(c.t), fn.push_back(c.fn), ft.push_back(c.ft), xi.push_back(c.xi);
   // The sample of the shown frame: the newest one live; for a recorded run, the one nearest the
   // shown cycle end (its whole history is drawn).
   std::size_t now = history_.size() - 1;
@@ -420,8 +425,10 @@ void Inspector::update_panel_text() {
     controls_.status.push_back(line);
     const std::string stage = sim().stage();
     if (!stage.empty())
-      controls_.status.push_back("stage: " + stage + (sim().cycle() >= 0 ? ", cycle " + std::to_string(sim().cycle()) : ""));
-    controls_.status.push_back(format("%.0f steps/s", steps_per_s_) + format(", %.1f frames/s", frames_per_s_) +
+      controls_.status.push_back("stage: " + stage +
+                                 (sim().cycle() >= 0 ? ", cycle " + std::to_string(sim().cycle()) : ""));
+    controls_.status.push_back(format("%.0f steps/s", steps_per_s_) +
+                               format(", %.1f frames/s", frames_per_s_) +
                                format(", %.0f ms a frame", draw_ms_));
     if (ended()) controls_.status.push_back("ended: " + sim().ended());
     controls_.can_play = !ended();
@@ -429,16 +436,18 @@ void Inspector::update_panel_text() {
     const int n = replay().cycles()[static_cast<std::size_t>(controls_.cycle_index)];
     controls_.status.push_back(replay().run().dir().string());
     controls_.status.push_back(std::to_string(controls_.cycle_count) + " recorded cycles");
-    controls_.cycle_label = "cycle " + std::to_string(n) + " (" + std::to_string(controls_.cycle_index + 1) + "/" +
-                            std::to_string(controls_.cycle_count) + ")";
+    controls_.cycle_label = "cycle " + std::to_string(n) + " (" + std::to_string(controls_.cycle_index + 1) +
+                            "/" + std::to_string(controls_.cycle_count) + ")";
     controls_.can_play = controls_.cycle_count > 1;
   }
   controls_.selection.clear();
-  if (selection_.kind == Selection::Kind::kGrain && selection_.grain < static_cast<int>(frame_.grains.size())) {
+  if (selection_.kind == Selection::Kind::kGrain &&
+      selection_.grain < static_cast<int>(frame_.grains.size())) {
     const FrameGrain& g = frame_.grains[static_cast<std::size_t>(selection_.grain)];
-    controls_.selection = "grain " + std::to_string(selection_.grain) + " at (" + format("%.3f", g.position.x()) +
-                          ", " + format("%.3f", g.position.y()) + "), " + std::to_string(g.coordination) +
-                          " contacts, mean stress " + format("%.3g", g.mean_stress) + " kₙ";
+    controls_.selection = "grain " + std::to_string(selection_.grain) + " at (" +
+                          format("%.3f", g.position.x()) + ", " + format("%.3f", g.position.y()) + "), " +
+                          std::to_string(g.coordination) + " contacts, mean stress " +
+                          format("%.3g", g.mean_stress) + " kₙ";
   } else if (selection_.kind == Selection::Kind::kContact) {
     controls_.selection = "contact " + describe(selection_.contact);
     const FrameContact* c = nullptr;
@@ -459,8 +468,8 @@ void Inspector::update_panel_text() {
 
 namespace {
 std::string rect_json(const render::PixelRect& r, double dx = 0.0) {
-  return "[" + format("%.1f", r.x0 + dx) + "," + format("%.1f", r.y0) + "," + format("%.1f", r.x1 + dx) + "," +
-         format("%.1f", r.y1) + "]";
+  return "[" + format("%.1f", r.x0 + dx) + "," + format("%.1f", r.y0) + "," + format("%.1f", r.x1 + dx) +
+         "," + format("%.1f", r.y1) + "]";
 }
 }  // namespace
 
@@ -493,23 +502,28 @@ std::string Inspector::state_json(std::uint64_t seq) const {
   std::string layers = "{";
   render::Layers l = controls_.layers;
   for (const std::string& name : render::ui::layer_names())
-    layers += (layers.size() > 1 ? "," : "") + json_string(name) + ":" + flag(*render::ui::layer_flag(l, name));
+    layers +=
+        (layers.size() > 1 ? "," : "") + json_string(name) + ":" + flag(*render::ui::layer_flag(l, name));
   field("layers", layers + "}");
   field("fill", json_string(render::to_string(controls_.layers.fill)));
   std::string sel = "null";
-  if (selection_.kind == Selection::Kind::kGrain) sel = "{\"kind\":\"grain\",\"i\":" + std::to_string(selection_.grain) + "}";
+  if (selection_.kind == Selection::Kind::kGrain)
+    sel = "{\"kind\":\"grain\",\"i\":" + std::to_string(selection_.grain) + "}";
   if (selection_.kind == Selection::Kind::kContact) {
     bool touching = false;
-    for (const FrameContact& c : frame_.contacts) touching |= c.i == selection_.contact.i && c.j == selection_.contact.j;
-    sel = "{\"kind\":\"contact\",\"i\":" + std::to_string(selection_.contact.i) + ",\"j\":" +
-          std::to_string(selection_.contact.j) + ",\"name\":" + json_string(describe(selection_.contact)) +
-          ",\"in_contact\":" + flag(touching) + "}";
+    for (const FrameContact& c : frame_.contacts)
+      touching |= c.i == selection_.contact.i && c.j == selection_.contact.j;
+    sel = "{\"kind\":\"contact\",\"i\":" + std::to_string(selection_.contact.i) +
+          ",\"j\":" + std::to_string(selection_.contact.j) +
+          ",\"name\":" + json_string(describe(selection_.contact)) + ",\"in_contact\":" + flag(touching) +
+          "}";
   }
   field("selected", sel);
   field("history", std::to_string(history_.size()));
   field("seq", std::to_string(seq));
   field("input_applied", std::to_string(last_input_id_));
-  field("size", "[" + std::to_string(o_.frame_width + o_.panel_width) + "," + std::to_string(o_.height) + "]");
+  field("size",
+        "[" + std::to_string(o_.frame_width + o_.panel_width) + "," + std::to_string(o_.height) + "]");
   field("world_box", has_layout_ ? rect_json(layout_.box) : "null");
   field("frame_ms", format("%.1f", draw_ms_));
   field("world_ms", format("%.1f", world_ms_));
@@ -531,8 +545,8 @@ std::string Inspector::contacts_json() const {
     if (!layout_.box.contains(p)) continue;
     if (j.size() > 1) j += ",";
     j += "{\"i\":" + std::to_string(c.i) + ",\"j\":" + std::to_string(c.j) + ",\"x\":" + format("%.1f", p.x) +
-         ",\"y\":" + format("%.1f", p.y) + ",\"fn\":" + json_number(c.fn) + ",\"sliding\":" +
-         (c.sliding ? "true" : "false") + "}";
+         ",\"y\":" + format("%.1f", p.y) + ",\"fn\":" + json_number(c.fn) +
+         ",\"sliding\":" + (c.sliding ? "true" : "false") + "}";
   }
   return j + "]";
 }

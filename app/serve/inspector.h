@@ -27,16 +27,16 @@
 namespace ratchet::app::serve {
 
 struct InspectorOptions {
-  int frame_width = 920;   ///< the simulation frame (unit: px)
-  int panel_width = 400;   ///< the control panel beside it (unit: px)
-  int height = 760;        ///< both (unit: px)
+  int frame_width = 920;  ///< the simulation frame (unit: px)
+  int panel_width = 400;  ///< the control panel beside it (unit: px)
+  int height = 760;       ///< both (unit: px)
   int jpeg_quality = 82;
   /// While playing, stepping stops after this long so a frame is drawn (unit: ms).
   int step_budget_ms = 40;
-  int min_frame_ms = 33;          ///< frames at most this often while playing (~30 fps)
+  int min_frame_ms = 33;  ///< frames at most this often while playing (~30 fps)
   /// A frame answering input redraws a stale (but unchanged) world only when it is this old (unit: ms).
   int input_world_ms = 100;
-  int replay_frame_ms = 150;      ///< replay: a new cycle at most this often while playing
+  int replay_frame_ms = 150;            ///< replay: a new cycle at most this often while playing
   std::size_t history_capacity = 4000;  ///< samples kept of the selected contact (a ring)
 };
 
@@ -96,9 +96,9 @@ class Inspector {
   Frame frame_;
   render::FrameLayout layout_;
   bool has_layout_ = false;
-  bool world_stale_ = true;   // the simulation moved on since frame_ was taken
-  bool world_dirty_ = true;   // frame_image_ must be redrawn (layers, selection, cycle changed)
-  bool settle_frame_ = false; // one more frame after an input (for ImGui's popups)
+  bool world_stale_ = true;    // the simulation moved on since frame_ was taken
+  bool world_dirty_ = true;    // frame_image_ must be redrawn (layers, selection, cycle changed)
+  bool settle_frame_ = false;  // one more frame after an input (for ImGui's popups)
   Clock::time_point world_drawn_at_{}, published_at_{}, last_replay_advance_{};
   Clock::time_point panel_drawn_at_ = Clock::now();
   std::int64_t steps_left_ = 0;
@@ -115,7 +115,7 @@ class Inspector {
   Clock::time_point rate_since_ = Clock::now();
   std::int64_t rate_steps_ = 0, rate_frames_ = 0;
   double steps_per_s_ = 0.0, frames_per_s_ = 0.0;
-  double draw_ms_ = 0.0;                        // the last published frame, all of it
+  double draw_ms_ = 0.0;                                      // the last published frame, all of it
   double world_ms_ = 0.0, panel_ms_ = 0.0, encode_ms_ = 0.0;  // its parts (the last of each)
 };
 

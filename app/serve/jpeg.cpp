@@ -4,13 +4,15 @@
 #include "serve/jpeg.h"
 
 #include <csetjmp>
-#include <cstdio>
+#include <cstdio>  // before jpeglib.h, which uses FILE without including it
 #include <cstdlib>
 #include <memory>
 #include <stdexcept>
 #include <string>
 
+// clang-format off
 #include <jpeglib.h>
+// clang-format on
 
 namespace ratchet::app::serve {
 

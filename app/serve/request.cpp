@@ -27,7 +27,8 @@ class JsonReader {
       if (!eat(':')) return fail("expected ':' after key \"" + key + "\"");
       space();
       std::string value;
-      if (!scalar(value)) return fail("the value of \"" + key + "\" is not a number, string, boolean or null");
+      if (!scalar(value))
+        return fail("the value of \"" + key + "\" is not a number, string, boolean or null");
       if (out.count(key)) return fail("key \"" + key + "\" appears twice");
       out.emplace(std::move(key), std::move(value));
       space();
@@ -38,7 +39,8 @@ class JsonReader {
 
  private:
   Result<std::map<std::string, std::string>> fail(const std::string& why) const {
-    return Result<std::map<std::string, std::string>>::failure("bad JSON at byte " + std::to_string(at_) + ": " + why);
+    return Result<std::map<std::string, std::string>>::failure("bad JSON at byte " + std::to_string(at_) +
+                                                               ": " + why);
   }
   Result<std::map<std::string, std::string>> end(std::map<std::string, std::string> out) {
     space();
@@ -46,7 +48,8 @@ class JsonReader {
     return out;
   }
   void space() {
-    while (at_ < s_.size() && (s_[at_] == ' ' || s_[at_] == '\t' || s_[at_] == '\n' || s_[at_] == '\r')) ++at_;
+    while (at_ < s_.size() && (s_[at_] == ' ' || s_[at_] == '\t' || s_[at_] == '\n' || s_[at_] == '\r'))
+      ++at_;
   }
   bool eat(char c) {
     if (at_ < s_.size() && s_[at_] == c) return ++at_, true;
@@ -71,25 +74,42 @@ class JsonReader {
       if (at_ >= s_.size()) return false;
       const char e = s_[at_++];
       switch (e) {
-        case '"': case '\\': case '/': out += e; break;
-        case 'n': out += '\n'; break;
-        case 't': out += '\t'; break;
-        case 'r': out += '\r'; break;
-        case 'b': out += '\b'; break;
-        case 'f': out += '\f'; break;
+        case '"':
+        case '\\':
+        case '/':
+          out += e;
+          break;
+        case 'n':
+          out += '\n';
+          break;
+        case 't':
+          out += '\t';
+          break;
+        case 'r':
+          out += '\r';
+          break;
+        case 'b':
+          out += '\b';
+          break;
+        case 'f':
+          out += '\f';
+          break;
         case 'u': {
           if (at_ + 4 > s_.size()) return false;
           unsigned v = 0;
           for (int k = 0; k < 4; ++k) {
             const char h = s_[at_++];
             if (!std::isxdigit(static_cast<unsigned char>(h))) return false;
-            v = v * 16 + static_cast<unsigned>(std::isdigit(static_cast<unsigned char>(h)) ? h - '0' : std::tolower(h) - 'a' + 10);
+            v = v * 16 + static_cast<unsigned>(std::isdigit(static_cast<unsigned char>(h))
+                                                   ? h - '0'
+                                                   : std::tolower(h) - 'a' + 10);
           }
           if (v >= 0x80) return false;
           out += static_cast<char>(v);
           break;
         }
-        default: return false;
+        default:
+          return false;
       }
     }
     return false;
@@ -131,14 +151,17 @@ class JsonReader {
 };
 
 // A finite number within ±limit.
-Result<double> field_number(const std::map<std::string, std::string>& f, const std::string& key, double limit) {
+Result<double> field_number(const std::map<std::string, std::string>& f, const std::string& key,
+                            double limit) {
   const auto it = f.find(key);
   if (it == f.end()) return Result<double>::failure("missing field \"" + key + "\"");
   const std::string& s = it->second;
   char* end = nullptr;
   const double v = s.empty() ? NAN : std::strtod(s.c_str(), &end);
   if (s.empty() || end != s.c_str() + s.size() || !std::isfinite(v) || std::abs(v) > limit)
-    return Result<double>::failure("field \"" + key + "\" must be a number within ±" + std::to_string(static_cast<long>(limit)) + ", got \"" + s.substr(0, 40) + "\"");
+    return Result<double>::failure("field \"" + key + "\" must be a number within ±" +
+                                   std::to_string(static_cast<long>(limit)) + ", got \"" + s.substr(0, 40) +
+                                   "\"");
   return v;
 }
 
@@ -154,14 +177,22 @@ Result<InputEvent> input_event(const std::map<std::string, std::string>& f) {
   const auto type = f.find("type");
   if (type == f.end()) return fail("missing field \"type\" (move, down, up, wheel or leave)");
   InputEvent e;
-  if (type->second == "move") e.kind = Kind::kMove;
-  else if (type->second == "down") e.kind = Kind::kDown;
-  else if (type->second == "up") e.kind = Kind::kUp;
-  else if (type->second == "wheel") e.kind = Kind::kWheel;
-  else if (type->second == "leave") e.kind = Kind::kLeave;
-  else return fail("field \"type\" must be move, down, up, wheel or leave, got \"" + type->second.substr(0, 40) + "\"");
+  if (type->second == "move")
+    e.kind = Kind::kMove;
+  else if (type->second == "down")
+    e.kind = Kind::kDown;
+  else if (type->second == "up")
+    e.kind = Kind::kUp;
+  else if (type->second == "wheel")
+    e.kind = Kind::kWheel;
+  else if (type->second == "leave")
+    e.kind = Kind::kLeave;
+  else
+    return fail("field \"type\" must be move, down, up, wheel or leave, got \"" + type->second.substr(0, 40) +
+                "\"");
   if (const auto b = f.find("button"); b != f.end() && b->second != "0")
-    return fail("field \"button\": only the primary button (0) is used, got \"" + b->second.substr(0, 40) + "\"");
+    return fail("field \"button\": only the primary button (0) is used, got \"" + b->second.substr(0, 40) +
+                "\"");
   if (e.kind == Kind::kLeave) return e;
   const Result<double> x = field_number(f, "x", 1e5), y = field_number(f, "y", 1e5);
   if (!x) return fail(x.error());
@@ -176,10 +207,12 @@ Result<InputEvent> input_event(const std::map<std::string, std::string>& f) {
 }
 
 Result<std::uint64_t> parse_count(std::string_view text) {
-  if (text.empty() || text.size() > 18) return Result<std::uint64_t>::failure("not a count: \"" + std::string(text.substr(0, 40)) + "\"");
+  if (text.empty() || text.size() > 18)
+    return Result<std::uint64_t>::failure("not a count: \"" + std::string(text.substr(0, 40)) + "\"");
   std::uint64_t v = 0;
   for (const char c : text) {
-    if (c < '0' || c > '9') return Result<std::uint64_t>::failure("not a count: \"" + std::string(text.substr(0, 40)) + "\"");
+    if (c < '0' || c > '9')
+      return Result<std::uint64_t>::failure("not a count: \"" + std::string(text.substr(0, 40)) + "\"");
     v = v * 10 + static_cast<std::uint64_t>(c - '0');
   }
   return v;

@@ -83,8 +83,11 @@ void check_port(const std::string& host, int port) {
   freeaddrinfo(found);
   if (ok) return;
   const std::string where = url_host(host) + ":" + std::to_string(port);
-  if (err == EADDRINUSE) throw UsageError("port " + std::to_string(port) + " on " + host + " is already in use (choose another with --port)");
-  if (err == EACCES) throw UsageError("cannot listen on " + where + ": permission denied (ports below 1024 need privileges)");
+  if (err == EADDRINUSE)
+    throw UsageError("port " + std::to_string(port) + " on " + host +
+                     " is already in use (choose another with --port)");
+  if (err == EACCES)
+    throw UsageError("cannot listen on " + where + ": permission denied (ports below 1024 need privileges)");
   if (err == EADDRNOTAVAIL) throw UsageError("--host " + host + " is not an address of this machine");
   throw UsageError("cannot listen on " + where + ": " + std::strerror(err));
 }
@@ -93,21 +96,31 @@ void check_port(const std::string& host, int port) {
 
 const char* reason(int status) {
   switch (status) {
-    case 400: return "Bad Request";
-    case 404: return "Not Found";
-    case 405: return "Method Not Allowed";
-    case 413: return "Payload Too Large";
-    case 414: return "URI Too Long";
-    case 415: return "Unsupported Media Type";
-    case 500: return "Internal Server Error";
-    case 503: return "Service Unavailable";
-    default: return "Error";
+    case 400:
+      return "Bad Request";
+    case 404:
+      return "Not Found";
+    case 405:
+      return "Method Not Allowed";
+    case 413:
+      return "Payload Too Large";
+    case 414:
+      return "URI Too Long";
+    case 415:
+      return "Unsupported Media Type";
+    case 500:
+      return "Internal Server Error";
+    case 503:
+      return "Service Unavailable";
+    default:
+      return "Error";
   }
 }
 
 void fail(httplib::Response& res, int status, const std::string& why) {
   res.status = status;
-  res.set_content(std::to_string(status) + " " + reason(status) + ": " + why + "\n", "text/plain; charset=utf-8");
+  res.set_content(std::to_string(status) + " " + reason(status) + ": " + why + "\n",
+                  "text/plain; charset=utf-8");
 }
 
 void no_store(httplib::Response& res) {
@@ -172,7 +185,8 @@ void add_routes(httplib::Server& svr, Exchange& ex) {
       if (!parsed) return fail(res, 400, parsed.error());
       fields = std::move(parsed).value();
     } else {
-      return fail(res, 415, "send JSON (application/json) or form fields (application/x-www-form-urlencoded)");
+      return fail(res, 415,
+                  "send JSON (application/json) or form fields (application/x-www-form-urlencoded)");
     }
     const Result<InputEvent> e = input_event(fields);
     if (!e) return fail(res, 400, e.error());
@@ -198,14 +212,17 @@ void add_routes(httplib::Server& svr, Exchange& ex) {
     if (length.empty()) return httplib::Server::HandlerResponse::Unhandled;
     const Result<std::uint64_t> n = parse_count(length);
     if (n && n.value() <= kMaxBody) return httplib::Server::HandlerResponse::Unhandled;
-    fail(res, n ? 413 : 400, n ? "the body is over " + std::to_string(kMaxBody / 1024) + " KiB" : "bad Content-Length");
+    fail(res, n ? 413 : 400,
+         n ? "the body is over " + std::to_string(kMaxBody / 1024) + " KiB" : "bad Content-Length");
     res.set_header("Connection", "close");
     return httplib::Server::HandlerResponse::Handled;
   });
 
   // Every error answer is one line of text (cpp-httplib's own 400, 404, 413, 414 included).
   svr.set_error_handler([](const httplib::Request&, httplib::Response& res) {
-    if (res.body.empty()) res.set_content(std::to_string(res.status) + " " + reason(res.status) + "\n", "text/plain; charset=utf-8");
+    if (res.body.empty())
+      res.set_content(std::to_string(res.status) + " " + reason(res.status) + "\n",
+                      "text/plain; charset=utf-8");
   });
   svr.set_exception_handler([](const httplib::Request&, httplib::Response& res, std::exception_ptr ep) {
     std::string what = "unknown error";
@@ -224,7 +241,8 @@ void add_routes(httplib::Server& svr, Exchange& ex) {
 Inspector::Source open_source(const ServeOptions& o) {
   std::error_code ec;
   if (std::filesystem::is_directory(o.target, ec)) return std::make_unique<Replay>(o.target);
-  if (!std::filesystem::exists(o.target, ec)) throw UsageError(o.target + ": no such scene file or run directory");
+  if (!std::filesystem::exists(o.target, ec))
+    throw UsageError(o.target + ": no such scene file or run directory");
   return std::make_unique<LiveSim>(o.target, o.threads);
 }
 
@@ -248,14 +266,17 @@ int run_serve(const ServeOptions& o) {
   add_routes(svr, ex);
 
   int port = o.port;
-  if (port == 0) port = svr.bind_to_any_port(o.host);
-  else if (!svr.bind_to_port(o.host, port)) port = -1;
+  if (port == 0)
+    port = svr.bind_to_any_port(o.host);
+  else if (!svr.bind_to_port(o.host, port))
+    port = -1;
   if (port < 0) throw UsageError("cannot listen on " + url_host(o.host) + ":" + std::to_string(o.port));
   if (!is_loopback(o.host))
-    std::fprintf(stderr,
-                 "ratchet serve: warning: listening on %s, not on loopback: anyone who can reach this machine "
-                 "can see and control the simulation\n",
-                 o.host.c_str());
+    std::fprintf(
+        stderr,
+        "ratchet serve: warning: listening on %s, not on loopback: anyone who can reach this machine "
+        "can see and control the simulation\n",
+        o.host.c_str());
 
   // SIGINT and SIGTERM are taken by one thread (sigtimedwait); every other thread blocks them.
   sigset_t stop_signals, previous;
@@ -297,7 +318,9 @@ int run_serve(const ServeOptions& o) {
   signals.join();
   pthread_sigmask(SIG_SETMASK, &previous, nullptr);
   if (failure) std::rethrow_exception(failure);
-  std::printf("ratchet serve: stopped (%s)\n", caught == SIGINT ? "SIGINT" : caught == SIGTERM ? "SIGTERM" : "server closed");
+  std::printf("ratchet serve: stopped (%s)\n", caught == SIGINT    ? "SIGINT"
+                                               : caught == SIGTERM ? "SIGTERM"
+                                                                   : "server closed");
   return 0;
 }
 

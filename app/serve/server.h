@@ -17,10 +17,10 @@
 namespace ratchet::app::serve {
 
 struct ServeOptions {
-  std::string target;             ///< a scene file (live) or a run directory (replay)
-  int port = 8765;                ///< 0: any free port (printed)
+  std::string target;  ///< a scene file (live) or a run directory (replay)
+  int port = 8765;     ///< 0: any free port (printed)
   std::string host = "127.0.0.1";
-  int threads = 1;                ///< the contact loop's threads (live)
+  int threads = 1;  ///< the contact loop's threads (live)
 };
 
 /// Serves until SIGINT or SIGTERM; returns 0 then. Throws UsageError (exit 2) for a bad target or

@@ -60,8 +60,10 @@ bool LiveSim::step() {
   if (exp_) {
     try {
       const ProtocolEvents ev = exp_->after_step(world_, rows_);
-      if (ev.failed) ended_ = "the stage failed: " + exp_->protocol().failure();
-      else if (exp_->protocol().done()) ended_ = "the protocol is done";
+      if (ev.failed)
+        ended_ = "the stage failed: " + exp_->protocol().failure();
+      else if (exp_->protocol().done())
+        ended_ = "the protocol is done";
     } catch (const std::exception& e) {  // a measurement that cannot be taken (the strain set)
       ended_ = e.what();
     }
@@ -142,8 +144,8 @@ std::vector<ContactSample> Replay::history(ContactKey key) const {
   }
   if (!run_.has("cycle_contacts.csv")) return out;
   const CsvTable& c = run_.table("cycle_contacts.csv");
-  const std::size_t cs = c.col("step"), ci = c.col("i"), cj = c.col("j"), cfn = c.col("fn"), cft = c.col("ft"),
-                    cxi = c.col("xi"), csl = c.col("sliding");
+  const std::size_t cs = c.col("step"), ci = c.col("i"), cj = c.col("j"), cfn = c.col("fn"),
+                    cft = c.col("ft"), cxi = c.col("xi"), csl = c.col("sliding");
   for (std::size_t r = 0; r < c.size(); ++r)
     if (std::atoi(c.text(r, ci).c_str()) == key.i && other_end(c.text(r, cj)) == key.j)
       out.push_back({c.num(r, cs) * dt, c.num(r, cfn), c.num(r, cft), c.num(r, cxi), c.text(r, csl) == "1"});

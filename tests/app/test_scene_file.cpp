@@ -1,7 +1,7 @@
 // The scene-file loader (app/scene/scene_file.cpp): what a valid file becomes, and the one-line
 // "file:line:column: message" of each class of bad input.
-#include <catch2/catch.hpp>
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <filesystem>
 #include <fstream>

@@ -45,15 +45,16 @@ bool make_polygon(Bytes& in, ConvexPolygon* out) {
 }
 
 void print(const char* name, const ConvexPolygon& p, const Pose& q) {
-  std::fprintf(stderr, "%s: pose (%.17g, %.17g) c %.17g s %.17g; vertices", name, q.r.x(), q.r.y(), q.q.c, q.q.s);
+  std::fprintf(stderr, "%s: pose (%.17g, %.17g) c %.17g s %.17g; vertices", name, q.r.x(), q.r.y(), q.q.c,
+               q.q.s);
   for (const Vec2& v : p.vertices()) std::fprintf(stderr, " (%.17g, %.17g)", v.x(), v.y());
   std::fprintf(stderr, "\n");
 }
 
-void fail(const char* what, const Overlap& o, const testing::ExactOverlap& ex, const ConvexPolygon& a, const Pose& pa,
-          const ConvexPolygon& b, const Pose& pb) {
-  std::fprintf(stderr, "%s: kind %s area %.17g exact %.17g crossings %d exact %d\n", what, to_string(o.kind), o.area,
-               ex.area, o.crossings, ex.crossings);
+void fail(const char* what, const Overlap& o, const testing::ExactOverlap& ex, const ConvexPolygon& a,
+          const Pose& pa, const ConvexPolygon& b, const Pose& pb) {
+  std::fprintf(stderr, "%s: kind %s area %.17g exact %.17g crossings %d exact %d\n", what, to_string(o.kind),
+               o.area, ex.area, o.crossings, ex.crossings);
   print("a", a, pa);
   print("b", b, pb);
   std::abort();

@@ -6,16 +6,15 @@
 #include <CGAL/Polygon_2.h>
 #include <CGAL/Polygon_with_holes_2.h>
 
-#include <string>
-
 #include <iterator>
 #include <list>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 // An invariant of the reference itself: if it fails, the reference is wrong, not the code under test.
-#define REFERENCE_CHECK(cond, what) \
-  do {                              \
+#define REFERENCE_CHECK(cond, what)                                                 \
+  do {                                                                              \
     if (!(cond)) throw std::logic_error(std::string("exact reference: ") + (what)); \
   } while (0)
 
@@ -30,7 +29,9 @@ using Segment = K::Segment_2;
 using Polygon = CGAL::Polygon_2<K>;
 using PolygonWithHoles = CGAL::Polygon_with_holes_2<K>;
 
-double to_d(const FT& x) { return CGAL::to_double(CGAL::exact(x)); }
+double to_d(const FT& x) {
+  return CGAL::to_double(CGAL::exact(x));
+}
 
 Polygon place(const ConvexPolygon& p, const Pose& pose) {
   Polygon out;

@@ -8,10 +8,10 @@
 namespace ratchet::testing {
 
 struct ExactOverlap {
-  double area = 0.0;              ///< exact area, rounded once
-  Vec2 centroid = Vec2::Zero();   ///< relative to a's centroid, like Overlap::centroid
-  int crossings = 0;              ///< owner changes around the exact overlap boundary
-  bool shared_boundary = false;   ///< some overlap edge lies on both boundaries (degenerate)
+  double area = 0.0;             ///< exact area, rounded once
+  Vec2 centroid = Vec2::Zero();  ///< relative to a's centroid, like Overlap::centroid
+  int crossings = 0;             ///< owner changes around the exact overlap boundary
+  bool shared_boundary = false;  ///< some overlap edge lies on both boundaries (degenerate)
   bool empty = true;
 };
 

@@ -13,8 +13,8 @@ inline ConvexPolygon rectangle(double b, double h) {
   return ConvexPolygon::from_vertices(v).value();
 }
 
-inline GrainDef grain(const ConvexPolygon& shape, Vec2 position, Vec2 velocity = Vec2::Zero(), double angle = 0.0,
-                      double omega = 0.0) {
+inline GrainDef grain(const ConvexPolygon& shape, Vec2 position, Vec2 velocity = Vec2::Zero(),
+                      double angle = 0.0, double omega = 0.0) {
   GrainDef g;
   g.shape = shape;
   g.position = position;
@@ -40,7 +40,9 @@ inline WallDef stress_wall(double position, double stress, double mass) {
   return w;
 }
 
-inline std::optional<WallDef>& wall(SceneDef& s, WallSide side) { return s.walls[static_cast<int>(side)]; }
+inline std::optional<WallDef>& wall(SceneDef& s, WallSide side) {
+  return s.walls[static_cast<int>(side)];
+}
 
 /// A small Voronoi packing in a box: gravity, friction, viscosity and stress-controlled top and
 /// right walls — every effect at once, for determinism, skin and checkpoint tests.

@@ -79,7 +79,8 @@ std::vector<std::string> findings(const Study& st) {
                 " t_s: gamma_K = " + num("%.6e", ref.gamma_k()) + ", Phi_K = " + num("%.6f", ref.phi) +
                 ", dgamma_K = " + num("%.4e", ref.dgamma()) + ", mean |f_n| = " + num("%.5e", ref.mean_fn) +
                 " k_n l, " + std::to_string(ref.dxi.size()) + " contacts in the ratchet field; " +
-                num("%.1f", ref.seconds_per_cycle()) + " CPU s per cycle (" + num("%.1f", ref.wall_seconds_per_cycle()) + " s wall).");
+                num("%.1f", ref.seconds_per_cycle()) + " CPU s per cycle (" +
+                num("%.1f", ref.wall_seconds_per_cycle()) + " s wall).");
   if (st.reference_vs_verify) {
     const Errors& e = *st.reference_vs_verify;
     // The smallest error of any other setting against the finer run.
@@ -360,7 +361,8 @@ void write_report(const Study& st) {
            std::to_string(e.shared) + "," + std::to_string(e.reference_n) + "," +
            csv_num(r.in_dt_sweep ? r.vs_dt_reference.gamma : kNaN) + "," + hex(o.state_hash) + "," +
            (r.on_front ? "1" : "0") + "," + (static_cast<int>(i) == st.reference ? "1" : "0") + "," +
-           (static_cast<int>(i) == st.recommended ? "1" : "0") + "," + (o.cached ? "1" : "0") + "," + csv_num(o.wall_seconds_per_cycle()) + "\n";
+           (static_cast<int>(i) == st.recommended ? "1" : "0") + "," + (o.cached ? "1" : "0") + "," +
+           csv_num(o.wall_seconds_per_cycle()) + "\n";
   }
   io::write_atomic(st.dir / "accuracy.csv", csv);
 

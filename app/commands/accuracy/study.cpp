@@ -202,7 +202,6 @@ double cpu_seconds() {
   return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
-
 World create_or_throw(const SceneDef& s, const char* what) {
   Result<World> w = World::create(s);
   if (!w) throw std::runtime_error(std::string("bench accuracy: ") + what + ": " + w.error());
@@ -408,7 +407,8 @@ Outcome run_setting(const SceneFile& file, const StageDef& cycle_stage, const Wo
       }
     }
   }
-  o.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() - measuring;
+  o.wall_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() - measuring;
   o.seconds = cpu_seconds() - cpu_start - measuring_cpu;
   o.steps = w.step_count() - o.hold_steps;
   if (!o.ok) return o;

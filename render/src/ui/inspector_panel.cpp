@@ -22,10 +22,14 @@ struct LayerToggle {
   bool Layers::*flag;
 };
 constexpr LayerToggle kToggles[] = {
-    {"grains", "grains", &Layers::grains},        {"walls", "walls", &Layers::walls},
-    {"forces", "force chains", &Layers::forces},  {"sliding", "sliding", &Layers::sliding},
-    {"ratchet", "ratchet arrows", &Layers::ratchet}, {"strain", "strain set", &Layers::strain_set},
-    {"hud", "HUD", &Layers::hud},                 {"scale", "scale bar", &Layers::scale_bar},
+    {"grains", "grains", &Layers::grains},
+    {"walls", "walls", &Layers::walls},
+    {"forces", "force chains", &Layers::forces},
+    {"sliding", "sliding", &Layers::sliding},
+    {"ratchet", "ratchet arrows", &Layers::ratchet},
+    {"strain", "strain set", &Layers::strain_set},
+    {"hud", "HUD", &Layers::hud},
+    {"scale", "scale bar", &Layers::scale_bar},
     {"colour_bar", "colour bar", &Layers::colour_bar},
 };
 
@@ -81,11 +85,14 @@ void draw_inspector_panel(Canvas& canvas, InspectorControls& c) {
   if (!canvas.in_frame()) throw std::logic_error("draw_inspector_panel outside begin()/end()");
   // Rebuilt every frame, except the combo's own rectangle, which is recorded while it is closed.
   const auto fill = c.widgets.find("fill");
-  const std::optional<PixelRect> fill_rect = fill != c.widgets.end() ? std::optional(fill->second) : std::nullopt;
+  const std::optional<PixelRect> fill_rect =
+      fill != c.widgets.end() ? std::optional(fill->second) : std::nullopt;
   c.widgets.clear();
   if (fill_rect) c.widgets["fill"] = *fill_rect;
-  if (canvas.theme() == Theme::kLight) ImGui::StyleColorsLight();
-  else ImGui::StyleColorsDark();
+  if (canvas.theme() == Theme::kLight)
+    ImGui::StyleColorsLight();
+  else
+    ImGui::StyleColorsDark();
   ImGuiStyle& style = ImGui::GetStyle();
   style.WindowPadding = ImVec2(10, 10);
   style.ItemSpacing = ImVec2(8, 5);
@@ -93,9 +100,10 @@ void draw_inspector_panel(Canvas& canvas, InspectorControls& c) {
 
   ImGui::SetNextWindowPos(ImVec2(0, 0));
   ImGui::SetNextWindowSize(ImVec2(static_cast<float>(canvas.width()), static_cast<float>(canvas.height())));
-  const ImGuiWindowFlags flags = ImGuiWindowFlags_NoTitleBar | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoMove |
-                                 ImGuiWindowFlags_NoCollapse | ImGuiWindowFlags_NoSavedSettings |
-                                 ImGuiWindowFlags_NoBackground | ImGuiWindowFlags_NoBringToFrontOnFocus;
+  const ImGuiWindowFlags flags = ImGuiWindowFlags_NoTitleBar | ImGuiWindowFlags_NoResize |
+                                 ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoCollapse |
+                                 ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoBackground |
+                                 ImGuiWindowFlags_NoBringToFrontOnFocus;
   ImFont* font = panel_font();
   if (font) ImGui::PushFont(font);
   ImGui::Begin("inspector", nullptr, flags);
@@ -140,7 +148,8 @@ void draw_inspector_panel(Canvas& canvas, InspectorControls& c) {
     record(c, std::string("layer:") + t.name);
   }
   ImGui::SetNextItemWidth(-1.0f);
-  const bool open = ImGui::BeginCombo("##fill", (std::string("colour by: ") + to_string(c.layers.fill)).c_str());
+  const bool open =
+      ImGui::BeginCombo("##fill", (std::string("colour by: ") + to_string(c.layers.fill)).c_str());
   if (!open) record(c, "fill");  // open, the last item is the list's window
   if (open) {
     for (GrainFill f : kFills) {

@@ -71,7 +71,8 @@ Frame make_frame(const World& world, const FrameReference& ref,
     if (ref.angles.size() == un) g.rotation = g.angle - ref.angles[static_cast<std::size_t>(i)];
   }
   for (int k = 0; k < kWallCount; ++k)
-    if (world.has_wall(static_cast<WallSide>(k))) f.walls[static_cast<std::size_t>(k)] = world.wall(static_cast<WallSide>(k)).position;
+    if (world.has_wall(static_cast<WallSide>(k)))
+      f.walls[static_cast<std::size_t>(k)] = world.wall(static_cast<WallSide>(k)).position;
 
   // Per-grain stress moment Σ r ⊗ f (r from the centroid to the contact point).
   std::vector<Mat2> moment(un, Mat2::Zero());
@@ -83,15 +84,18 @@ Frame make_frame(const World& world, const FrameReference& ref,
     if (c.wall < 0) {
       ++f.grains[static_cast<std::size_t>(c.i)].coordination;
       ++f.grains[static_cast<std::size_t>(c.j)].coordination;
-      moment[static_cast<std::size_t>(c.j)] += (c.point - f.grains[static_cast<std::size_t>(c.j)].position) * (-c.force).transpose();
+      moment[static_cast<std::size_t>(c.j)] +=
+          (c.point - f.grains[static_cast<std::size_t>(c.j)].position) * (-c.force).transpose();
       if (!ref.xi_at_cycle_start.empty()) {
         const std::uint64_t key = pair_key(c.i, c.j);
-        auto it = std::lower_bound(ref.xi_at_cycle_start.begin(), ref.xi_at_cycle_start.end(), key,
-                                   [](const std::pair<std::uint64_t, double>& e, std::uint64_t k) { return e.first < k; });
+        auto it = std::lower_bound(
+            ref.xi_at_cycle_start.begin(), ref.xi_at_cycle_start.end(), key,
+            [](const std::pair<std::uint64_t, double>& e, std::uint64_t k) { return e.first < k; });
         if (it != ref.xi_at_cycle_start.end() && it->first == key) fc.dxi_cycle = fc.xi - it->second;
       }
     }
-    moment[static_cast<std::size_t>(c.i)] += (c.point - f.grains[static_cast<std::size_t>(c.i)].position) * c.force.transpose();
+    moment[static_cast<std::size_t>(c.i)] +=
+        (c.point - f.grains[static_cast<std::size_t>(c.i)].position) * c.force.transpose();
     f.contacts.push_back(fc);
   });
   for (int i = 0; i < n; ++i) {

@@ -5,8 +5,8 @@
 #include <CGAL/Delaunay_triangulation_2.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
-#include <Eigen/LU>
 
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -58,10 +58,12 @@ Result<StrainGauge> StrainGauge::create(std::span<const Vec2> reference, Vec2 ce
 
 Result<StrainGauge> StrainGauge::create_from_ids(std::span<const Vec2> reference, std::vector<int> ids) {
   using R = Result<StrainGauge>;
-  if (ids.size() < 3) return R::failure("strain set: " + std::to_string(ids.size()) + " grains, at least 3 needed");
+  if (ids.size() < 3)
+    return R::failure("strain set: " + std::to_string(ids.size()) + " grains, at least 3 needed");
   std::vector<std::pair<K::Point_2, int>> points;
   for (const int id : ids) {
-    if (id < 0 || static_cast<std::size_t>(id) >= reference.size()) return R::failure("strain set: grain id out of range");
+    if (id < 0 || static_cast<std::size_t>(id) >= reference.size())
+      return R::failure("strain set: grain id out of range");
     points.emplace_back(K::Point_2(reference[id].x(), reference[id].y()), id);
   }
   Delaunay dt(points.begin(), points.end());

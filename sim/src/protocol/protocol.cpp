@@ -13,15 +13,20 @@ namespace ratchet {
 
 const char* to_string(StageKind kind) {
   switch (kind) {
-    case StageKind::kSettle: return "settle";
-    case StageKind::kCompress: return "compress";
-    case StageKind::kCycle: return "cycle";
+    case StageKind::kSettle:
+      return "settle";
+    case StageKind::kCompress:
+      return "compress";
+    case StageKind::kCycle:
+      return "cycle";
   }
   return "?";
 }
 
 namespace {
-bool is_horizontal(int k) { return k <= static_cast<int>(WallSide::kTop); }  // bottom, top: σ1
+bool is_horizontal(int k) {
+  return k <= static_cast<int>(WallSide::kTop);
+}  // bottom, top: σ1
 
 std::string g6(double v) {
   std::ostringstream s;
@@ -49,9 +54,12 @@ Result<Protocol> Protocol::create(const ProtocolDef& def, const SceneDef& scene)
     const std::string where = "protocol stage '" + st.name + "': ";
     if (st.name.empty()) return R::failure("protocol: every stage needs a name");
     if (!names.insert(st.name).second) return R::failure(where + "two stages have this name");
-    if (st.gravity && !scene.gravity) return R::failure(where + "gravity = true, but the scene has no [effects] gravity");
+    if (st.gravity && !scene.gravity)
+      return R::failure(where + "gravity = true, but the scene has no [effects] gravity");
     if (!any_horizontal || !any_vertical)
-      return R::failure(where + "the loads need a stress-controlled wall on a horizontal side (σ1) and on a vertical side (σ2)");
+      return R::failure(
+          where +
+          "the loads need a stress-controlled wall on a horizontal side (σ1) and on a vertical side (σ2)");
     if (!(st.rest_ke > 0.0) || !(st.hold >= 0.0) || !(st.max_duration > 0.0) || st.check_every < 1)
       return R::failure(where + "rest_ke and max_duration must be > 0, hold ≥ 0, check_every ≥ 1");
     if (!(st.stress_tolerance > 0.0)) return R::failure(where + "stress_tolerance must be > 0");
@@ -62,8 +70,8 @@ Result<Protocol> Protocol::create(const ProtocolDef& def, const SceneDef& scene)
         return R::failure(where + "amplitude (Δσ/p0) must be ≥ 0 and phase finite");
       const double steps = 2.0 * st.t0 / scene.dt;
       if (std::abs(steps - std::round(steps)) > 1e-9 * steps)
-        return R::failure(where + "a cycle (2 t0 = " + g6(2.0 * st.t0) + " t_s) must be a whole number of steps of dt = " +
-                          g6(scene.dt) + " t_s");
+        return R::failure(where + "a cycle (2 t0 = " + g6(2.0 * st.t0) +
+                          " t_s) must be a whole number of steps of dt = " + g6(scene.dt) + " t_s");
     }
   }
   return p;
@@ -75,8 +83,12 @@ int Protocol::find_stage(const std::string& name) const {
   return -1;
 }
 
-std::int64_t Protocol::stage_steps(const World& world) const { return world.step_count() - state_.stage_start_step; }
-double Protocol::stage_time(const World& world) const { return static_cast<double>(stage_steps(world)) * dt_; }
+std::int64_t Protocol::stage_steps(const World& world) const {
+  return world.step_count() - state_.stage_start_step;
+}
+double Protocol::stage_time(const World& world) const {
+  return static_cast<double>(stage_steps(world)) * dt_;
+}
 
 std::int64_t Protocol::steps_per_cycle() const {
   if (done() || stage().kind != StageKind::kCycle) return 0;
@@ -94,10 +106,13 @@ double Protocol::sigma1_at(double t) const {
   const StageDef& st = stage();
   if (st.kind != StageKind::kCycle) return def_.p0;
   const double dsigma = st.amplitude * def_.p0;
-  return def_.p0 + 0.5 * std::numbers::sqrt2 * dsigma * (1.0 - std::cos(std::numbers::pi * t / st.t0 + st.phase));
+  return def_.p0 +
+         0.5 * std::numbers::sqrt2 * dsigma * (1.0 - std::cos(std::numbers::pi * t / st.t0 + st.phase));
 }
 
-double Protocol::sigma2_at(double) const { return def_.p0; }
+double Protocol::sigma2_at(double) const {
+  return def_.p0;
+}
 
 void Protocol::prepare(World& world) const {
   if (done()) return;
@@ -114,7 +129,8 @@ double Protocol::wall_stress(const World& world, WallSide side) {
   const int k = static_cast<int>(side);
   if (!world.has_wall(side)) return 0.0;
   const bool horizontal = is_horizontal(k);
-  const WallSide a = horizontal ? WallSide::kLeft : WallSide::kBottom, b = horizontal ? WallSide::kRight : WallSide::kTop;
+  const WallSide a = horizontal ? WallSide::kLeft : WallSide::kBottom,
+                 b = horizontal ? WallSide::kRight : WallSide::kTop;
   if (!world.has_wall(a) || !world.has_wall(b)) return 0.0;
   const double length = world.wall(b).position - world.wall(a).position;
   return world.wall(side).contact_force / length;

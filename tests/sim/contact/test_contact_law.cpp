@@ -34,8 +34,8 @@ TEST_CASE("contact law: the tangential spring sticks below the Coulomb limit", "
   ContactMemory mem;
   // Tangent is (−1, 0): a velocity (−0.001, 0) is v_t = +0.001.
   const ContactState s = state(0.02, Vec2(-0.001, 0.0));
-  const double fn = p.kn * 0.02 / 2.0;         // 0.01
-  const double limit = p.mu * fn / p.kt;       // ξ_e at which it slides: 0.0075757…
+  const double fn = p.kn * 0.02 / 2.0;    // 0.01
+  const double limit = p.mu * fn / p.kt;  // ξ_e at which it slides: 0.0075757…
   const double dt = 0.1;
   int steps = 0;
   while ((steps + 1) * 0.001 * dt < limit) {

@@ -53,7 +53,8 @@ void check_case(const std::string& name, const ConvexPolygon& a, const Pose& pa,
     const Overlap o = trapped([&] { return overlap(p, pp, q, pq); });
     const auto ex = exact_overlap(p, pp, q, pq);
     INFO("kind " << to_string(o.kind) << ", area " << o.area << " vs exact " << ex.area << ", crossings "
-                 << o.crossings << " vs exact " << ex.crossings << (ex.shared_boundary ? " (shared boundary)" : ""));
+                 << o.crossings << " vs exact " << ex.crossings
+                 << (ex.shared_boundary ? " (shared boundary)" : ""));
     REQUIRE(finite(o));
     CHECK(std::abs(o.area - ex.area) <= 1e-14);
     CHECK(std::abs(o.normal.norm() - 1.0) <= 1e-12);
@@ -115,8 +116,8 @@ TEST_CASE("overlap: realistic pairs far from the origin", "[geometry][overlap][h
   def.count = 100;
   def.offset = Vec2(1e6, -1e6);
   for (const auto& pr : make_pair_set(sample, def)) {
-    check_case("offset 1e6, pair " + std::to_string(pr.a) + "-" + std::to_string(pr.b), sample.grains[pr.a], pr.pa,
-               sample.grains[pr.b], pr.pb, {{K::kContact}, Vec2::Zero()});
+    check_case("offset 1e6, pair " + std::to_string(pr.a) + "-" + std::to_string(pr.b), sample.grains[pr.a],
+               pr.pa, sample.grains[pr.b], pr.pb, {{K::kContact}, Vec2::Zero()});
     const auto ex = exact_overlap(sample.grains[pr.a], pr.pa, sample.grains[pr.b], pr.pb);
     const Overlap o = overlap(sample.grains[pr.a], pr.pa, sample.grains[pr.b], pr.pb);
     CHECK((o.centroid - ex.centroid).norm() <= 1e-9);
@@ -204,8 +205,8 @@ TEST_CASE("overlap: very shallow overlaps", "[geometry][overlap][hard]") {
       // Back off to a depth `depth` (scaled from the pair's depth; the shape of the overlap stays).
       const Pose pb{pr.pb.r + (pr.depth - depth) * dir, pr.pb.q};
       std::vector<K> kinds = {K::kContact, K::kSeparate, K::kTouching};
-      check_case("Voronoi pair at depth " + std::to_string(depth), sample.grains[pr.a], pr.pa, sample.grains[pr.b],
-                 pb, {kinds, Vec2::Zero()});
+      check_case("Voronoi pair at depth " + std::to_string(depth), sample.grains[pr.a], pr.pa,
+                 sample.grains[pr.b], pb, {kinds, Vec2::Zero()});
     }
 }
 
@@ -236,7 +237,8 @@ TEST_CASE("overlap: an interior angle of 179.9999 degrees", "[geometry][overlap]
     // by the vertex's position in it).
     const Vec2 apex = h.vertex(3);
     const Pose pb = Pose::from(Vec2(apex.x(), apex.y() + 0.3 - depth), 0.0);
-    check_case("179.9999 deg, depth " + std::to_string(depth), h, pa, s, pb, {{K::kContact}, Vec2(0.0, -1.0)});
+    check_case("179.9999 deg, depth " + std::to_string(depth), h, pa, s, pb,
+               {{K::kContact}, Vec2(0.0, -1.0)});
   }
 }
 

@@ -101,5 +101,6 @@ TEST_CASE("polygon: near-degenerate but valid grains are accepted", "[geometry][
   const double e = 1e-9 / std::sqrt(2.0);
   CHECK(ConvexPolygon::from_vertices(std::vector<Vec2>{{0, 0}, {1 - e, 0}, {1, e}, {1, 1}, {0, 1}}).ok());
   const double rise = 0.5 * std::tan(0.5 * (180.0 - 179.9999) * std::numbers::pi / 180.0);
-  CHECK(ConvexPolygon::from_vertices(std::vector<Vec2>{{0, 0}, {1, 0}, {1, 1}, {0.5, 1 + rise}, {0, 1}}).ok());
+  CHECK(
+      ConvexPolygon::from_vertices(std::vector<Vec2>{{0, 0}, {1, 0}, {1, 1}, {0.5, 1 + rise}, {0, 1}}).ok());
 }

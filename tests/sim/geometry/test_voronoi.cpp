@@ -16,7 +16,8 @@ TEST_CASE("voronoi: the cells tile the rectangle without overlap", "[geometry][v
   // Every cell contains its own site, and neighbouring cells share edges but no area.
   for (std::size_t i = 0; i < s.grains.size(); ++i) {
     const Vec2 local = s.sites[i] - s.centroids[i];
-    for (int k = 0; k < s.grains[i].size(); ++k) CHECK(s.grains[i].normal(k).dot(local) <= s.grains[i].offset(k));
+    for (int k = 0; k < s.grains[i].size(); ++k)
+      CHECK(s.grains[i].normal(k).dot(local) <= s.grains[i].offset(k));
     for (std::size_t j = i + 1; j < s.grains.size(); ++j) {
       const Overlap o = overlap(s.grains[i], Pose{s.centroids[i], {}}, s.grains[j], Pose{s.centroids[j], {}});
       CHECK(o.area <= 1e-12);

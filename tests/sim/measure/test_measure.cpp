@@ -1,7 +1,6 @@
 // Measurements (sim/measure): the strain gauge against exact affine and rigid motions, Φ against an
 // independent rasterisation of the grains, Z and n_s against a direct count.
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <vector>
 
@@ -65,7 +64,8 @@ TEST_CASE("strain: a rigid rotation gives a strain of second order in the angle"
   }
 }
 
-TEST_CASE("strain: the set is the centroids within the radius, and hull slivers are dropped", "[measure][strain]") {
+TEST_CASE("strain: the set is the centroids within the radius, and hull slivers are dropped",
+          "[measure][strain]") {
   const std::vector<Vec2> x0 = jittered_points(7);
   const StrainGauge g = StrainGauge::create(x0, Vec2(6, 6), 4.0).value();
   for (std::size_t i = 0; i < x0.size(); ++i) {

@@ -1,7 +1,6 @@
 // The protocol (sim/protocol): the loading formula, cycle ends at the unloaded state, the
 // compression stage's criterion, a failing stage, and bad definitions.
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <numbers>
 
@@ -40,7 +39,8 @@ TEST_CASE("protocol: σ1 follows the loading formula and cycles end at the unloa
     p.prepare(w);
     // The stress the step is evaluated with is the formula at the step's end time.
     const double t = p.stage_time(w) + s.dt;
-    const double expected = 1e-3 + 0.5 * std::numbers::sqrt2 * 0.6e-3 * (1.0 - std::cos(std::numbers::pi * t / 20.0));
+    const double expected =
+        1e-3 + 0.5 * std::numbers::sqrt2 * 0.6e-3 * (1.0 - std::cos(std::numbers::pi * t / 20.0));
     max_dev = std::max(max_dev, std::abs(w.wall(WallSide::kTop).stress - expected));
     CHECK(w.wall(WallSide::kRight).stress == 1e-3);  // σ2 = p0
     REQUIRE(w.step());
@@ -62,7 +62,8 @@ TEST_CASE("protocol: compression stops at rest with every wall within its tolera
   StageDef settle = stage("settle", StageKind::kSettle);
   settle.gravity = true, settle.rest_ke = 1e-9, settle.hold = 20.0, settle.max_duration = 20000.0;
   StageDef compress = stage("compress", StageKind::kCompress);
-  compress.rest_ke = 1e-10, compress.stress_tolerance = 0.01, compress.hold = 20.0, compress.max_duration = 20000.0;
+  compress.rest_ke = 1e-10, compress.stress_tolerance = 0.01, compress.hold = 20.0,
+  compress.max_duration = 20000.0;
   def.stages = {settle, compress};
   Protocol p = Protocol::create(def, s).value();
   World w = make_world(s);
@@ -81,7 +82,7 @@ TEST_CASE("protocol: compression stops at rest with every wall within its tolera
     CHECK(Protocol::wall_stress(w, static_cast<WallSide>(k)) == Approx(1e-3).epsilon(0.01));
   }
   CHECK(Protocol::ke_per_grain(w) < 1e-10);
-  p.prepare(w);  // after the last stage nothing changes
+  p.prepare(w);                          // after the last stage nothing changes
   CHECK_FALSE(w.gravity().has_value());  // gravity was switched off for the compression
 }
 

@@ -27,7 +27,8 @@ struct WallContact {
 WallContact wall_contact(const World& w, int grain) {
   WallContact c;
   w.for_each_contact([&](const ContactView& v) {
-    if (v.wall >= 0 && v.i == grain) c.area += v.area, c.point = v.point, c.xi_elastic = v.xi_elastic, ++c.count;
+    if (v.wall >= 0 && v.i == grain)
+      c.area += v.area, c.point = v.point, c.xi_elastic = v.xi_elastic, ++c.count;
   });
   return c;
 }
@@ -36,7 +37,8 @@ const double kR = std::sqrt(1.0 / M_PI);  // equivalent radius of a unit square
 
 }  // namespace
 
-TEST_CASE("analytic 1: a grain at rest on a wall has overlap m g L_c / k_n below its centroid", "[world][analytic]") {
+TEST_CASE("analytic 1: a grain at rest on a wall has overlap m g L_c / k_n below its centroid",
+          "[world][analytic]") {
   for (IntegratorKind integrator : {IntegratorKind::kGear5, IntegratorKind::kVerlet}) {
     SceneDef s;
     s.grains.push_back(grain(rectangle(1.0, 1.0), Vec2(0.3, 0.5)));
@@ -70,7 +72,7 @@ TEST_CASE("analytic 2: the k-th overlap from the top of a column is k m g L_c / 
   s.viscosity = ViscosityDef{0.5};
   s.dt = 0.02;
   World w = make_world(s);
-  run(w, 2500.0);  // the slowest (rocking) mode needs ~2000 t_s to fall below 1e-9
+  run(w, 2500.0);                        // the slowest (rocking) mode needs ~2000 t_s to fall below 1e-9
   std::vector<double> area(n + 1, 0.0);  // area[k]: contact below the k-th grain from the top
   w.for_each_contact([&](const ContactView& v) {
     const int upper = v.wall >= 0 ? v.i : std::max(v.i, v.j);  // grain 0 is at the bottom
@@ -130,7 +132,8 @@ TEST_CASE("analytic 3: without viscosity a grain leaves a wall as fast as it cam
   CHECK(w.velocity(0).y() == Approx(0.01).epsilon(1e-4));
 }
 
-TEST_CASE("analytic 4: below the friction angle a block sticks with ξ_e = m g sin β / k_t", "[world][analytic]") {
+TEST_CASE("analytic 4: below the friction angle a block sticks with ξ_e = m g sin β / k_t",
+          "[world][analytic]") {
   const double beta = 0.3, mu = 0.5, g = 1e-3, kt = 0.33;
   REQUIRE(std::tan(beta) < mu);
   SceneDef s;
@@ -148,7 +151,8 @@ TEST_CASE("analytic 4: below the friction angle a block sticks with ξ_e = m g s
   CHECK(w.velocity(0).norm() < 1e-12);
 }
 
-TEST_CASE("analytic 4: above the friction angle a block reaches v∞ = g (sin β − μ cos β) / ν", "[world][analytic]") {
+TEST_CASE("analytic 4: above the friction angle a block reaches v∞ = g (sin β − μ cos β) / ν",
+          "[world][analytic]") {
   const double beta = 0.3, mu = 0.2, g = 1e-3, nu = 0.2;
   SceneDef s;
   s.grains.push_back(grain(rectangle(1.0, 1.0), Vec2(0.0, 0.5 - 4.0 * kR * g * std::cos(beta))));
@@ -187,17 +191,21 @@ TEST_CASE("analytic 5: a b × h block with large friction tips at tan β = b / h
     World w = make_world(s);
     run(w, 6000.0);
     INFO("tan beta = " << ratio << " b/h, angle " << w.angle(0));
-    if (ratio < 1.0) CHECK(std::abs(w.angle(0)) < 0.02);
-    else CHECK(std::abs(w.angle(0)) > 0.5);
+    if (ratio < 1.0)
+      CHECK(std::abs(w.angle(0)) < 0.02);
+    else
+      CHECK(std::abs(w.angle(0)) > 0.5);
   }
 }
 
-TEST_CASE("analytic 6: an aligned lattice of squares under stress has modulus k_n a / L_c", "[world][analytic]") {
+TEST_CASE("analytic 6: an aligned lattice of squares under stress has modulus k_n a / L_c",
+          "[world][analytic]") {
   const int n = 4;
   const double sigma = 1e-3, a = 1.0;
   SceneDef s;
   for (int r = 0; r < n; ++r)
-    for (int c = 0; c < n; ++c) s.grains.push_back(grain(rectangle(a, a), Vec2(a * (c + 0.5), a * (r + 0.5))));
+    for (int c = 0; c < n; ++c)
+      s.grains.push_back(grain(rectangle(a, a), Vec2(a * (c + 0.5), a * (r + 0.5))));
   wall(s, WallSide::kBottom) = fixed_wall(0.0);
   wall(s, WallSide::kLeft) = fixed_wall(0.0);
   wall(s, WallSide::kTop) = stress_wall(n * a, sigma, 4.0);

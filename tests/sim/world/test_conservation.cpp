@@ -50,7 +50,8 @@ SceneDef free_collisions(IntegratorKind integrator) {
 
 }  // namespace
 
-TEST_CASE("conservation: momentum and angular momentum in free collisions, to round-off", "[world][conservation]") {
+TEST_CASE("conservation: momentum and angular momentum in free collisions, to round-off",
+          "[world][conservation]") {
   for (IntegratorKind integrator : {IntegratorKind::kVerlet, IntegratorKind::kGear5}) {
     INFO((integrator == IntegratorKind::kVerlet ? "verlet" : "gear5"));
     World w = World::create(free_collisions(integrator)).value();
@@ -58,7 +59,8 @@ TEST_CASE("conservation: momentum and angular momentum in free collisions, to ro
     double scale_p = 0.0, scale_l = 0.0;  // Σ|m v| and Σ|L_i|: what round-off is relative to
     for (int i = 0; i < w.grain_count(); ++i) {
       scale_p += w.mass(i) * w.velocity(i).norm();
-      scale_l += std::abs(w.mass(i) * cross(w.position(i), w.velocity(i))) + std::abs(w.inertia(i) * w.omega(i));
+      scale_l +=
+          std::abs(w.mass(i) * cross(w.position(i), w.velocity(i))) + std::abs(w.inertia(i) * w.omega(i));
     }
     int max_contacts = 0;
     for (int k = 0; k < 400; ++k) {
@@ -72,8 +74,10 @@ TEST_CASE("conservation: momentum and angular momentum in free collisions, to ro
     // Verlet keeps Σ r × m v + I ω exactly in exact arithmetic (the net torque about any point is
     // zero at the step's positions); Gear-5's corrector moves x and v by different multiples of one
     // correction, which conserves it only to the integrator's truncation error (O(dt⁵) per step here).
-    if (integrator == IntegratorKind::kVerlet) CHECK(std::abs(m1.l - m0.l) < 1e-12 * scale_l);
-    else CHECK(std::abs(m1.l - m0.l) < 1e-6 * scale_l);
+    if (integrator == IntegratorKind::kVerlet)
+      CHECK(std::abs(m1.l - m0.l) < 1e-12 * scale_l);
+    else
+      CHECK(std::abs(m1.l - m0.l) < 1e-6 * scale_l);
   }
 }
 

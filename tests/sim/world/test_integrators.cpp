@@ -17,10 +17,10 @@ namespace {
 struct Oscillator {
   double g = 1e-3, nu = 0.05;
   double lc = 4.0 * std::sqrt(1.0 / M_PI);
-  double w2 = 1.0 / lc;                // k_n w / (L_c m), w = m = k_n = 1
-  double y_eq = 0.5 - g * lc;          // overlap m g L_c / k_n, depth = area / w
-  double a0 = 0.5 * g * lc;            // start half the equilibrium depth above y_eq
-  double y(double t) const {           // y(0) = y_eq + a0, y'(0) = 0
+  double w2 = 1.0 / lc;        // k_n w / (L_c m), w = m = k_n = 1
+  double y_eq = 0.5 - g * lc;  // overlap m g L_c / k_n, depth = area / w
+  double a0 = 0.5 * g * lc;    // start half the equilibrium depth above y_eq
+  double y(double t) const {   // y(0) = y_eq + a0, y'(0) = 0
     const double wd = std::sqrt(w2 - nu * nu / 4.0);
     return y_eq + a0 * std::exp(-nu * t / 2.0) * (std::cos(wd * t) + nu / (2.0 * wd) * std::sin(wd * t));
   }

@@ -22,7 +22,8 @@ std::uint64_t run_hash(SceneDef s, int threads, std::int64_t steps, double skin)
 }
 }  // namespace
 
-TEST_CASE("determinism: the same scene gives bitwise the same state with 1 and 2 threads", "[world][determinism]") {
+TEST_CASE("determinism: the same scene gives bitwise the same state with 1 and 2 threads",
+          "[world][determinism]") {
   const SceneDef s = voronoi_box(8, 8, 3);
   const auto h1 = run_hash(s, 1, 1500, 0.1);
   CHECK(run_hash(s, 2, 1500, 0.1) == h1);
@@ -76,7 +77,8 @@ TEST_CASE("checkpoint: resuming gives bitwise the same trajectory", "[world][che
   }
 }
 
-TEST_CASE("checkpoint: truncated, corrupt, other-scene and other-version data are refused", "[world][checkpoint]") {
+TEST_CASE("checkpoint: truncated, corrupt, other-scene and other-version data are refused",
+          "[world][checkpoint]") {
   const SceneDef s = voronoi_box(4, 4, 2);
   World w = make_world(s);
   REQUIRE(w.advance(100));
@@ -113,7 +115,8 @@ TEST_CASE("checkpoint: truncated, corrupt, other-scene and other-version data ar
   CHECK(target.state_hash() == before);  // nothing was half-restored
 }
 
-TEST_CASE("effects: a frictionless scene carries no tangential memory; friction allocates it", "[world][effects]") {
+TEST_CASE("effects: a frictionless scene carries no tangential memory; friction allocates it",
+          "[world][effects]") {
   SceneDef s = voronoi_box(5, 5, 1);
   s.friction.reset();
   World w = make_world(s);

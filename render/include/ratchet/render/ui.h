@@ -20,11 +20,11 @@ namespace ratchet::render::ui {
 struct InspectorControls {
   // [SECTION] edited by the widgets
   bool playing = false;
-  int speed = 20;         ///< steps per frame (live) or cycles per frame (replay), 1..speed_max
+  int speed = 20;  ///< steps per frame (live) or cycles per frame (replay), 1..speed_max
   int speed_max = 5000;
   Layers layers;
-  int cycle_index = 0;    ///< replay: index of the shown cycle in the recorded ones
-  int cycle_count = 0;    ///< replay: recorded cycles; 0 = a live simulation (no time slider)
+  int cycle_index = 0;      ///< replay: index of the shown cycle in the recorded ones
+  int cycle_count = 0;      ///< replay: recorded cycles; 0 = a live simulation (no time slider)
   std::string cycle_label;  ///< replay: what the slider shows for cycle_index ("cycle 4 (5/12)")
 
   // [SECTION] one-frame actions, set by the widgets (the caller clears them)

@@ -39,8 +39,8 @@ struct FrameGrain {
 
 struct FrameContact {
   int i = 0;
-  int j = 0;      ///< the other grain, or −1 − side for a wall
-  int wall = -1;  ///< WallSide as int for a grain–wall contact, −1 for grain–grain
+  int j = 0;                   ///< the other grain, or −1 − side for a wall
+  int wall = -1;               ///< WallSide as int for a grain–wall contact, −1 for grain–grain
   Vec2 point = Vec2::Zero();   ///< overlap centroid (unit: ℓ)
   Vec2 normal = Vec2::Zero();  ///< unit normal, force on i along +normal
   double fn = 0.0;             ///< elastic normal force (unit: k_n ℓ), ≥ 0
@@ -55,12 +55,12 @@ struct FrameContact {
 
 /// What a head-up display shows. Fields without a value are not known for this frame.
 struct FrameHud {
-  std::string stage;                 ///< protocol stage name ("" outside a protocol)
-  int cycle = -1;                    ///< current cycle (0-based), −1 outside cycling
-  double t_over_t0 = std::numeric_limits<double>::quiet_NaN();      ///< time in the stage / t0
-  double sigma1_over_p0 = std::numeric_limits<double>::quiet_NaN(); ///< applied vertical stress / p0
-  double gamma = std::numeric_limits<double>::quiet_NaN();          ///< shear strain γ = ε1 − ε2
-  double phi = std::numeric_limits<double>::quiet_NaN();            ///< volume fraction Φ
+  std::string stage;  ///< protocol stage name ("" outside a protocol)
+  int cycle = -1;     ///< current cycle (0-based), −1 outside cycling
+  double t_over_t0 = std::numeric_limits<double>::quiet_NaN();       ///< time in the stage / t0
+  double sigma1_over_p0 = std::numeric_limits<double>::quiet_NaN();  ///< applied vertical stress / p0
+  double gamma = std::numeric_limits<double>::quiet_NaN();           ///< shear strain γ = ε1 − ε2
+  double phi = std::numeric_limits<double>::quiet_NaN();             ///< volume fraction Φ
 };
 
 struct Frame {

@@ -11,11 +11,17 @@ using Vec2 = Eigen::Vector2d;
 using Mat2 = Eigen::Matrix2d;
 
 /// z-component of the 3D cross product of two in-plane vectors.
-inline double cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
+inline double cross(const Vec2& a, const Vec2& b) {
+  return a.x() * b.y() - a.y() * b.x();
+}
 /// a rotated by +90° (ẑ × a).
-inline Vec2 perp(const Vec2& a) { return Vec2(-a.y(), a.x()); }
+inline Vec2 perp(const Vec2& a) {
+  return Vec2(-a.y(), a.x());
+}
 /// a rotated by −90° (R₋₉₀ a = −ẑ × a).
-inline Vec2 perp_cw(const Vec2& a) { return Vec2(a.y(), -a.x()); }
+inline Vec2 perp_cw(const Vec2& a) {
+  return Vec2(a.y(), -a.x());
+}
 
 /// A rotation by an angle, stored as its cosine and sine.
 struct Rot {

@@ -51,9 +51,9 @@ class StrainGauge {
  private:
   std::vector<int> ids_;
   std::vector<std::array<int, 3>> triangles_;
-  std::vector<Mat2> inverse_;       ///< per triangle: [X1 − X0, X2 − X0]⁻¹
-  std::vector<double> weight_;      ///< per triangle: area / total area
-  std::vector<Vec2> reference_;     ///< the reference positions of all grains
+  std::vector<Mat2> inverse_;    ///< per triangle: [X1 − X0, X2 − X0]⁻¹
+  std::vector<double> weight_;   ///< per triangle: area / total area
+  std::vector<Vec2> reference_;  ///< the reference positions of all grains
   double area_ = 0.0;
 };
 

@@ -39,17 +39,17 @@ struct StageDef {
 
   // Rest criterion (settle, compress). Checked every `check_every` steps; met when it has held at
   // every check for `hold` time.
-  double rest_ke = 1e-10;           ///< mean kinetic energy per grain below this (unit: k_n ℓ²)
-  double stress_tolerance = 0.01;   ///< compress: |σ_wall − p0| ≤ tolerance · p0 on every wall
-  double hold = 100.0;              ///< (unit: t_s)
-  double max_duration = 1e5;        ///< the stage fails if not met by then (unit: t_s)
-  int check_every = 20;             ///< steps
+  double rest_ke = 1e-10;          ///< mean kinetic energy per grain below this (unit: k_n ℓ²)
+  double stress_tolerance = 0.01;  ///< compress: |σ_wall − p0| ≤ tolerance · p0 on every wall
+  double hold = 100.0;             ///< (unit: t_s)
+  double max_duration = 1e5;       ///< the stage fails if not met by then (unit: t_s)
+  int check_every = 20;            ///< steps
 
   // Cycling (MODEL.md, Protocol 4): σ1 = p0 + (√2/2) Δσ [1 − cos(π t/t0 + phase)], σ2 = p0.
   int cycles = 0;
-  double t0 = 4000.0;       ///< loading half-period (unit: t_s); one cycle is 2 t0
-  double amplitude = 0.6;   ///< Δσ / p0 (dimensionless)
-  double phase = 0.0;       ///< (unit: rad)
+  double t0 = 4000.0;      ///< loading half-period (unit: t_s); one cycle is 2 t0
+  double amplitude = 0.6;  ///< Δσ / p0 (dimensionless)
+  double phase = 0.0;      ///< (unit: rad)
 };
 
 struct ProtocolDef {
@@ -66,11 +66,11 @@ struct ProtocolState {
 
 /// What after_step() saw at this step.
 struct ProtocolEvents {
-  bool cycle_end = false;   ///< a cycle ended (the unloaded state, σ1 = p0); see cycles_done
-  int cycles_done = 0;      ///< with cycle_end: cycles completed in the stage
-  bool stage_done = false;  ///< the stage met its criterion (or ran its cycles); the next begins
-  int completed_stage = -1; ///< with stage_done: its index
-  bool failed = false;      ///< the stage did not meet its criterion within max_duration
+  bool cycle_end = false;    ///< a cycle ended (the unloaded state, σ1 = p0); see cycles_done
+  int cycles_done = 0;       ///< with cycle_end: cycles completed in the stage
+  bool stage_done = false;   ///< the stage met its criterion (or ran its cycles); the next begins
+  int completed_stage = -1;  ///< with stage_done: its index
+  bool failed = false;       ///< the stage did not meet its criterion within max_duration
   bool any() const { return cycle_end || stage_done || failed; }
 };
 
