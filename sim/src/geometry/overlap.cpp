@@ -129,8 +129,9 @@ enum class Clip { kUncut, kCut, kEmpty };
 // next to such a vertex coincides with it, and the zero-length edge that makes is ignored by
 // find_chains. Each loop here has a data-dependent trip count, whose exit the branch predictor
 // misses about once: so there are only two, and no data-dependent branch inside them.
-// (FLOPS: 3 per vertex, then 6 per intersection.)
-inline Clip clip_line(ClipPoly*& cur, ClipPoly*& tmp, double nx, double ny, double c, Box& box) {
+// (FLOPS: 3 per vertex, then 6 per intersection.) Forced inline: GCC 12 otherwise keeps it a call
+// with a six-register prologue and cur/tmp in memory, about 35 instructions a clip (callgrind).
+[[gnu::always_inline]] inline Clip clip_line(ClipPoly*& cur, ClipPoly*& tmp, double nx, double ny, double c, Box& box) {
   ClipPoly& in = *cur;
   const int n = in.n;
   double d[kCapacity + 1];
@@ -177,27 +178,42 @@ inline Clip clip_line(ClipPoly*& cur, ClipPoly*& tmp, double nx, double ny, doub
     clip_general(in, d, out);
     if (out.n > 0) box = Box::of(out);
   } else {
-    out.n = 0;
+    // The copy works on local bounds and restrict pointers: through `out`, `in` and `box` as
+    // references GCC cannot rule out aliasing and stores and reloads the box and out.n on every
+    // vertex (26 instructions a vertex instead of 12, callgrind).
+    const double* __restrict ix = in.x;
+    const double* __restrict iy = in.y;
+    const std::uint8_t* __restrict io = in.owner;
+    double* __restrict ox = out.x;
+    double* __restrict oy = out.y;
+    std::uint8_t* __restrict oo = out.owner;
     const int e1 = enter + 1;
     const double ti = d[enter] / (d[enter] - d[e1]);  // d[enter] > 0 ≥ d[e1]
-    const double xi = in.x[enter] + ti * (in.x[e1] - in.x[enter]), yi = in.y[enter] + ti * (in.y[e1] - in.y[enter]);
-    out.push(xi, yi, in.owner[enter]);
-    box.reset(xi, yi);
+    const double xi = ix[enter] + ti * (ix[e1] - ix[enter]), yi = iy[enter] + ti * (iy[e1] - iy[enter]);
+    ox[0] = xi, oy[0] = yi, oo[0] = io[enter];
+    double lx = xi, hx = xi, ly = yi, hy = yi;
+    int m = 1;
     int k = e1 == n ? 0 : e1;
     int run = leave - enter;
     run += run <= 0 ? n : 0;  // inside vertices enter+1 … leave, cyclically
     for (int r = 0; r < run; ++r) {
-      out.push(in.x[k], in.y[k], in.owner[k]);
-      box.add(in.x[k], in.y[k]);
+      const double px = ix[k], py = iy[k];
+      ox[m] = px, oy[m] = py, oo[m] = io[k];
+      lx = std::min(lx, px), hx = std::max(hx, px);
+      ly = std::min(ly, py), hy = std::max(hy, py);
+      ++m;
       ++k;
       k = k == n ? 0 : k;
     }
     const int l1 = leave + 1;
     const double to = d[leave] / (d[leave] - d[l1]);  // d[leave] ≤ 0 < d[l1]
-    const double xo = in.x[leave] + to * (in.x[l1] - in.x[leave]), yo = in.y[leave] + to * (in.y[l1] - in.y[leave]);
-    out.push(xo, yo, kClipper);
-    box.add(xo, yo);
+    const double xo = ix[leave] + to * (ix[l1] - ix[leave]), yo = iy[leave] + to * (iy[l1] - iy[leave]);
+    ox[m] = xo, oy[m] = yo, oo[m] = kClipper;
+    ++m;
+    box.lx = std::min(lx, xo), box.hx = std::max(hx, xo);
+    box.ly = std::min(ly, yo), box.hy = std::max(hy, yo);
     box.finish();
+    out.n = m;
     out.close();
   }
   std::swap(cur, tmp);
@@ -327,35 +343,53 @@ Overlap overlap(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, 
   ClipPoly* tmp = &bufs[1];
   const int nb = b.size();
   const Vec2* bv = b.vertices().data();
-  for (int k = 0; k < nb; ++k) {
-    cur->x[k] = rel.c * bv[k].x() - rel.s * bv[k].y() + drx;
-    cur->y[k] = rel.s * bv[k].x() + rel.c * bv[k].y() + dry;
-    cur->owner[k] = kSubject;
+  {
+    // Locals and restrict pointers, so that nothing is reloaded per vertex (FLOPS: 6 per vertex).
+    const double rc = rel.c, rs = rel.s;
+    double* __restrict x = cur->x;
+    double* __restrict y = cur->y;
+    std::uint8_t* __restrict owner = cur->owner;
+    for (int k = 0; k < nb; ++k) {
+      const double bx = bv[k].x(), by = bv[k].y();
+      x[k] = rc * bx - rs * by + drx;
+      y[k] = rs * bx + rc * by + dry;
+      owner[k] = kSubject;
+    }
   }
   cur->n = nb;
   cur->close();
 
-  // Start from the edge of a that faces b: it cuts b down to the overlap region at once, so the
-  // later clips work on 3–5 vertices.
+  // One pass over a's lines (FLOPS: 3 per line): the signed distance of b's centre from line k
+  // gives the edge that faces b (the largest: it cuts b down to the overlap region at once, so the
+  // later clips work on 3–5 vertices) and, in bit k of `reach_mask`, whether b's bounding circle
+  // reaches across line k at all. Only those lines can cut (for a shallow contact, the facing line
+  // and its two neighbours), so the clip loop below visits only them, by their bits.
   const int na = a.size();
   const Vec2* an = a.normals().data();
   const double* ad = a.offsets().data();
   int facing = 0;
   double best = -std::numeric_limits<double>::infinity();
+  std::uint64_t reach_mask = 0;
   for (int k = 0; k < na; ++k) {
     const double v = an[k].x() * drx + an[k].y() * dry;
     facing = v > best ? k : facing;
     best = std::max(best, v);
+    reach_mask |= std::uint64_t(v - ad[k] > -rb) << k;
   }
-  // Before the first cut, b's bounding circle says which lines cannot cut; after it, the box of
-  // what is left (a sliver for a shallow contact) says so far more often.
+  // The reaching lines in the order facing, facing + 1, …: the mask rotated so that bit 0 is the
+  // facing line.
+  const std::uint64_t all_lines = na == 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << na) - 1;
+  std::uint64_t todo = facing == 0 ? reach_mask : ((reach_mask >> facing) | (reach_mask << (na - facing))) & all_lines;
+  // After the first cut, the box of what is left (a sliver for a shallow contact) says that a
+  // reaching line cannot cut far more often than b's circle.
   bool cut = false;
   Box box{};
-  for (int m = 0; m < na; ++m) {
-    int k = facing + m;
+  while (todo != 0) {
+    int k = facing + __builtin_ctzll(todo);
+    todo &= todo - 1;
     k -= (k >= na) ? na : 0;
     const double nx = an[k].x(), ny = an[k].y(), c = ad[k];
-    if (cut ? box.inside(nx, ny, c) : nx * drx + ny * dry - c <= -rb) continue;
+    if (cut && box.inside(nx, ny, c)) continue;
     const Clip r = clip_line(cur, tmp, nx, ny, c, box);
     if (r == Clip::kEmpty) {
       set_normal(out, fallback_normal(-dr_world));
@@ -393,17 +427,16 @@ Overlap overlap(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, 
   // −90°): it points from b into a, and reduces to the chord normal for one chain.
   const double sum_len = ch.sum.norm();
   const bool have_chord = ch.count > 0 && sum_len > tol;
-  const Vec2 fallback = fallback_normal(-dr_world);
   if (have_chord)
     set_normal(out, pa.q.apply(Vec2(perp_cw(ch.sum) / sum_len)));
   else
-    set_normal(out, fallback);
+    set_normal(out, fallback_normal(-dr_world));
 
   if (out.area <= OverlapTolerance::kArea * s * s) {
     out.kind = OverlapKind::kTouching;
   } else if (ch.count == 0 || out.area >= OverlapTolerance::kContainment * std::min(a.area(), b.area())) {
     out.kind = OverlapKind::kContainment;
-    set_normal(out, fallback);
+    set_normal(out, fallback_normal(-dr_world));
   } else if (!have_chord) {
     out.kind = OverlapKind::kDegenerate;
   } else {
