@@ -23,7 +23,7 @@ packages=(
 # from npm, and the test of `ratchet render --mp4` needs ffmpeg; only the test command needs them
 # (Node.js from Debian unless one is already installed).
 if [ "$mode" = test ]; then
-  packages+=(chromium ffmpeg)  # ffmpeg: the render --mp4 test
+  packages+=(chromium ffmpeg clang-format)  # ffmpeg: the render --mp4 test; clang-format: the format test
   command -v npm > /dev/null || packages+=(nodejs npm)
 fi
 missing=()

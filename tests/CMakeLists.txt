@@ -68,6 +68,9 @@ endforeach()
 add_test(NAME "cli: readme_commands" COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/app/readme_commands.sh $<TARGET_FILE:ratchet>
                                              ${CMAKE_CURRENT_BINARY_DIR}/cli_readme_commands ${CMAKE_SOURCE_DIR})
 
+# The .clang-format stays applied (scripts/setup.sh test installs clang-format).
+add_test(NAME "format: clang-format" COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/format_check.sh ${CMAKE_SOURCE_DIR})
+
 # The inspector in a real browser (issue 6): `ratchet serve` driven by headless Chromium through
 # playwright-core (tests/browser; scripts/setup.sh installs both). Alone, so that its latency
 # measurement does not share the cores with other tests.

@@ -26,12 +26,18 @@ namespace ratchet {
 
 const char* to_string(OverlapKind kind) {
   switch (kind) {
-    case OverlapKind::kSeparate: return "separate";
-    case OverlapKind::kTouching: return "touching";
-    case OverlapKind::kContact: return "contact";
-    case OverlapKind::kMultiCrossing: return "multi-crossing";
-    case OverlapKind::kContainment: return "containment";
-    case OverlapKind::kDegenerate: return "degenerate";
+    case OverlapKind::kSeparate:
+      return "separate";
+    case OverlapKind::kTouching:
+      return "touching";
+    case OverlapKind::kContact:
+      return "contact";
+    case OverlapKind::kMultiCrossing:
+      return "multi-crossing";
+    case OverlapKind::kContainment:
+      return "containment";
+    case OverlapKind::kDegenerate:
+      return "degenerate";
   }
   return "?";
 }
@@ -78,7 +84,7 @@ void clip_general(const ClipPoly& in, const double* d, ClipPoly& out) {
   for (int i = 0; i < in.n; ++i) {
     const double di = d[i], dj = d[i + 1];
     const int keep = di <= 0.0;
-    const int neg_i = di < 0.0, pos_j = dj > 0.0;
+    const int neg_i = di<0.0, pos_j = dj> 0.0;
     const int crosses = (neg_i & pos_j) | ((di > 0.0) & (dj < 0.0));
     const int own = in.owner[i];
     out.x[m] = in.x[i];
@@ -131,7 +137,8 @@ enum class Clip { kUncut, kCut, kEmpty };
 // misses about once: so there are only two, and no data-dependent branch inside them.
 // (FLOPS: 3 per vertex, then 6 per intersection.) Forced inline: GCC 12 otherwise keeps it a call
 // with a six-register prologue and cur/tmp in memory, about 35 instructions a clip (callgrind).
-[[gnu::always_inline]] inline Clip clip_line(ClipPoly*& cur, ClipPoly*& tmp, double nx, double ny, double c, Box& box) {
+[[gnu::always_inline]] inline Clip clip_line(ClipPoly*& cur, ClipPoly*& tmp, double nx, double ny, double c,
+                                             Box& box) {
   ClipPoly& in = *cur;
   const int n = in.n;
   double d[kCapacity + 1];
@@ -379,7 +386,8 @@ Overlap overlap(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, 
   // The reaching lines in the order facing, facing + 1, …: the mask rotated so that bit 0 is the
   // facing line.
   const std::uint64_t all_lines = na == 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << na) - 1;
-  std::uint64_t todo = facing == 0 ? reach_mask : ((reach_mask >> facing) | (reach_mask << (na - facing))) & all_lines;
+  std::uint64_t todo =
+      facing == 0 ? reach_mask : ((reach_mask >> facing) | (reach_mask << (na - facing))) & all_lines;
   // After the first cut, the box of what is left (a sliver for a shallow contact) says that a
   // reaching line cannot cut far more often than b's circle.
   bool cut = false;

@@ -20,8 +20,8 @@ std::vector<std::pair<int, int>> neighbour_pairs(const VoronoiSample& s) {
       if ((s.centroids[i] - s.centroids[j]).squaredNorm() > reach * reach) continue;
       // Shared edge: push j towards i by a hair and look for a real chord.
       const Vec2 d = (s.centroids[j] - s.centroids[i]).normalized();
-      const Overlap o = overlap(s.grains[i], Pose{s.centroids[i], {}}, s.grains[j],
-                                Pose{s.centroids[j] - 1e-6 * d, {}});
+      const Overlap o =
+          overlap(s.grains[i], Pose{s.centroids[i], {}}, s.grains[j], Pose{s.centroids[j] - 1e-6 * d, {}});
       if (o.kind == OverlapKind::kContact && o.chord_length() > 1e-3 * s.def.cell) out.emplace_back(i, j);
     }
   return out;

@@ -7,10 +7,14 @@
 namespace ratchet {
 
 namespace {
-std::string vtx(int k) { return "vertex " + std::to_string(k); }
+std::string vtx(int k) {
+  return "vertex " + std::to_string(k);
+}
 }  // namespace
 
-double ConvexPolygon::equivalent_radius() const { return std::sqrt(area_ / std::numbers::pi); }
+double ConvexPolygon::equivalent_radius() const {
+  return std::sqrt(area_ / std::numbers::pi);
+}
 
 Result<ConvexPolygon> ConvexPolygon::from_vertices(std::span<const Vec2> in, Vec2* centroid_out) {
   using R = Result<ConvexPolygon>;

@@ -87,7 +87,9 @@ bool get_memories(Reader& r, std::vector<std::uint64_t>& keys, std::vector<Conta
   return r.ok;
 }
 
-bool is_zero(const ContactMemory& m) { return m.xi_elastic == 0.0 && m.xi_total == 0.0 && !m.sliding; }
+bool is_zero(const ContactMemory& m) {
+  return m.xi_elastic == 0.0 && m.xi_total == 0.0 && !m.sliding;
+}
 
 // The last step's contact results, as for_each_contact reports them: they were evaluated at the
 // predicted poses, which the corrected state does not hold, so they are saved rather than redone.
@@ -95,12 +97,17 @@ void put_out(Writer& w, const PairOut& o) {
   w.put(o.force.x()), w.put(o.force.y()), w.put(o.point.x()), w.put(o.point.y()), w.put(o.normal.x()),
       w.put(o.normal.y()), w.put(o.torque_i), w.put(o.torque_j), w.put(o.fn), w.put(o.ft), w.put(o.area);
 }
-void get_out(Reader& r, PairOut& o) { r.get(o.force), r.get(o.point), r.get(o.normal), r.get(o.torque_i), r.get(o.torque_j), r.get(o.fn), r.get(o.ft), r.get(o.area); }
-void put_out(Writer& w, const WallOut& o) {
-  w.put(o.force.x()), w.put(o.force.y()), w.put(o.point.x()), w.put(o.point.y()), w.put(o.torque), w.put(o.fn),
-      w.put(o.ft), w.put(o.area);
+void get_out(Reader& r, PairOut& o) {
+  r.get(o.force), r.get(o.point), r.get(o.normal), r.get(o.torque_i), r.get(o.torque_j), r.get(o.fn),
+      r.get(o.ft), r.get(o.area);
 }
-void get_out(Reader& r, WallOut& o) { r.get(o.force), r.get(o.point), r.get(o.torque), r.get(o.fn), r.get(o.ft), r.get(o.area); }
+void put_out(Writer& w, const WallOut& o) {
+  w.put(o.force.x()), w.put(o.force.y()), w.put(o.point.x()), w.put(o.point.y()), w.put(o.torque),
+      w.put(o.fn), w.put(o.ft), w.put(o.area);
+}
+void get_out(Reader& r, WallOut& o) {
+  r.get(o.force), r.get(o.point), r.get(o.torque), r.get(o.fn), r.get(o.ft), r.get(o.area);
+}
 
 }  // namespace
 
@@ -115,7 +122,8 @@ std::vector<std::uint8_t> World::Impl::save() const {
   w.put(step), w.put(static_cast<std::uint32_t>(n)), w.put(static_cast<std::uint8_t>(gear));
   w.all(g.x), w.all(g.v), w.all(g.a), w.all(g.th), w.all(g.w), w.all(g.al);
   if (gear) w.all(g.b), w.all(g.c), w.all(g.d), w.all(g.tb), w.all(g.tc), w.all(g.td);
-  for (const WallDof& d : wall) w.put(d.x), w.put(d.v), w.put(d.a), w.put(d.b), w.put(d.c), w.put(d.d), w.put(d.stress);
+  for (const WallDof& d : wall)
+    w.put(d.x), w.put(d.v), w.put(d.a), w.put(d.b), w.put(d.c), w.put(d.d), w.put(d.stress);
   w.put(static_cast<std::uint8_t>(gravity.has_value()));
   w.put(gravity ? gravity->x() : 0.0), w.put(gravity ? gravity->y() : 0.0);
 
@@ -150,24 +158,28 @@ std::vector<std::uint8_t> World::Impl::save() const {
 
 Result<bool> World::Impl::restore(std::span<const std::uint8_t> bytes) {
   using R = Result<bool>;
-  if (bytes.size() < 8 + 8 + 8 || std::memcmp(bytes.data(), kMagic, 8) != 0) return R::failure("not a Ratchet checkpoint");
+  if (bytes.size() < 8 + 8 + 8 || std::memcmp(bytes.data(), kMagic, 8) != 0)
+    return R::failure("not a Ratchet checkpoint");
   std::uint64_t stored_sum = 0;
   std::memcpy(&stored_sum, bytes.data() + bytes.size() - 8, 8);
   Reader r{bytes.first(bytes.size() - 8), 8};
   std::uint32_t format = 0, vlen = 0;
   r.get(format), r.get(vlen);
   if (format != kFormat)
-    return R::failure("checkpoint format " + std::to_string(format) + ", this ratchet reads format " + std::to_string(kFormat));
+    return R::failure("checkpoint format " + std::to_string(format) + ", this ratchet reads format " +
+                      std::to_string(kFormat));
   if (!r.ok || r.at + vlen > r.in.size()) return R::failure("checkpoint is truncated");
   const std::string version(reinterpret_cast<const char*>(r.in.data() + r.at), vlen);
   r.at += vlen;
   if (version != RATCHET_VERSION)
     return R::failure("checkpoint written by ratchet " + version + ", this is ratchet " + RATCHET_VERSION +
                       " (trajectories are only bitwise reproducible within one version)");
-  if (fnv1a(bytes.data(), bytes.size() - 8) != stored_sum) return R::failure("checkpoint is truncated or corrupt (checksum)");
+  if (fnv1a(bytes.data(), bytes.size() - 8) != stored_sum)
+    return R::failure("checkpoint is truncated or corrupt (checksum)");
   std::uint64_t hash = 0;
   r.get(hash);
-  if (hash != scene_hash(scene)) return R::failure("checkpoint was written from another scene (scene hash differs)");
+  if (hash != scene_hash(scene))
+    return R::failure("checkpoint was written from another scene (scene hash differs)");
 
   Impl s = *this;  // restore into a copy, commit only if everything reads
   std::uint32_t count_n = 0;
@@ -177,7 +189,8 @@ Result<bool> World::Impl::restore(std::span<const std::uint8_t> bytes) {
     return R::failure("checkpoint does not match the scene (grain count or integrator)");
   r.all(s.g.x), r.all(s.g.v), r.all(s.g.a), r.all(s.g.th), r.all(s.g.w), r.all(s.g.al);
   if (gear) r.all(s.g.b), r.all(s.g.c), r.all(s.g.d), r.all(s.g.tb), r.all(s.g.tc), r.all(s.g.td);
-  for (WallDof& d : s.wall) r.get(d.x), r.get(d.v), r.get(d.a), r.get(d.b), r.get(d.c), r.get(d.d), r.get(d.stress);
+  for (WallDof& d : s.wall)
+    r.get(d.x), r.get(d.v), r.get(d.a), r.get(d.b), r.get(d.c), r.get(d.d), r.get(d.stress);
   std::uint8_t has_gravity = 0;
   double gx = 0.0, gy = 0.0;
   r.get(has_gravity), r.get(gx), r.get(gy);
@@ -186,15 +199,19 @@ Result<bool> World::Impl::restore(std::span<const std::uint8_t> bytes) {
   // Two keyed lists: grain–grain memory by pair key, grain–wall memory by slot.
   std::vector<std::uint64_t> keys, slots;
   std::vector<ContactMemory> mems, wall_mems;
-  if (!get_memories(r, keys, mems) || !get_memories(r, slots, wall_mems)) return R::failure("checkpoint is truncated");
+  if (!get_memories(r, keys, mems) || !get_memories(r, slots, wall_mems))
+    return R::failure("checkpoint is truncated");
   for (std::size_t c = 0; c < slots.size(); ++c) {
-    if (slots[c] >= s.wall_memory.size()) return R::failure("checkpoint holds wall memory this scene has no room for");
+    if (slots[c] >= s.wall_memory.size())
+      return R::failure("checkpoint holds wall memory this scene has no room for");
     s.wall_memory[slots[c]] = wall_mems[c];
   }
-  if ((!keys.empty() && !friction)) return R::failure("checkpoint holds tangential memory but the scene has no friction");
+  if ((!keys.empty() && !friction))
+    return R::failure("checkpoint holds tangential memory but the scene has no friction");
 
   // Rebuild the neighbour list at the restored positions and put the memory back by key.
-  for (int i = 0; i < n; ++i) s.pose[i] = Pose::from(s.g.x[i], s.g.th[i]), s.vel[i] = s.g.v[i], s.omega[i] = s.g.w[i];
+  for (int i = 0; i < n; ++i)
+    s.pose[i] = Pose::from(s.g.x[i], s.g.th[i]), s.vel[i] = s.g.v[i], s.omega[i] = s.g.w[i];
   s.update_planes();
   s.nl.keys.clear();
   s.memory.clear();
@@ -232,7 +249,8 @@ Result<bool> World::Impl::restore(std::span<const std::uint8_t> bytes) {
     std::uint64_t q = 0;
     WallOut o;
     r.get(q), get_out(r, o);
-    if (!r.ok || q >= s.wall_out.size()) return R::failure("checkpoint holds a wall contact out of range (corrupt)");
+    if (!r.ok || q >= s.wall_out.size())
+      return R::failure("checkpoint holds a wall contact out of range (corrupt)");
     s.wall_out[q] = o;
   }
   for (double& f : s.wall_contact_force) r.get(f);

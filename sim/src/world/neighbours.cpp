@@ -31,8 +31,10 @@ void NeighbourList::build(const std::vector<Vec2>& centroid, const std::vector<d
   // Counting sort of the grains into cells.
   std::vector<std::uint32_t> cell_of(n), start(static_cast<std::size_t>(nx * ny) + 1, 0), order(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const auto cx = std::min<std::int64_t>(static_cast<std::int64_t>((centroid[i].x() - lo.x()) / cell), nx - 1);
-    const auto cy = std::min<std::int64_t>(static_cast<std::int64_t>((centroid[i].y() - lo.y()) / cell), ny - 1);
+    const auto cx =
+        std::min<std::int64_t>(static_cast<std::int64_t>((centroid[i].x() - lo.x()) / cell), nx - 1);
+    const auto cy =
+        std::min<std::int64_t>(static_cast<std::int64_t>((centroid[i].y() - lo.y()) / cell), ny - 1);
     cell_of[i] = static_cast<std::uint32_t>(cy * nx + cx);
     ++start[cell_of[i] + 1];
   }
@@ -76,8 +78,10 @@ bool NeighbourList::stale(const std::vector<Vec2>& centroid) const {
   double d1 = 0.0, d2 = 0.0;  // the two largest squared displacements
   for (std::size_t i = 0; i < centroid.size(); ++i) {
     const double d = (centroid[i] - built_at[i]).squaredNorm();
-    if (d > d1) d2 = d1, d1 = d;
-    else if (d > d2) d2 = d;
+    if (d > d1)
+      d2 = d1, d1 = d;
+    else if (d > d2)
+      d2 = d;
   }
   if (!(d1 < 1e300)) return true;  // non-finite: let the health check report it after a rebuild
   return std::sqrt(d1) + std::sqrt(d2) >= skin;

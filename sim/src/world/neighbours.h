@@ -17,9 +17,15 @@
 namespace ratchet::detail {
 
 /// An ordered pair of grain ids in one 64-bit key (i < j), as Box2D's B2_SHAPE_PAIR_KEY.
-inline std::uint64_t pair_key(std::uint32_t i, std::uint32_t j) { return (std::uint64_t{i} << 32) | j; }
-inline std::uint32_t key_first(std::uint64_t k) { return static_cast<std::uint32_t>(k >> 32); }
-inline std::uint32_t key_second(std::uint64_t k) { return static_cast<std::uint32_t>(k & 0xffffffffu); }
+inline std::uint64_t pair_key(std::uint32_t i, std::uint32_t j) {
+  return (std::uint64_t{i} << 32) | j;
+}
+inline std::uint32_t key_first(std::uint64_t k) {
+  return static_cast<std::uint32_t>(k >> 32);
+}
+inline std::uint32_t key_second(std::uint64_t k) {
+  return static_cast<std::uint32_t>(k & 0xffffffffu);
+}
 
 struct NeighbourList {
   double skin = 0.0;                ///< (unit: ℓ)

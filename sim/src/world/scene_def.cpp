@@ -9,25 +9,34 @@ namespace ratchet {
 
 const char* to_string(WallSide side) {
   switch (side) {
-    case WallSide::kBottom: return "bottom";
-    case WallSide::kTop: return "top";
-    case WallSide::kLeft: return "left";
-    case WallSide::kRight: return "right";
+    case WallSide::kBottom:
+      return "bottom";
+    case WallSide::kTop:
+      return "top";
+    case WallSide::kLeft:
+      return "left";
+    case WallSide::kRight:
+      return "right";
   }
   return "?";
 }
 
 const char* to_string(WallMode mode) {
   switch (mode) {
-    case WallMode::kFixed: return "fixed";
-    case WallMode::kVelocity: return "velocity";
-    case WallMode::kStress: return "stress";
+    case WallMode::kFixed:
+      return "fixed";
+    case WallMode::kVelocity:
+      return "velocity";
+    case WallMode::kStress:
+      return "stress";
   }
   return "?";
 }
 
 namespace {
-bool finite(const Vec2& v) { return std::isfinite(v.x()) && std::isfinite(v.y()); }
+bool finite(const Vec2& v) {
+  return std::isfinite(v.x()) && std::isfinite(v.y());
+}
 }  // namespace
 
 std::string validate(const SceneDef& s) {
@@ -90,7 +99,8 @@ std::string validate(const SceneDef& s) {
   const auto& w = s.walls;
   if (w[0] && w[1] && !(w[1]->position > w[0]->position)) return "top wall must be above the bottom wall";
   if (w[2] && w[3] && !(w[3]->position > w[2]->position)) return "right wall must be right of the left wall";
-  if (!(s.health.max_overlap_fraction > 0.0) || !(s.health.max_kinetic_energy > 0.0) || s.health.check_every < 1)
+  if (!(s.health.max_overlap_fraction > 0.0) || !(s.health.max_kinetic_energy > 0.0) ||
+      s.health.check_every < 1)
     return "health limits must be positive";
   return {};
 }
@@ -119,7 +129,9 @@ std::uint64_t scene_hash(const SceneDef& s) {
   }
   for (const auto& w : s.walls) {
     h.i(w ? 1 : 0);
-    if (w) h.i(static_cast<int>(w->mode)), h.f(w->position), h.f(w->velocity), h.f(w->stress), h.f(w->mass), h.f(w->friction);
+    if (w)
+      h.i(static_cast<int>(w->mode)), h.f(w->position), h.f(w->velocity), h.f(w->stress), h.f(w->mass),
+          h.f(w->friction);
   }
   h.i(s.gravity ? 1 : 0);
   if (s.gravity) h.v(*s.gravity);

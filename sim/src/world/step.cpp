@@ -43,7 +43,8 @@ void contact_loop(World::Impl& w, double dt_memory) {
     const double reach = w.radius[i] + w.radius[j];
     Overlap o;
     if (rij.squaredNorm() < reach * reach) o = overlap(w.shape_of(i), w.pose[i], w.shape_of(j), w.pose[j]);
-    if (!o.normal_is_reliable() && o.kind != OverlapKind::kDegenerate && o.kind != OverlapKind::kContainment) {
+    if (!o.normal_is_reliable() && o.kind != OverlapKind::kDegenerate &&
+        o.kind != OverlapKind::kContainment) {
       out = PairOut{};  // separate or touching: no force, and the contact's memory is dropped
       if constexpr (kFriction) w.memory[p] = ContactMemory{};
       continue;
@@ -88,7 +89,8 @@ void wall_loop(World::Impl& w, double dt_memory) {
       if (!w.has_wall[k]) continue;
       const HalfPlane& plane = w.plane[k];
       Overlap o;
-      if (plane.normal.dot(w.pose[i].r) - plane.offset < w.radius[i]) o = overlap(w.shape_of(i), w.pose[i], plane);
+      if (plane.normal.dot(w.pose[i].r) - plane.offset < w.radius[i])
+        o = overlap(w.shape_of(i), w.pose[i], plane);
       if (!(o.area > 0.0) || o.kind == OverlapKind::kTouching || o.kind == OverlapKind::kSeparate) {
         out = WallOut{};
         if constexpr (kWallFriction) w.wall_memory[slot] = ContactMemory{};
@@ -164,10 +166,14 @@ void World::Impl::predict() {
     if (!has_wall[k]) continue;
     WallDof& d = wall[k];
     switch (scene.walls[k]->mode) {
-      case WallMode::kFixed: break;
-      case WallMode::kVelocity: d.x = scene.walls[k]->position + d.v * t_next; break;
+      case WallMode::kFixed:
+        break;
+      case WallMode::kVelocity:
+        d.x = scene.walls[k]->position + d.v * t_next;
+        break;
       case WallMode::kStress:
-        if (gear) gear5::predict(d.x, d.v, d.a, d.b, d.c, d.d, h);
+        if (gear)
+          gear5::predict(d.x, d.v, d.a, d.b, d.c, d.d, h);
         else {
           // The wall's predicted velocity is kept in v for the contact loop; the half-step
           // velocity is recovered in correct().
@@ -220,8 +226,10 @@ void World::Impl::evaluate_forces(double dt_memory) {
     for (std::uint32_t e = nl.offset[i]; e < nl.offset[i + 1]; ++e) {
       const std::uint32_t code = nl.incidence[e];
       const PairOut& po = pair_out[code >> 1];
-      if (code & 1u) f -= po.force, tau += po.torque_j;
-      else f += po.force, tau += po.torque_i;
+      if (code & 1u)
+        f -= po.force, tau += po.torque_j;
+      else
+        f += po.force, tau += po.torque_i;
     }
     for (int k = 0; k < kWallCount; ++k) {
       const WallOut& wo = wall_out[static_cast<std::size_t>(i) * kWallCount + k];
@@ -296,10 +304,11 @@ double World::Impl::dt_recommended() const {
 
 std::string World::Impl::cause_time_step() const {
   char buf[200];
-  std::snprintf(buf, sizeof buf,
-                "likely cause: time step too large for k_n and the smallest grain mass: dt <= %.3g recommended, "
-                "dt = %.3g",
-                dt_recommended(), scene.dt);
+  std::snprintf(
+      buf, sizeof buf,
+      "likely cause: time step too large for k_n and the smallest grain mass: dt <= %.3g recommended, "
+      "dt = %.3g",
+      dt_recommended(), scene.dt);
   return buf;
 }
 
@@ -312,8 +321,8 @@ bool World::Impl::check_health() {
     if (pair_out[bad_pair].area >= OverlapTolerance::kContainment * std::min(area[i], area[j]))
       why << "grain " << std::min(i, j) << " lies inside grain " << std::max(i, j) << "; ";
     else
-      why << "grains " << i << " and " << j << " overlap by " << frac * 100.0 << " % of the smaller grain (limit "
-          << scene.health.max_overlap_fraction * 100.0 << " %); ";
+      why << "grains " << i << " and " << j << " overlap by " << frac * 100.0
+          << " % of the smaller grain (limit " << scene.health.max_overlap_fraction * 100.0 << " %); ";
     why << cause_time_step() << ", or loads too large for k_n";
     failure = Failure{step, why.str()};
     return false;
@@ -321,9 +330,9 @@ bool World::Impl::check_health() {
   if (bad_wall >= 0) {
     const auto i = bad_wall / kWallCount;
     const auto k = static_cast<WallSide>(bad_wall % kWallCount);
-    why << "grain " << i << " is " << wall_out[bad_wall].area / area[i] * 100.0 << " % into the " << to_string(k)
-        << " wall (limit " << scene.health.max_overlap_fraction * 100.0 << " %); " << cause_time_step()
-        << ", or wall loads too large for k_n";
+    why << "grain " << i << " is " << wall_out[bad_wall].area / area[i] * 100.0 << " % into the "
+        << to_string(k) << " wall (limit " << scene.health.max_overlap_fraction * 100.0 << " %); "
+        << cause_time_step() << ", or wall loads too large for k_n";
     failure = Failure{step, why.str()};
     return false;
   }
@@ -351,8 +360,8 @@ bool World::Impl::check_health() {
     int fastest = 0;
     for (int i = 1; i < n; ++i)
       if (g.v[i].squaredNorm() > g.v[fastest].squaredNorm()) fastest = i;
-    why << "runaway kinetic energy, " << ke / n << " k_n l^2 per grain (limit " << scene.health.max_kinetic_energy
-        << "), fastest grain " << fastest << "; " << cause_time_step();
+    why << "runaway kinetic energy, " << ke / n << " k_n l^2 per grain (limit "
+        << scene.health.max_kinetic_energy << "), fastest grain " << fastest << "; " << cause_time_step();
     failure = Failure{step, why.str()};
     return false;
   }

@@ -42,7 +42,8 @@ Result<World> World::create(const SceneDef& scene) {
   w->friction = scene.friction.has_value();
   w->viscous = scene.viscosity.has_value() && scene.viscosity->nu > 0.0;
   w->nu = w->viscous ? scene.viscosity->nu : 0.0;
-  w->params = {scene.kn, w->friction ? scene.friction->kt : 1.0, w->friction ? scene.friction->mu : 0.0, w->nu};
+  w->params = {scene.kn, w->friction ? scene.friction->kt : 1.0, w->friction ? scene.friction->mu : 0.0,
+               w->nu};
   for (int k = 0; k < kWallCount; ++k) {
     w->has_wall[k] = scene.walls[k].has_value();
     if (!w->has_wall[k]) continue;
@@ -107,7 +108,8 @@ void World::Impl::gear_startup() {
       const double t = s * h;
       for (int i = 0; i < n; ++i) {
         std::tie(g.x[i], g.v[i]) = taylor(start.x[i], start.v[i], start.a[i], g.b[i], g.c[i], g.d[i], t);
-        std::tie(g.th[i], g.w[i]) = taylor(start.th[i], start.w[i], start.al[i], g.tb[i], g.tc[i], g.td[i], t);
+        std::tie(g.th[i], g.w[i]) =
+            taylor(start.th[i], start.w[i], start.al[i], g.tb[i], g.tc[i], g.td[i], t);
         pose[i] = Pose::from(g.x[i], g.th[i]), vel[i] = g.v[i], omega[i] = g.w[i];
       }
       for (int k = 0; k < kWallCount; ++k) {
@@ -124,7 +126,8 @@ void World::Impl::gear_startup() {
       for (int k = 0; k < kWallCount; ++k) wacc[s][k] = wall_acc_new[k];
     }
     // One-sided differences of a at 0, h, 2h, 3h (exact for a cubic in t).
-    auto fit = [h](const auto& a0, const auto& a1, const auto& a2, const auto& a3, auto& b, auto& c, auto& d) {
+    auto fit = [h](const auto& a0, const auto& a1, const auto& a2, const auto& a3, auto& b, auto& c,
+                   auto& d) {
       b = (-11.0 * a0 + 18.0 * a1 - 9.0 * a2 + 2.0 * a3) / (6.0 * h);
       c = (2.0 * a0 - 5.0 * a1 + 4.0 * a2 - a3) / (h * h);
       d = (-a0 + 3.0 * a1 - 3.0 * a2 + a3) / (h * h * h);
@@ -193,22 +196,52 @@ bool World::advance(std::int64_t steps) {
   return true;
 }
 
-const std::optional<Failure>& World::failure() const { return impl_->failure; }
-void World::set_threads(int threads) { impl_->threads = std::max(1, threads); }
-int World::threads() const { return impl_->threads; }
+const std::optional<Failure>& World::failure() const {
+  return impl_->failure;
+}
+void World::set_threads(int threads) {
+  impl_->threads = std::max(1, threads);
+}
+int World::threads() const {
+  return impl_->threads;
+}
 
-const SceneDef& World::scene() const { return impl_->scene; }
-int World::grain_count() const { return impl_->n; }
-std::int64_t World::step_count() const { return impl_->step; }
-double World::time() const { return static_cast<double>(impl_->step) * impl_->scene.dt; }
-const ConvexPolygon& World::shape(int i) const { return impl_->shape_of(static_cast<std::uint32_t>(i)); }
-double World::mass(int i) const { return impl_->mass[i]; }
-double World::inertia(int i) const { return impl_->inertia[i]; }
-Vec2 World::position(int i) const { return impl_->g.x[i]; }
-double World::angle(int i) const { return impl_->g.th[i]; }
-Vec2 World::velocity(int i) const { return impl_->g.v[i]; }
-double World::omega(int i) const { return impl_->g.w[i]; }
-bool World::has_wall(WallSide side) const { return impl_->has_wall[static_cast<int>(side)]; }
+const SceneDef& World::scene() const {
+  return impl_->scene;
+}
+int World::grain_count() const {
+  return impl_->n;
+}
+std::int64_t World::step_count() const {
+  return impl_->step;
+}
+double World::time() const {
+  return static_cast<double>(impl_->step) * impl_->scene.dt;
+}
+const ConvexPolygon& World::shape(int i) const {
+  return impl_->shape_of(static_cast<std::uint32_t>(i));
+}
+double World::mass(int i) const {
+  return impl_->mass[i];
+}
+double World::inertia(int i) const {
+  return impl_->inertia[i];
+}
+Vec2 World::position(int i) const {
+  return impl_->g.x[i];
+}
+double World::angle(int i) const {
+  return impl_->g.th[i];
+}
+Vec2 World::velocity(int i) const {
+  return impl_->g.v[i];
+}
+double World::omega(int i) const {
+  return impl_->g.w[i];
+}
+bool World::has_wall(WallSide side) const {
+  return impl_->has_wall[static_cast<int>(side)];
+}
 
 WallView World::wall(WallSide side) const {
   const int k = static_cast<int>(side);
@@ -223,17 +256,23 @@ WallView World::wall(WallSide side) const {
   return v;
 }
 
-void World::set_wall_stress(WallSide side, double stress) { impl_->wall[static_cast<int>(side)].stress = stress; }
-void World::set_gravity(std::optional<Vec2> gravity) { impl_->gravity = gravity; }
-const std::optional<Vec2>& World::gravity() const { return impl_->gravity; }
+void World::set_wall_stress(WallSide side, double stress) {
+  impl_->wall[static_cast<int>(side)].stress = stress;
+}
+void World::set_gravity(std::optional<Vec2> gravity) {
+  impl_->gravity = gravity;
+}
+const std::optional<Vec2>& World::gravity() const {
+  return impl_->gravity;
+}
 
 double World::kinetic_energy() const {
   const Impl& w = *impl_;
   double ke = 0.0;
-  for (int i = 0; i < w.n; ++i) ke += 0.5 * (w.mass[i] * w.g.v[i].squaredNorm() + w.inertia[i] * w.g.w[i] * w.g.w[i]);
+  for (int i = 0; i < w.n; ++i)
+    ke += 0.5 * (w.mass[i] * w.g.v[i].squaredNorm() + w.inertia[i] * w.g.w[i] * w.g.w[i]);
   for (int k = 0; k < kWallCount; ++k)
-    if (w.is_stress_wall(k))
-      ke += 0.5 * w.scene.walls[k]->mass * w.wall[k].v * w.wall[k].v;
+    if (w.is_stress_wall(k)) ke += 0.5 * w.scene.walls[k]->mass * w.wall[k].v * w.wall[k].v;
   return ke;
 }
 
@@ -259,15 +298,19 @@ double World::wall_elastic_energy() const {
       const HalfPlane& p = w.plane[k];
       std::vector<double> depth{0.0};
       double delta = 0.0;
-      for (const Vec2& v : shape.vertices()) delta = std::max(delta, p.offset - p.normal.dot(pose.to_world(v)));
+      for (const Vec2& v : shape.vertices())
+        delta = std::max(delta, p.offset - p.normal.dot(pose.to_world(v)));
       if (delta <= 0.0) continue;
       for (const Vec2& v : shape.vertices()) {
-        const double s = delta - (p.offset - p.normal.dot(pose.to_world(v)));  // wall depth at which v is reached
+        const double s =
+            delta - (p.offset - p.normal.dot(pose.to_world(v)));  // wall depth at which v is reached
         if (s > 0.0 && s < delta) depth.push_back(s);
       }
       depth.push_back(delta);
       std::sort(depth.begin(), depth.end());
-      auto area_at = [&](double s) { return overlap(shape, pose, HalfPlane{p.normal, p.offset - (delta - s)}).area; };
+      auto area_at = [&](double s) {
+        return overlap(shape, pose, HalfPlane{p.normal, p.offset - (delta - s)}).area;
+      };
       double integral = 0.0;
       for (std::size_t q = 0; q + 1 < depth.size(); ++q) {
         const double s0 = depth[q], s1 = depth[q + 1];
@@ -291,7 +334,8 @@ void World::for_each_contact(const std::function<void(const ContactView&)>& f) c
     c.normal = po.normal;
     c.area = po.area, c.fn = po.fn, c.ft = po.ft, c.force = po.force;
     if (w.friction) {
-      c.xi_elastic = w.memory[p].xi_elastic, c.xi_total = w.memory[p].xi_total, c.sliding = w.memory[p].sliding;
+      c.xi_elastic = w.memory[p].xi_elastic, c.xi_total = w.memory[p].xi_total,
+      c.sliding = w.memory[p].sliding;
     }
     f(c);
   }
@@ -314,15 +358,31 @@ void World::for_each_contact(const std::function<void(const ContactView&)>& f) c
   }
 }
 
-int World::contact_count() const { return static_cast<int>(impl_->active_pairs); }
-bool World::has_tangential_memory() const { return impl_->friction || impl_->wall_friction; }
-std::size_t World::tangential_memory_size() const { return impl_->memory.size() + impl_->wall_memory.size(); }
-std::uint64_t World::state_hash() const { return impl_->hash(); }
-const StepProfile& World::profile() const { return impl_->profile; }
-void World::reset_profile() { impl_->profile = StepProfile{}; }
+int World::contact_count() const {
+  return static_cast<int>(impl_->active_pairs);
+}
+bool World::has_tangential_memory() const {
+  return impl_->friction || impl_->wall_friction;
+}
+std::size_t World::tangential_memory_size() const {
+  return impl_->memory.size() + impl_->wall_memory.size();
+}
+std::uint64_t World::state_hash() const {
+  return impl_->hash();
+}
+const StepProfile& World::profile() const {
+  return impl_->profile;
+}
+void World::reset_profile() {
+  impl_->profile = StepProfile{};
+}
 
-std::vector<std::uint8_t> World::save_state() const { return impl_->save(); }
-std::vector<std::uint8_t> World::save_last_good_state() const { return impl_->last_good; }
+std::vector<std::uint8_t> World::save_state() const {
+  return impl_->save();
+}
+std::vector<std::uint8_t> World::save_last_good_state() const {
+  return impl_->last_good;
+}
 Result<bool> World::restore_state(std::span<const std::uint8_t> bytes) {
   Result<bool> r = impl_->restore(bytes);
   if (r) impl_->failure.reset();

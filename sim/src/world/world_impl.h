@@ -21,10 +21,14 @@
 namespace ratchet {
 
 using Clock = std::chrono::steady_clock;
-inline double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+inline double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
 
 /// The axis a wall moves along: +y for bottom and top, +x for left and right.
-inline Vec2 wall_axis(int k) { return k <= static_cast<int>(WallSide::kTop) ? Vec2(0.0, 1.0) : Vec2(1.0, 0.0); }
+inline Vec2 wall_axis(int k) {
+  return k <= static_cast<int>(WallSide::kTop) ? Vec2(0.0, 1.0) : Vec2(1.0, 0.0);
+}
 
 /// Integrator state of the grains. x, v, a for both integrators; b, c, d (third to fifth
 /// derivatives) are allocated only for Gear-5.
@@ -68,13 +72,13 @@ struct World::Impl {
   std::int64_t step = 0;
   std::vector<ContactMemory> memory;       ///< per candidate pair, only with friction
   std::vector<ContactMemory> wall_memory;  ///< per grain × wall, only with wall friction
-  std::optional<Vec2> gravity;  ///< the scene's gravity, switched by the protocol (set_gravity)
+  std::optional<Vec2> gravity;             ///< the scene's gravity, switched by the protocol (set_gravity)
 
   // Per step.
   detail::NeighbourList nl;
-  std::vector<Pose> pose;      ///< predicted poses
-  std::vector<Vec2> vel;       ///< predicted velocities
-  std::vector<double> omega;   ///< predicted angular velocities
+  std::vector<Pose> pose;     ///< predicted poses
+  std::vector<Vec2> vel;      ///< predicted velocities
+  std::vector<double> omega;  ///< predicted angular velocities
   std::vector<PairOut> pair_out;
   std::vector<WallOut> wall_out;  ///< n × kWallCount
   std::vector<Vec2> acc_new;      ///< accelerations from this step's forces

@@ -32,12 +32,12 @@ struct ContactMemory {
 
 /// The geometry and kinematics of one contact in one step.
 struct ContactState {
-  Vec2 normal;          ///< unit normal, force on the first body along +normal
-  Vec2 tangent;         ///< ẑ × normal
-  double area = 0.0;    ///< overlap area A (unit: ℓ²)
-  double length = 1.0;  ///< characteristic length L_c (unit: ℓ)
-  double reduced_mass = 1.0;    ///< m* = m_i m_j / (m_i + m_j) (unit: ρ ℓ²)
-  Vec2 velocity = Vec2::Zero(); ///< relative velocity of the first body at the contact point, v_c
+  Vec2 normal;                   ///< unit normal, force on the first body along +normal
+  Vec2 tangent;                  ///< ẑ × normal
+  double area = 0.0;             ///< overlap area A (unit: ℓ²)
+  double length = 1.0;           ///< characteristic length L_c (unit: ℓ)
+  double reduced_mass = 1.0;     ///< m* = m_i m_j / (m_i + m_j) (unit: ρ ℓ²)
+  Vec2 velocity = Vec2::Zero();  ///< relative velocity of the first body at the contact point, v_c
 };
 
 /// The force on the first body (the second gets the opposite, at the same point).

@@ -18,11 +18,11 @@ struct GrainPair {
 
 struct PairSetDef {
   std::uint64_t seed = 7;
-  int count = 1000;                ///< pairs to make (neighbour pairs are reused with new turns)
+  int count = 1000;                       ///< pairs to make (neighbour pairs are reused with new turns)
   double max_turn = 0.05235987755982988;  ///< each grain turned uniformly in ±this (rad; default 3°)
-  double min_depth = 0.001;        ///< depth as a fraction of the pair's size sqrt((A_a + A_b)/2)
+  double min_depth = 0.001;               ///< depth as a fraction of the pair's size sqrt((A_a + A_b)/2)
   double max_depth = 0.01;
-  Vec2 offset = Vec2::Zero();      ///< added to every position (to test far-from-origin placement)
+  Vec2 offset = Vec2::Zero();  ///< added to every position (to test far-from-origin placement)
 };
 
 /// Neighbouring pairs (sharing a Voronoi edge) in index order, turned and pushed as `def` says.

@@ -62,8 +62,12 @@ class ConvexPolygon {
 /// The characteristic length of a contact, L_c = 4 R_i R_j / (R_i + R_j), with R the equivalent
 /// radius of each grain (MODEL.md, [choice] from the authors' later papers). The only definition in
 /// the code: the wall form below is its limit R_j → ∞.
-inline double characteristic_length(double r_i, double r_j) { return 4.0 * r_i * r_j / (r_i + r_j); }
+inline double characteristic_length(double r_i, double r_j) {
+  return 4.0 * r_i * r_j / (r_i + r_j);
+}
 /// L_c against a rigid wall: lim_{R_j→∞} characteristic_length(R_i, R_j) = 4 R_i.
-inline double characteristic_length_wall(double r_i) { return 4.0 * r_i; }
+inline double characteristic_length_wall(double r_i) {
+  return 4.0 * r_i;
+}
 
 }  // namespace ratchet

@@ -12,19 +12,19 @@ namespace ratchet {
 
 /// What to generate. Validated by make_voronoi_sample.
 struct VoronoiDef {
-  int nx = 20;              ///< lattice columns
-  int ny = 20;              ///< lattice rows
-  double cell = 1.0;        ///< lattice side ℓ (unit: ℓ)
-  std::uint64_t seed = 1;   ///< the same seed gives bitwise the same polygons
+  int nx = 20;             ///< lattice columns
+  int ny = 20;             ///< lattice rows
+  double cell = 1.0;       ///< lattice side ℓ (unit: ℓ)
+  std::uint64_t seed = 1;  ///< the same seed gives bitwise the same polygons
 };
 
 struct VoronoiSample {
   VoronoiDef def;
-  double width = 0.0, height = 0.0;  ///< the lattice rectangle [0, width] × [0, height] (unit: ℓ)
-  std::vector<Vec2> sites;           ///< the random point of each lattice cell, row by row
-  std::vector<ConvexPolygon> grains; ///< body-frame polygons, one per site
-  std::vector<Vec2> centroids;       ///< each grain's centroid in the sample frame
-  std::vector<bool> on_border;       ///< true where the cell was clipped by the rectangle
+  double width = 0.0, height = 0.0;   ///< the lattice rectangle [0, width] × [0, height] (unit: ℓ)
+  std::vector<Vec2> sites;            ///< the random point of each lattice cell, row by row
+  std::vector<ConvexPolygon> grains;  ///< body-frame polygons, one per site
+  std::vector<Vec2> centroids;        ///< each grain's centroid in the sample frame
+  std::vector<bool> on_border;        ///< true where the cell was clipped by the rectangle
 };
 
 /// Generates the sample. Fails only on a bad definition (non-positive sizes, too many cells).

@@ -52,8 +52,8 @@ struct WallDef {
   /// kStress: the normal stress pushing the wall into the box (unit: k_n). The applied force is
   /// stress × the current length of the wall (the distance between the two walls across it).
   double stress = 0.0;
-  double mass = 20.0;      ///< kStress: wall mass (unit: ρ ℓ²); MODEL.md: about one row of grains
-  double friction = 0.0;   ///< Coulomb coefficient of grain–wall contacts; 0 = frictionless wall
+  double mass = 20.0;     ///< kStress: wall mass (unit: ρ ℓ²); MODEL.md: about one row of grains
+  double friction = 0.0;  ///< Coulomb coefficient of grain–wall contacts; 0 = frictionless wall
 };
 
 /// Tangential contact force (MODEL.md, paper Eq. 1). Absent = frictionless grain–grain contacts.
@@ -95,8 +95,8 @@ struct SceneDef {
   std::optional<ViscosityDef> viscosity;
 
   IntegratorKind integrator = IntegratorKind::kGear5;
-  double dt = 0.05;       ///< time step (unit: t_s)
-  double skin = 0.1;      ///< neighbour-list skin (unit: ℓ); results do not depend on it
+  double dt = 0.05;   ///< time step (unit: t_s)
+  double skin = 0.1;  ///< neighbour-list skin (unit: ℓ); results do not depend on it
   HealthDef health;
 };
 

@@ -41,15 +41,15 @@ struct Failure {
 
 /// One active contact, as outputs and measurements see it.
 struct ContactView {
-  int i = 0;            ///< grain id
-  int j = 0;            ///< the other grain's id, or −1 − side for a wall (see `wall`)
-  int wall = -1;        ///< WallSide as an int for a grain–wall contact, −1 for grain–grain
-  Vec2 point;           ///< overlap centroid, world frame (unit: ℓ)
-  Vec2 normal;          ///< unit normal; the force on i is along +normal
-  double area = 0.0;    ///< overlap area (unit: ℓ²)
-  double fn = 0.0;      ///< elastic normal force k_n A / L_c (unit: k_n ℓ)
-  double ft = 0.0;      ///< elastic tangential force −k_t ξ_e along t = ẑ × n (unit: k_n ℓ)
-  Vec2 force;           ///< total force on i, viscous part included (unit: k_n ℓ)
+  int i = 0;          ///< grain id
+  int j = 0;          ///< the other grain's id, or −1 − side for a wall (see `wall`)
+  int wall = -1;      ///< WallSide as an int for a grain–wall contact, −1 for grain–grain
+  Vec2 point;         ///< overlap centroid, world frame (unit: ℓ)
+  Vec2 normal;        ///< unit normal; the force on i is along +normal
+  double area = 0.0;  ///< overlap area (unit: ℓ²)
+  double fn = 0.0;    ///< elastic normal force k_n A / L_c (unit: k_n ℓ)
+  double ft = 0.0;    ///< elastic tangential force −k_t ξ_e along t = ẑ × n (unit: k_n ℓ)
+  Vec2 force;         ///< total force on i, viscous part included (unit: k_n ℓ)
   double xi_elastic = 0.0, xi_total = 0.0;  ///< tangential memory (unit: ℓ); 0 without friction
   bool sliding = false;
   double plastic_slip() const { return xi_total - xi_elastic; }
@@ -59,11 +59,11 @@ struct ContactView {
 struct WallView {
   WallSide side = WallSide::kBottom;
   WallMode mode = WallMode::kFixed;
-  double position = 0.0;      ///< the wall line (unit: ℓ)
-  double velocity = 0.0;      ///< along +x or +y (unit: ℓ/t_s)
-  double stress = 0.0;        ///< applied stress, kStress walls (unit: k_n)
-  double contact_force = 0.0; ///< normal force the grains exert on the wall, along the wall normal
-                              ///< into the solid, i.e. positive when pushed (unit: k_n ℓ)
+  double position = 0.0;       ///< the wall line (unit: ℓ)
+  double velocity = 0.0;       ///< along +x or +y (unit: ℓ/t_s)
+  double stress = 0.0;         ///< applied stress, kStress walls (unit: k_n)
+  double contact_force = 0.0;  ///< normal force the grains exert on the wall, along the wall normal
+                               ///< into the solid, i.e. positive when pushed (unit: k_n ℓ)
 };
 
 class World {
@@ -117,7 +117,7 @@ class World {
   /// Calls f(const ContactView&) for each active contact, grain–grain ones in key order, then
   /// grain–wall ones by grain and wall. Reports the forces of the last step.
   void for_each_contact(const std::function<void(const ContactView&)>& f) const;
-  int contact_count() const;        ///< active grain–grain contacts
+  int contact_count() const;  ///< active grain–grain contacts
   /// Does this model carry tangential memory (friction in the scene)? False = none allocated.
   bool has_tangential_memory() const;
   std::size_t tangential_memory_size() const;  ///< slots allocated for tangential memory
