@@ -75,6 +75,9 @@ void Inspector::run() {
     for (const InputEvent& e : ex_.take_inputs()) pending_.push_back(e);
     const bool input = consume_inputs();
     if (!input) advance();
+    // Input arrived while stepping: it goes first, before any frame that is due (a frame drawn
+    // now would make it wait a whole frame more).
+    if (!input && ex_.has_input()) continue;
     if (input || frame_due()) {
       // Nobody watching: keep stepping, keep /state fresh, draw nothing.
       if (input || ex_.seconds_since_frame_request() < 3.0) {
@@ -121,6 +124,9 @@ void Inspector::advance() {
 
 bool Inspector::frame_due() const {
   if (world_dirty_ || settle_frame_) return true;
+  // A frame answering input may have left the picture of a stepped world behind: once stepping
+  // stops (paused, a single step) it is drawn.
+  if (world_stale_ && !(controls_.playing && live())) return true;
   if (!controls_.playing || !live()) return false;
   const double since = ms_since(published_at_);
   return (steps_left_ == 0 && since >= o_.min_frame_ms) || since >= o_.step_budget_ms + 10;
@@ -194,9 +200,11 @@ void Inspector::draw_and_publish(bool input) {
   }
   // An input frame answers the pointer: the world is redrawn only when the input changed it (a
   // layer, a selection) or its picture is older than input_world_ms, so a press over the panel
-  // costs the panel and the JPEG, not the 400-grain frame.
+  // costs the panel and the JPEG, not the 400-grain frame. The same for the frame that follows
+  // an input (settle_frame_, for ImGui's popups).
+  const bool answering = input || settle_frame_;
   if (world_dirty_ || !has_layout_ ||
-      (world_stale_ && (!input || ms_since(world_drawn_at_) >= o_.input_world_ms)))
+      (world_stale_ && (!answering || ms_since(world_drawn_at_) >= o_.input_world_ms)))
     render_world();
   // The two canvases side by side, then JPEG.
   const int w = o_.frame_width + o_.panel_width, h = o_.height;
