@@ -471,6 +471,12 @@ std::optional<Outcome> read_cached(const fs::path& path, const Setting& st, cons
     if (line.empty() || line[0] == '#') continue;
     std::istringstream ls(line);
     ls >> key;
+    // A value that may be "nan" or "inf" (istream's >> refuses them; g17 writes them).
+    const auto number = [&ls] {
+      std::string v;
+      ls >> v;
+      return std::strtod(v.c_str(), nullptr);
+    };
     if (key == "study") {
       std::string v;
       ls >> v;
@@ -497,22 +503,16 @@ std::optional<Outcome> read_cached(const fs::path& path, const Setting& st, cons
     } else if (key == "seconds") {
       ls >> o.seconds;
     } else if (key == "wall_seconds") {
-      std::string v;
-      ls >> v;
-      o.wall_seconds = std::strtod(v.c_str(), nullptr);
+      o.wall_seconds = number();
     } else if (key == "threads") {
       ls >> o.threads;
     } else if (key == "gamma") {
       double v;
       while (ls >> v) o.gamma.push_back(v);
     } else if (key == "phi") {
-      std::string v;
-      ls >> v;
-      o.phi = std::strtod(v.c_str(), nullptr);
+      o.phi = number();
     } else if (key == "mean_fn") {
-      std::string v;
-      ls >> v;
-      o.mean_fn = std::strtod(v.c_str(), nullptr);
+      o.mean_fn = number();
     } else if (key == "contacts") {
       ls >> o.contacts;
     } else if (key == "state_hash") {
