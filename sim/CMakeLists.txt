@@ -2,6 +2,7 @@
 add_library(ratchet_sim
   src/geometry/polygon.cpp
   src/geometry/overlap.cpp
+  src/geometry/overlap_avx512.cpp
   src/geometry/voronoi_stats.cpp
   src/geometry/pair_set.cpp
   src/world/scene_def.cpp
@@ -30,3 +31,8 @@ target_compile_definitions(ratchet_sim PRIVATE RATCHET_VERSION="${PROJECT_VERSIO
 add_library(ratchet_sim_voronoi src/geometry/voronoi.cpp src/measure/strain.cpp)
 target_include_directories(ratchet_sim_voronoi PUBLIC include PRIVATE src)
 target_link_libraries(ratchet_sim_voronoi PUBLIC ratchet_sim PRIVATE CGAL::CGAL)
+
+# The AVX-512 overlap path is vectorised by hand and must match the scalar path bit for bit: no
+# auto-vectorisation there (GCC 12 turns some two-component expressions into FMA-based vector code
+# under an AVX-512 target, -ffp-contract=off notwithstanding).
+set_source_files_properties(src/geometry/overlap_avx512.cpp PROPERTIES COMPILE_OPTIONS "-fno-tree-vectorize")

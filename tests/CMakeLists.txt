@@ -14,6 +14,7 @@ add_executable(ratchet_tests
   sim/contact/test_contact_law.cpp
 )
 target_link_libraries(ratchet_tests PRIVATE ratchet_sim ratchet_sim_voronoi ratchet_exact_reference Catch2::Catch2WithMain)
+target_include_directories(ratchet_tests PRIVATE ${CMAKE_SOURCE_DIR}/sim/src)  # the overlap paths, compared
 catch_discover_tests(ratchet_tests TEST_PREFIX "unit: ")
 
 # The engine (sim/world): analytic cases, conservation, integrators, determinism, checkpoints.
@@ -51,7 +52,8 @@ catch_discover_tests(ratchet_app_tests TEST_PREFIX "unit: ")
 # The command line, as a user calls it.
 set(_cli ${CMAKE_CURRENT_SOURCE_DIR}/app/cli_checks.sh)
 foreach(check sample_writes_polygons sample_statistics_beside_paper bad_usage_exits_2 version bench_contacts_prints_all bench_step_prints_all
-              run_analytic_scenes run_bad_scene_exits_2 run_resume_identical run_numerical_failure_exits_1 run_threads_identical)
+              run_analytic_scenes run_bad_scene_exits_2 run_resume_identical run_numerical_failure_exits_1 run_threads_identical
+              run_simd_identical)
   add_test(NAME "cli: ${check}" COMMAND bash ${_cli} ${check} $<TARGET_FILE:ratchet> ${CMAKE_CURRENT_BINARY_DIR}/cli_${check} ${CMAKE_SOURCE_DIR})
 endforeach()
 

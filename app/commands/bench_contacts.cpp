@@ -1,9 +1,11 @@
-// `ratchet bench contacts`: ns per realistic pair for the project's clipper, a plain world-frame
+// `ratchet bench contacts`: ns per realistic pair for the project's clipper (as overlap() runs it,
+// and its scalar path alone when the AVX-512 path is active), a plain world-frame
 // Sutherland–Hodgman, and Box2D 2.4.1's b2CollidePolygons (a float manifold for ≤ 8 vertices: a
 // speed reference, not a correctness one), all on the same pairs, interleaved in one run.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <string>
 #include <vector>
 
 #include "commands/commands.h"
@@ -102,11 +104,15 @@ int run_bench(const BenchOptions& o) {
 #endif
 
   volatile double sink = 0.0;
-  std::vector<double> t_ours, t_world, t_box2d;
+  std::vector<double> t_ours, t_scalar, t_world, t_box2d;
   for (int r = 0; r <= o.reps; ++r) {  // repetition 0 warms up and is not counted
     double acc = 0.0;
     const double a = time_ns_per_pair(pairs.size(), [&] {
       for (const auto& p : pairs) acc += overlap(sample.grains[p.a], p.pa, sample.grains[p.b], p.pb).area;
+    });
+    const double a_scalar = time_ns_per_pair(pairs.size(), [&] {
+      for (const auto& p : pairs)
+        acc += overlap_scalar(sample.grains[p.a], p.pa, sample.grains[p.b], p.pb).area;
     });
     const double b = time_ns_per_pair(pairs.size(), [&] {
       for (const auto& p : pairs) acc += world_frame_sh(sample.grains[p.a], p.pa, sample.grains[p.b], p.pb);
@@ -127,24 +133,28 @@ int run_bench(const BenchOptions& o) {
     sink = sink + acc;
     if (r == 0) continue;
     t_ours.push_back(a);
+    t_scalar.push_back(a_scalar);
     t_world.push_back(b);
     t_box2d.push_back(c);
   }
   (void)sink;
 
-  const double mo = median(t_ours), mw = median(t_world), mb = median(t_box2d);
+  const double mo = median(t_ours), ms = median(t_scalar), mw = median(t_world), mb = median(t_box2d);
   std::printf(
       "ratchet bench contacts: %zu realistic pairs (neighbouring cells of a 20x20 sample, seed %llu,\n"
       "  each turned by up to ±3°, overlap depth 0.1-1 %% of the size), median of %d repetitions\n\n",
       pairs.size(), static_cast<unsigned long long>(o.seed), o.reps);
-  std::printf("  %-42s %12s %14s\n", "method", "ns/pair", "ratio to Box2D");
+  std::printf("  %-46s %8s %14s\n", "method", "ns/pair", "ratio to Box2D");
   auto row = [&](const char* name, double ns) {
     if (mb > 0.0)
-      std::printf("  %-42s %12.1f %14.2f\n", name, ns, ns / mb);
+      std::printf("  %-46s %8.1f %14.2f\n", name, ns, ns / mb);
     else
-      std::printf("  %-42s %12.1f %14s\n", name, ns, "n/a");
+      std::printf("  %-46s %8.1f %14s\n", name, ns, "n/a");
   };
-  row("(a) ratchet clipper (body frame)", mo);
+  const std::string path = overlap_path();
+  row(path == "avx512" ? "(a) ratchet clipper (body frame, AVX-512)" : "(a) ratchet clipper (body frame)",
+      mo);
+  if (path == "avx512") row("(a') the same, scalar path (RATCHET_SIMD=off)", ms);
   row("(b) world-frame Sutherland-Hodgman", mw);
 #ifdef RATCHET_HAVE_BOX2D
   row("(c) Box2D 2.4.1 b2CollidePolygons", mb);

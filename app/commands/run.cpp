@@ -37,6 +37,7 @@
 #include "commands/run_frames.h"
 #include "io/atomic_file.h"
 #include "io/text.h"
+#include "ratchet/sim/geometry/overlap.h"
 #include "ratchet/sim/world/world.h"
 #include "rundir/run_dir.h"
 #include "scene/scene_file.h"
@@ -682,6 +683,7 @@ class Run {
     field("grains", std::to_string(world_.grain_count()));
     field("seed", file_.seed >= 0 ? std::to_string(file_.seed) : std::string("null"));
     field("threads", std::to_string(world_.threads()));
+    field("overlap_path", json_string(overlap_path()));  // results are the same either way (tested)
     field("dt", json_number(file_.scene.dt));
     field("steps_total", exp_ ? std::string("null") : std::to_string(file_.steps));
     field("steps_done", std::to_string(done));

@@ -178,5 +178,47 @@ case $check in
       same_run "$work/$s-1" "$work/$s-2"
     done
     exit 0 ;;
+  run_simd_identical)
+    # The AVX-512 overlap path against the scalar one, a whole run: 64 Voronoi grains settling
+    # under gravity into a box for 6000 steps, contacts forming and sliding all the way.
+    cat >"$work/settle.toml" <<'TOML'
+name = "simd check"
+[grains.voronoi]
+nx = 8
+ny = 8
+seed = 3
+spread = 0.5
+rotation = 0.5
+[walls.left]
+mode = "fixed"
+position = -2.5
+[walls.right]
+mode = "fixed"
+position = 10.5
+[walls.bottom]
+mode = "fixed"
+position = -2.5
+[effects]
+gravity = [0.0, -1e-3]
+friction = { mu = 0.25, kt = 0.33 }
+viscosity = { t_r = 10.0 }
+[integrator]
+kind = "gear5"
+dt = 0.05
+[run]
+duration = 300.0
+[output]
+states_every = 500
+contacts_every = 500
+TOML
+    "$ratchet" run "$work/settle.toml" -o "$work/auto" >/dev/null || fail "run exited $?"
+    RATCHET_SIMD=off "$ratchet" run "$work/settle.toml" -o "$work/off" >/dev/null || fail "run (RATCHET_SIMD=off) exited $?"
+    [ "$(json_field "$work/off" overlap_path)" = "\"scalar\"" ] || fail "RATCHET_SIMD=off did not give the scalar path"
+    echo "overlap path without RATCHET_SIMD: $(json_field "$work/auto" overlap_path)"
+    [ "$(wc -l <"$work/auto/contacts.csv")" -gt 100 ] || fail "too few contacts to compare"
+    same_run "$work/auto" "$work/off"
+    RATCHET_SIMD=of "$ratchet" run "$work/settle.toml" -o "$work/typo" 2>"$work/typo.err" >/dev/null || fail "run (typo) exited $?"
+    grep -q 'RATCHET_SIMD=of is neither' "$work/typo.err" || fail "a mistyped RATCHET_SIMD is not reported"
+    exit 0 ;;
   *) fail "unknown check $check" ;;
 esac

@@ -1,8 +1,8 @@
 // libFuzzer target: the clipper against CGAL's exact kernel on arbitrary convex pairs.
 // The input bytes pick two convex polygons (points on stretched circles at sorted angles) and
 // their poses, placed so that their bounding circles meet. Any NaN, an area off by more than
-// 1e-12 s² (s the larger bounding radius), or a reliable normal with the wrong crossing count
-// aborts.
+// 1e-12 s² (s the larger bounding radius), a reliable normal with the wrong crossing count, or a
+// result of overlap() that is not bitwise the scalar path's aborts.
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -11,6 +11,7 @@
 
 #include "ratchet/sim/geometry/overlap.h"
 #include "support/exact_overlap.h"
+#include "support/same_overlap.h"
 
 using namespace ratchet;
 
@@ -82,6 +83,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const double s = std::max(a.bounding_radius(), b.bounding_radius());
   FUZZ_CHECK(std::abs(o.area - ex.area) <= 1e-12 * s * s, "area");
   FUZZ_CHECK(!o.normal_is_reliable() || ex.shared_boundary || o.crossings == ex.crossings, "crossings");
+  // The AVX-512 path (where the processor has it) against the scalar path: bit for bit.
+  FUZZ_CHECK(testing::bitwise_same(o, overlap_scalar(a, pa, b, pb)), "the AVX-512 and scalar paths differ");
 #undef FUZZ_CHECK
   return 0;
 }

@@ -20,6 +20,7 @@
 #include <cmath>
 #include <limits>
 
+#include "geometry/overlap_internal.h"
 #include "ratchet/sim/geometry/clip.h"
 
 namespace ratchet {
@@ -43,6 +44,11 @@ const char* to_string(OverlapKind kind) {
 }
 
 namespace {
+
+using overlap_detail::Chains;
+using overlap_detail::fallback_normal;
+using overlap_detail::finish_overlap;
+using overlap_detail::set_normal;
 
 // [SECTION] Clip buffer and one clip
 
@@ -277,12 +283,6 @@ Shape area_centroid(const ClipPoly& p, double tol) {
   return s;
 }
 
-struct Chains {
-  int count = 0;
-  Vec2 sum = Vec2::Zero();  // Σ (end − start) over subject stretches
-  OverlapChain stored[Overlap::kMaxStoredChains];
-};
-
 // Walks the overlap boundary, ignoring edges shorter than `tol` (rounding debris such as the tiny
 // edges that parallel touching boundaries leave), and collects the maximal runs of subject edges.
 // The walk starts after a significant clipper edge, so that no run is split in two.
@@ -317,28 +317,41 @@ Chains find_chains(const ClipPoly& p, double tol) {
   return ch;
 }
 
-Vec2 fallback_normal(const Vec2& from_b_to_a) {
-  const double l = from_b_to_a.norm();
-  return l > 0.0 ? Vec2(from_b_to_a / l) : Vec2(1.0, 0.0);
-}
-
-void set_normal(Overlap& o, const Vec2& n_world) {
-  o.normal = n_world;
-  o.tangent = perp(n_world);
-}
-
 }  // namespace
 
 // [SECTION] Polygon–polygon
 
+namespace {
+void overlap_scalar_into(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb,
+                         Overlap& out);
+}  // namespace
+
 Overlap overlap(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb) {
+  Overlap out;  // every return is `out`: no copy of its partly unset chains
+  if (a.size() <= 8 && b.size() <= 8 && overlap_detail::avx512_enabled() &&
+      overlap_detail::overlap_avx512(a, pa, b, pb, out))
+    return out;
+  overlap_scalar_into(a, pa, b, pb, out);
+  return out;
+}
+
+Overlap overlap_scalar(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb) {
   Overlap out;
+  overlap_scalar_into(a, pa, b, pb, out);
+  return out;
+}
+
+namespace {
+
+// The scalar path; `out` is a default Overlap.
+void overlap_scalar_into(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb,
+                         Overlap& out) {
   const Vec2 dr_world = pb.r - pa.r;  // exact for nearby bodies, however far from the origin
   const double ra = a.bounding_radius(), rb = b.bounding_radius();
   const double reach = ra + rb;
   if (dr_world.squaredNorm() > reach * reach) {
     set_normal(out, fallback_normal(-dr_world));
-    return out;
+    return;
   }
 
   // b in a's body frame.
@@ -401,7 +414,7 @@ Overlap overlap(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, 
     const Clip r = clip_line(cur, tmp, nx, ny, c, box);
     if (r == Clip::kEmpty) {
       set_normal(out, fallback_normal(-dr_world));
-      return out;
+      return;
     }
     cut |= r == Clip::kCut;
   }
@@ -414,44 +427,16 @@ Overlap overlap(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, 
   if (!(shape.area > 0.0)) {
     out.area = 0.0;
     set_normal(out, fallback_normal(-dr_world));
-    return out;
+    return;
   }
 
-  Chains ch;
-  if (shape.simple) {
-    const Vec2 start(cur->x[shape.start], cur->y[shape.start]), end(cur->x[shape.end], cur->y[shape.end]);
-    ch.count = 1;
-    ch.stored[0] = {start, end};
-    ch.sum = end - start;
-  } else {
-    ch = find_chains(*cur, tol);
-  }
-  out.crossings = 2 * ch.count;
-  out.chain_count = ch.count;
-  for (int c = 0; c < std::min(ch.count, Overlap::kMaxStoredChains); ++c)
-    out.chains[c] = {pa.q.apply(ch.stored[c].start), pa.q.apply(ch.stored[c].end)};
-
-  // The chain sum is the integral of b's outward normal over its boundary inside a (rotated by
-  // −90°): it points from b into a, and reduces to the chord normal for one chain.
-  const double sum_len = ch.sum.norm();
-  const bool have_chord = ch.count > 0 && sum_len > tol;
-  if (have_chord)
-    set_normal(out, pa.q.apply(Vec2(perp_cw(ch.sum) / sum_len)));
-  else
-    set_normal(out, fallback_normal(-dr_world));
-
-  if (out.area <= OverlapTolerance::kArea * s * s) {
-    out.kind = OverlapKind::kTouching;
-  } else if (ch.count == 0 || out.area >= OverlapTolerance::kContainment * std::min(a.area(), b.area())) {
-    out.kind = OverlapKind::kContainment;
-    set_normal(out, fallback_normal(-dr_world));
-  } else if (!have_chord) {
-    out.kind = OverlapKind::kDegenerate;
-  } else {
-    out.kind = ch.count == 1 ? OverlapKind::kContact : OverlapKind::kMultiCrossing;
-  }
-  return out;
+  const Chains ch = shape.simple ? Chains::one(Vec2(cur->x[shape.start], cur->y[shape.start]),
+                                               Vec2(cur->x[shape.end], cur->y[shape.end]))
+                                 : find_chains(*cur, tol);
+  finish_overlap(out, ch, a, pa, b, dr_world, s, tol);
 }
+
+}  // namespace
 
 // [SECTION] Polygon–half-plane
 

@@ -7,15 +7,19 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <numbers>
+#include <random>
 #include <string>
 #include <vector>
 
+#include "geometry/overlap_internal.h"
 #include "ratchet/sim/geometry/overlap.h"
 #include "ratchet/sim/geometry/pair_set.h"
 #include "support/exact_overlap.h"
 #include "support/fpe.h"
+#include "support/same_overlap.h"
 
 using namespace ratchet;
+using ratchet::testing::bitwise_same;
 using ratchet::testing::exact_overlap;
 using ratchet::testing::trapped;
 
@@ -51,6 +55,7 @@ void check_case(const std::string& name, const ConvexPolygon& a, const Pose& pa,
     const Pose& pq = swap ? pa : pb;
     INFO(name << (swap ? " (b, a)" : " (a, b)"));
     const Overlap o = trapped([&] { return overlap(p, pp, q, pq); });
+    CHECK(bitwise_same(o, overlap_scalar(p, pp, q, pq)));  // whichever path overlap() took
     const auto ex = exact_overlap(p, pp, q, pq);
     INFO("kind " << to_string(o.kind) << ", area " << o.area << " vs exact " << ex.area << ", crossings "
                  << o.crossings << " vs exact " << ex.crossings
@@ -95,6 +100,7 @@ TEST_CASE("overlap: realistic Voronoi pairs match the exact kernel", "[geometry]
       const ConvexPolygon& b = sample.grains[pr.b];
       INFO("pair " << pr.a << "-" << pr.b << " turn " << turn << " depth " << pr.depth);
       const Overlap o = trapped([&] { return overlap(a, pr.pa, b, pr.pb); });
+      CHECK(bitwise_same(o, overlap_scalar(a, pr.pa, b, pr.pb)));
       const auto ex = exact_overlap(a, pr.pa, b, pr.pb);
       REQUIRE(!ex.empty);
       CHECK(o.kind == K::kContact);
@@ -317,4 +323,53 @@ TEST_CASE("overlap: regression, the first line tried does not cut", "[geometry][
   check_case("thin triangle poking out", a, p, b, p, {{K::kContact, K::kMultiCrossing}, Vec2::Zero()});
   const auto ex = exact_overlap(a, p, b, p);
   CHECK(ex.crossings == 2);
+}
+
+TEST_CASE("overlap: the AVX-512 path is bitwise the scalar path, and takes the common pairs",
+          "[geometry][overlap][simd]") {
+  // overlap() takes a vectorised path on processors with AVX-512 and falls back to the scalar code
+  // for every case off its common path. Results must not depend on the machine: every field of
+  // every result here must equal the scalar path's bit for bit, on realistic pairs, on pairs
+  // pushed 0–30 % deeper and turned by up to ±0.5 rad (containment, many crossings), and on pairs
+  // that are merely near (separate, touching). And the path must take at least 90 % of the
+  // realistic pairs, or it would be dead weight.
+  if (std::string(overlap_path()) != "avx512") {
+    WARN("this processor has no AVX-512 (or RATCHET_SIMD=off): overlap() is the scalar path itself");
+    return;
+  }
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  long compared = 0, realistic = 0, taken = 0;
+  for (std::uint64_t seed : {1, 2, 3}) {
+    auto sample = make_voronoi_sample({20, 20, 1.0, seed}).value();
+    PairSetDef def;
+    def.count = 1000;
+    for (const auto& pr : make_pair_set(sample, def)) {
+      const ConvexPolygon& a = sample.grains[pr.a];
+      const ConvexPolygon& b = sample.grains[pr.b];
+      if (a.size() <= 8 && b.size() <= 8) {
+        ++realistic;
+        Overlap fast;
+        taken += overlap_detail::overlap_avx512(a, pr.pa, b, pr.pb, fast);
+      }
+      for (int variant = 0; variant < 4; ++variant) {
+        Pose pb = pr.pb;
+        const double size = std::sqrt(0.5 * (a.area() + b.area()));
+        if (variant == 1) pb.r += 0.3 * size * u(rng) * (pr.pa.r - pr.pb.r).normalized();
+        if (variant == 2) pb = Pose::from(pb.r + 0.05 * size * Vec2(u(rng), u(rng)), 0.5 * u(rng));
+        if (variant == 3) pb.r -= (0.001 + 0.01 * std::abs(u(rng))) * size * (pr.pa.r - pr.pb.r).normalized();
+        const Overlap o = trapped([&] { return overlap(a, pr.pa, b, pb); });
+        const Overlap s = overlap_scalar(a, pr.pa, b, pb);
+        INFO("seed " << seed << " pair " << pr.a << "-" << pr.b << " variant " << variant << ": kind "
+                     << to_string(o.kind) << " / " << to_string(s.kind) << ", area " << o.area << " / "
+                     << s.area);
+        REQUIRE(bitwise_same(o, s));
+        ++compared;
+      }
+    }
+  }
+  INFO(compared << " results compared; the fast path took " << taken << " of " << realistic
+                << " realistic pairs");
+  CHECK(compared >= 8000);
+  CHECK(taken >= 0.9 * realistic);
 }

@@ -1,0 +1,79 @@
+// What the two polygon–polygon overlap paths share: the portable scalar clipper (overlap.cpp) and
+// the AVX-512 one (overlap_avx512.cpp). The second must give bitwise the scalar result, so the
+// part after clipping — chains to normal, tangent and kind — is one inline function both call.
+#pragma once
+
+#include <algorithm>
+
+#include "ratchet/sim/geometry/overlap.h"
+
+namespace ratchet::overlap_detail {
+
+struct Chains {
+  int count = 0;
+  Vec2 sum = Vec2::Zero();  // Σ (end − start) over subject stretches
+  OverlapChain stored[Overlap::kMaxStoredChains];
+
+  static Chains one(const Vec2& start, const Vec2& end) {
+    Chains ch;
+    ch.count = 1;
+    ch.stored[0] = {start, end};
+    ch.sum = end - start;
+    return ch;
+  }
+};
+
+inline Vec2 fallback_normal(const Vec2& from_b_to_a) {
+  const double l = from_b_to_a.norm();
+  return l > 0.0 ? Vec2(from_b_to_a / l) : Vec2(1.0, 0.0);
+}
+
+inline void set_normal(Overlap& o, const Vec2& n_world) {
+  o.normal = n_world;
+  o.tangent = perp(n_world);
+}
+
+/// Chains (in a's body frame, relative to its centroid), normal, tangent and kind of an overlap
+/// whose area (> 0) and centroid are already in `out`. s is the larger bounding radius, tol the
+/// debris length.
+inline void finish_overlap(Overlap& out, const Chains& ch, const ConvexPolygon& a, const Pose& pa,
+                           const ConvexPolygon& b, const Vec2& dr_world, double s, double tol) {
+  out.crossings = 2 * ch.count;
+  out.chain_count = ch.count;
+  for (int c = 0; c < std::min(ch.count, Overlap::kMaxStoredChains); ++c)
+    out.chains[c] = {pa.q.apply(ch.stored[c].start), pa.q.apply(ch.stored[c].end)};
+
+  // The chain sum is the integral of b's outward normal over its boundary inside a (rotated by
+  // −90°): it points from b into a, and reduces to the chord normal for one chain.
+  const double sum_len = ch.sum.norm();
+  const bool have_chord = ch.count > 0 && sum_len > tol;
+  if (have_chord)
+    set_normal(out, pa.q.apply(Vec2(perp_cw(ch.sum) / sum_len)));
+  else
+    set_normal(out, fallback_normal(-dr_world));
+
+  if (out.area <= OverlapTolerance::kArea * s * s) {
+    out.kind = OverlapKind::kTouching;
+  } else if (ch.count == 0 || out.area >= OverlapTolerance::kContainment * std::min(a.area(), b.area())) {
+    out.kind = OverlapKind::kContainment;
+    set_normal(out, fallback_normal(-dr_world));
+  } else if (!have_chord) {
+    out.kind = OverlapKind::kDegenerate;
+  } else {
+    out.kind = ch.count == 1 ? OverlapKind::kContact : OverlapKind::kMultiCrossing;
+  }
+}
+
+/// True when this processor runs the AVX-512 path and RATCHET_SIMD is not "off".
+bool avx512_enabled();
+
+/// The AVX-512 path, for a pair of at most 8 vertices each. It takes only the common path of the
+/// scalar clipper and returns false, with `out` untouched, for every other case: a clip that leaves
+/// more than 8 vertices or more than one outside run, a line within rounding of a vertex where the
+/// scalar code might skip it, a boundary whose crossings are not one simple chain, an area too
+/// small to divide by, a non-finite value. The caller then runs the scalar code. For every case it
+/// does take, its result is the scalar code's, bit for bit.
+bool overlap_avx512(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb,
+                    Overlap& out);
+
+}  // namespace ratchet::overlap_detail
