@@ -29,17 +29,25 @@ std::uint64_t fnv1a(const std::uint8_t* p, std::size_t n) {
   return h;
 }
 
+// Appends raw bytes. Health checks take a snapshot every few steps, so this is on the step's
+// path: one reservation up front, and whole arrays copied at once (a std::vector<Vec2> is its
+// doubles in order, the bytes put() of each element would write).
 struct Writer {
-  std::vector<std::uint8_t> out;
+  std::vector<std::uint8_t>& out;
+  void raw(const void* p, std::size_t n) {
+    const std::size_t at = out.size();
+    out.resize(at + n);
+    std::memcpy(out.data() + at, p, n);
+  }
   template <class T>
   void put(const T& v) {
-    const auto* p = reinterpret_cast<const std::uint8_t*>(&v);
-    out.insert(out.end(), p, p + sizeof(T));
+    raw(&v, sizeof(T));
   }
   void put(const Vec2& v) { put(v.x()), put(v.y()); }
-  template <class T>
-  void all(const std::vector<T>& v) {
-    for (const T& x : v) put(x);
+  void all(const std::vector<double>& v) { raw(v.data(), v.size() * sizeof(double)); }
+  void all(const std::vector<Vec2>& v) {
+    static_assert(sizeof(Vec2) == 2 * sizeof(double));
+    raw(v.data(), v.size() * sizeof(Vec2));
   }
 };
 
@@ -111,12 +119,26 @@ void get_out(Reader& r, WallOut& o) {
 
 }  // namespace
 
-std::vector<std::uint8_t> World::Impl::save() const {
-  Writer w;
-  w.out.insert(w.out.end(), kMagic, kMagic + 8);
+void seal_checkpoint(std::vector<std::uint8_t>& bytes) {
+  const std::uint64_t sum = fnv1a(bytes.data(), bytes.size() - 8);
+  std::memcpy(bytes.data() + bytes.size() - 8, &sum, 8);
+}
+
+std::vector<std::uint8_t> World::Impl::save(bool seal) const {
+  std::vector<std::uint8_t> bytes;
+  save_into(bytes, seal);
+  return bytes;
+}
+
+void World::Impl::save_into(std::vector<std::uint8_t>& bytes, bool seal) const {
+  bytes.clear();  // keeps the capacity: a health check's snapshot reuses its buffer
+  Writer w{bytes};
+  w.out.reserve(256 + static_cast<std::size_t>(n) * 360 + memory.size() * 33 + pair_out.size() * 96 +
+                wall_out.size() * 72);
+  w.raw(kMagic, sizeof kMagic);
   const std::string version = RATCHET_VERSION;
   w.put(kFormat), w.put(static_cast<std::uint32_t>(version.size()));
-  w.out.insert(w.out.end(), version.begin(), version.end());
+  w.raw(version.data(), version.size());
   w.put(scene_hash(scene));
 
   w.put(step), w.put(static_cast<std::uint32_t>(n)), w.put(static_cast<std::uint8_t>(gear));
@@ -152,8 +174,8 @@ std::vector<std::uint8_t> World::Impl::save() const {
     if (wall_out[q].area > 0.0) w.put(static_cast<std::uint64_t>(q)), put_out(w, wall_out[q]);
   for (const double f : wall_contact_force) w.put(f);
 
-  w.put(fnv1a(w.out.data(), w.out.size()));
-  return std::move(w.out);
+  w.put(std::uint64_t{0});
+  if (seal) seal_checkpoint(w.out);
 }
 
 Result<bool> World::Impl::restore(std::span<const std::uint8_t> bytes) {

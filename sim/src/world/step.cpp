@@ -365,7 +365,7 @@ bool World::Impl::check_health() {
     failure = Failure{step, why.str()};
     return false;
   }
-  last_good = save();
+  save_into(last_good, false);  // sealed when used
   return true;
 }
 

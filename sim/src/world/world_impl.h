@@ -101,7 +101,9 @@ struct World::Impl {
   void (*wall_kernel)(Impl&, double dt_memory) = nullptr;
 
   std::optional<Failure> failure;
-  std::vector<std::uint8_t> last_good;  ///< save_state() at the last passed health check
+  /// save(false) at the last passed health check: the checksum is left out (it costs more than the
+  /// rest of the snapshot) until the bytes are used, by seal_checkpoint().
+  std::vector<std::uint8_t> last_good;
   StepProfile profile;
 
   const ConvexPolygon& shape_of(std::uint32_t i) const { return scene.grains[i].shape; }
@@ -118,7 +120,9 @@ struct World::Impl {
   void gear_startup();        ///< Gear-5's higher derivatives at t = 0 (world.cpp)
 
   // Checkpoint helpers (checkpoint.cpp).
-  std::vector<std::uint8_t> save() const;
+  /// The whole state as checkpoint bytes; without `seal` the trailing checksum is zero.
+  std::vector<std::uint8_t> save(bool seal = true) const;
+  void save_into(std::vector<std::uint8_t>& bytes, bool seal) const;
   Result<bool> restore(std::span<const std::uint8_t> bytes);
   std::uint64_t hash() const;
 
@@ -128,5 +132,8 @@ struct World::Impl {
 
 /// Picks the kernel instantiations for the scene's effects (step.cpp).
 void choose_kernels(World::Impl& w);
+
+/// Writes the checksum of checkpoint bytes made by save(false) (idempotent).
+void seal_checkpoint(std::vector<std::uint8_t>& bytes);
 
 }  // namespace ratchet
