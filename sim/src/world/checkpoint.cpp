@@ -139,7 +139,7 @@ void World::Impl::save_into(std::vector<std::uint8_t>& bytes, bool seal) const {
   const std::string version = RATCHET_VERSION;
   w.put(kFormat), w.put(static_cast<std::uint32_t>(version.size()));
   w.raw(version.data(), version.size());
-  w.put(scene_hash(scene));
+  w.put(scene_digest);
 
   w.put(step), w.put(static_cast<std::uint32_t>(n)), w.put(static_cast<std::uint8_t>(gear));
   w.all(g.x), w.all(g.v), w.all(g.a), w.all(g.th), w.all(g.w), w.all(g.al);
@@ -200,7 +200,7 @@ Result<bool> World::Impl::restore(std::span<const std::uint8_t> bytes) {
     return R::failure("checkpoint is truncated or corrupt (checksum)");
   std::uint64_t hash = 0;
   r.get(hash);
-  if (hash != scene_hash(scene))
+  if (hash != scene_digest)
     return R::failure("checkpoint was written from another scene (scene hash differs)");
 
   Impl s = *this;  // restore into a copy, commit only if everything reads

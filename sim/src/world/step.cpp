@@ -41,8 +41,10 @@ void contact_loop(World::Impl& w, double dt_memory) {
     PairOut& out = w.pair_out[p];
     const Vec2 rij = w.pose[i].r - w.pose[j].r;
     const double reach = w.radius[i] + w.radius[j];
-    Overlap o;
-    if (rij.squaredNorm() < reach * reach) o = overlap(w.shape_of(i), w.pose[i], w.shape_of(j), w.pose[j]);
+    // Initialised from the call (no copy of the 200-byte result into a default one).
+    const Overlap o = rij.squaredNorm() < reach * reach
+                          ? overlap(w.shape_of(i), w.pose[i], w.shape_of(j), w.pose[j])
+                          : Overlap{};
     if (!o.normal_is_reliable() && o.kind != OverlapKind::kDegenerate &&
         o.kind != OverlapKind::kContainment) {
       out = PairOut{};  // separate or touching: no force, and the contact's memory is dropped
@@ -88,9 +90,9 @@ void wall_loop(World::Impl& w, double dt_memory) {
       WallOut& out = w.wall_out[slot];
       if (!w.has_wall[k]) continue;
       const HalfPlane& plane = w.plane[k];
-      Overlap o;
-      if (plane.normal.dot(w.pose[i].r) - plane.offset < w.radius[i])
-        o = overlap(w.shape_of(i), w.pose[i], plane);
+      const Overlap o = plane.normal.dot(w.pose[i].r) - plane.offset < w.radius[i]
+                            ? overlap(w.shape_of(i), w.pose[i], plane)
+                            : Overlap{};
       if (!(o.area > 0.0) || o.kind == OverlapKind::kTouching || o.kind == OverlapKind::kSeparate) {
         out = WallOut{};
         if constexpr (kWallFriction) w.wall_memory[slot] = ContactMemory{};

@@ -23,6 +23,7 @@ Result<World> World::create(const SceneDef& scene) {
   if (std::string why = validate(scene); !why.empty()) return Result<World>::failure(why);
   auto w = std::make_unique<Impl>();
   w->scene = scene;
+  w->scene_digest = scene_hash(scene);
   w->gravity = scene.gravity;
   const int n = static_cast<int>(scene.grains.size());
   w->n = n;

@@ -59,7 +59,8 @@ struct WallOut {
 };
 
 struct World::Impl {
-  SceneDef scene;
+  SceneDef scene;                  ///< not changed after World::create
+  std::uint64_t scene_digest = 0;  ///< scene_hash(scene), taken once (checkpoints carry it)
   int n = 0;
   int threads = 1;
 
