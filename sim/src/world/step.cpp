@@ -58,8 +58,8 @@ void contact_loop(World::Impl& w, double dt_memory) {
     s.normal = o.normal;
     s.tangent = o.tangent;
     s.area = o.area;
-    s.length = characteristic_length(w.req[i], w.req[j]);
-    s.reduced_mass = w.mass[i] * w.mass[j] / (w.mass[i] + w.mass[j]);
+    s.length = w.pair_const[p].length;
+    s.reduced_mass = w.pair_const[p].reduced_mass;
     const Vec2 cj = o.centroid + rij;  // contact point relative to j's centroid
     s.velocity = w.vel[i] + w.omega[i] * perp(o.centroid) - w.vel[j] - w.omega[j] * perp(cj);
     ContactMemory scratch;
@@ -194,6 +194,11 @@ void World::Impl::rebuild_neighbours() {
   if (friction) old_keys = nl.keys, old_memory = std::move(memory);
   nl.build(g.x, radius);  // the (predicted) centroids
   pair_out.assign(nl.keys.size(), PairOut{});
+  pair_const.resize(nl.keys.size());
+  for (std::size_t p = 0; p < nl.keys.size(); ++p) {
+    const std::uint32_t i = detail::key_first(nl.keys[p]), j = detail::key_second(nl.keys[p]);
+    pair_const[p] = {characteristic_length(req[i], req[j]), mass[i] * mass[j] / (mass[i] + mass[j])};
+  }
   if (friction) {
     memory.assign(nl.keys.size(), ContactMemory{});
     std::size_t o = 0;

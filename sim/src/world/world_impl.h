@@ -81,6 +81,12 @@ struct World::Impl {
   std::vector<Vec2> vel;      ///< predicted velocities
   std::vector<double> omega;  ///< predicted angular velocities
   std::vector<PairOut> pair_out;
+  /// Per candidate pair, what the law needs of the two grains and does not change: L_c and the
+  /// reduced mass (filled at each neighbour-list build, the same expressions as in the law's input).
+  struct PairConst {
+    double length, reduced_mass;
+  };
+  std::vector<PairConst> pair_const;
   std::vector<WallOut> wall_out;  ///< n × kWallCount
   std::vector<Vec2> acc_new;      ///< accelerations from this step's forces
   std::vector<double> alpha_new;
