@@ -47,8 +47,11 @@ void contact_loop(World::Impl& w, double dt_memory) {
                           : Overlap{};
     if (!o.normal_is_reliable() && o.kind != OverlapKind::kDegenerate &&
         o.kind != OverlapKind::kContainment) {
-      out = PairOut{};  // separate or touching: no force, and the contact's memory is dropped
-      if constexpr (kFriction) w.memory[p] = ContactMemory{};
+      // Separate or touching: no force, and the contact's memory is dropped. Most candidate
+      // pairs stay apart step after step: a slot already clear is only read, not written again.
+      if (out.area != 0.0) out = PairOut{};  // a written slot has area > 0
+      if constexpr (kFriction)
+        if (!w.memory[p].is_zero()) w.memory[p] = ContactMemory{};
       continue;
     }
     if (o.kind == OverlapKind::kContainment || o.area > max_fraction * std::min(w.area[i], w.area[j]))
@@ -94,8 +97,9 @@ void wall_loop(World::Impl& w, double dt_memory) {
                             ? overlap(w.shape_of(i), w.pose[i], plane)
                             : Overlap{};
       if (!(o.area > 0.0) || o.kind == OverlapKind::kTouching || o.kind == OverlapKind::kSeparate) {
-        out = WallOut{};
-        if constexpr (kWallFriction) w.wall_memory[slot] = ContactMemory{};
+        if (out.area != 0.0) out = WallOut{};  // as for pairs: only a written slot is cleared
+        if constexpr (kWallFriction)
+          if (!w.wall_memory[slot].is_zero()) w.wall_memory[slot] = ContactMemory{};
         continue;
       }
       if (o.kind == OverlapKind::kContainment || o.area > max_fraction * w.area[i])

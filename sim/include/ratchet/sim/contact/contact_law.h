@@ -26,6 +26,11 @@ struct ContactMemory {
   double xi_elastic = 0.0;  ///< elastic tangential displacement ξ_e (unit: ℓ)
   double xi_total = 0.0;    ///< total tangential displacement ∫ v_t dt (unit: ℓ)
   bool sliding = false;     ///< the Coulomb limit was reached in the last update
+  /// As created: no displacement, not sliding (the bits of ContactMemory{}, −0.0 included).
+  bool is_zero() const {
+    return std::signbit(xi_elastic) == 0 && xi_elastic == 0.0 && std::signbit(xi_total) == 0 &&
+           xi_total == 0.0 && !sliding;
+  }
   /// The contact's plastic slip ξ = (ξ_tot − ξ_e)/ℓ (MODEL.md; ℓ = 1 here).
   double plastic_slip() const { return xi_total - xi_elastic; }
 };
