@@ -27,12 +27,16 @@ std::optional<PublishedFrame> Exchange::wait_frame(std::uint64_t after, std::chr
   std::unique_lock<std::mutex> lock(mutex_);
   requested_ = true;
   ++waiting_;
-  const bool fresh =
-      frame_cv_.wait_for(lock, timeout, [&] { return stopping_ || (frame_.jpeg && frame_.seq > after); });
+  const bool fresh = frame_cv_.wait_for(lock, timeout, [&] { return stopping_ || frame_.seq > after; });
   --waiting_;
   last_frame_request_ = std::chrono::steady_clock::now();
   if (!fresh || stopping_) return std::nullopt;
-  return frame_;
+  PublishedFrame out;
+  out.seq = frame_.seq, out.input_applied = frame_.input_applied;
+  out.width = frame_.width, out.height = frame_.height;
+  for (const FramePart& p : frame_.parts)
+    if (p.seq > after) out.parts.push_back(p);
+  return out;
 }
 
 std::string Exchange::state_json() const {
@@ -58,13 +62,20 @@ void Exchange::wait_input(std::chrono::milliseconds timeout) {
   input_cv_.wait_for(lock, timeout, [&] { return stopping_ || !inputs_.empty(); });
 }
 
-void Exchange::publish(std::vector<std::uint8_t> jpeg, std::uint64_t input_applied, std::string state_json,
-                       std::string contacts_json) {
+void Exchange::publish(std::vector<FramePart> changed, std::uint64_t input_applied, int width, int height,
+                       std::string state_json, std::string contacts_json) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     frame_.seq += 1;
     frame_.input_applied = input_applied;
-    frame_.jpeg = std::make_shared<const std::vector<std::uint8_t>>(std::move(jpeg));
+    frame_.width = width, frame_.height = height;
+    for (FramePart& p : changed) {
+      p.seq = frame_.seq;
+      bool replaced = false;
+      for (FramePart& q : frame_.parts)
+        if (q.name == p.name) q = p, replaced = true;
+      if (!replaced) frame_.parts.push_back(std::move(p));
+    }
     state_ = std::move(state_json);
     contacts_ = std::move(contacts_json);
   }

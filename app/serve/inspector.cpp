@@ -3,14 +3,13 @@
 // [SECTION] index
 //   loop        run(): take input, step within a time budget, draw when due, publish
 //   input       one button transition per frame (Dear ImGui 1.86 reads io.MouseDown per frame)
-//   drawing     the world canvas, the panel canvas, the controls' effects, the JPEG
+//   drawing     the world canvas, the panel canvas, the controls' effects, a JPEG for each that changed
 //   selection   picking a grain or a contact in the frame, the selected contact's history
 //   state       /state and /contacts as JSON
 #include "serve/inspector.h"
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <limits>
 
 #include "io/text.h"
@@ -124,6 +123,9 @@ void Inspector::advance() {
 
 bool Inspector::frame_due() const {
   if (world_dirty_ || settle_frame_) return true;
+  // A world drawn and held back for input is sent by the frame that follows the input's
+  // (settle_frame_); when paused, at the latest now.
+  if (world_unsent_ && !(controls_.playing && live())) return true;
   // A frame answering input may have left the picture of a stepped world behind: once stepping
   // stops (paused, a single step) it is drawn.
   if (world_stale_ && !(controls_.playing && live())) return true;
@@ -158,6 +160,7 @@ bool Inspector::consume_inputs() {
     const InputEvent e = pending_.front();
     pending_.pop_front();
     any = true;
+    button_ = false;
     last_input_id_ = e.id;
     last_input_received_ = e.received;
     if (e.kind == InputEvent::Kind::kLeave) {
@@ -173,6 +176,7 @@ bool Inspector::consume_inputs() {
     const bool down = e.kind == InputEvent::Kind::kDown;
     if (down == pointer_.down) continue;  // a repeated press or a stray release
     pointer_.down = down;
+    button_ = true;
     if (down && e.x < o_.frame_width) pick(e.x, e.y);
     break;
   }
@@ -183,54 +187,73 @@ bool Inspector::consume_inputs() {
 
 void Inspector::draw_and_publish(bool input) {
   const Clock::time_point start = Clock::now();
-  // A pointer event over the panel alone does not wait for the world to be redrawn, unless the
-  // world picture is getting old (the pointer keeps moving while the simulation plays).
   // The panel first: its widgets act on this frame's input (a checkbox draws its new state at
   // once; a button's label follows in the next frame, see settle_frame_), then the world with
   // what they changed.
   const double dt = std::max(1e-3, duration<double>(Clock::now() - panel_drawn_at_).count());
   render_panel(dt);
   apply_controls();
-  // More input already waiting (the release after a press): ImGui has seen this frame, which is
-  // all it needs; the picture is drawn and sent for the last event of the burst (but at least
-  // every 50 ms, so a pointer that keeps moving does not hold the picture back).
-  if (input && (!pending_.empty() || ex_.has_input()) && ms_since(published_at_) < 50.0) {
+  // A frame answers the pointer (input, or the frame that follows it, settle_frame_, for ImGui's
+  // popups): the world is redrawn only when the input changed it (a layer, a selection), so a
+  // press over the panel costs the panel alone, not the 400-grain frame; a world that merely moved
+  // on waits for the next frame that does not answer input, or, while the pointer keeps moving
+  // (no button), until its picture is older than input_world_ms.
+  const bool answering = input || settle_frame_;
+  const bool world_changed = world_dirty_ || !has_layout_;
+  const bool world_due =
+      world_changed ||
+      (world_stale_ && (!answering || (!button_ && ms_since(world_drawn_at_) >= o_.input_world_ms)));
+  // More input already waiting (the release after a press) when this input changed the world (a
+  // pick): ImGui has seen this frame, which is all it needs; the world is drawn and sent for the
+  // last event of the burst (but at least every 50 ms, so a pointer that keeps moving does not
+  // hold the picture back). A frame of the panel alone is cheap: it goes out.
+  if (input && world_changed && (!pending_.empty() || ex_.has_input()) && ms_since(published_at_) < 50.0) {
     settle_frame_ = true;
     return;
   }
-  // An input frame answers the pointer: the world is redrawn only when the input changed it (a
-  // layer, a selection) or its picture is older than input_world_ms, so a press over the panel
-  // costs the panel and the JPEG, not the 400-grain frame. The same for the frame that follows
-  // an input (settle_frame_, for ImGui's popups).
-  const bool answering = input || settle_frame_;
-  if (world_dirty_ || !has_layout_ ||
-      (world_stale_ && (!answering || ms_since(world_drawn_at_) >= o_.input_world_ms)))
+  // The world, when due. Input that arrived while a world that merely moved on was drawn goes
+  // first: this picture goes with the next frame (sent now, the input would wait for its JPEG, and
+  // the browser would decode it before the answer).
+  if (world_due) {
     render_world();
-  // The two canvases side by side, then JPEG.
-  const int w = o_.frame_width + o_.panel_width, h = o_.height;
-  composite_.resize(static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 4);
-  const std::size_t fr = static_cast<std::size_t>(o_.frame_width) * 4,
-                    pr = static_cast<std::size_t>(o_.panel_width) * 4;
-  for (int y = 0; y < h; ++y) {
-    std::uint8_t* row = composite_.data() + static_cast<std::size_t>(y) * (fr + pr);
-    std::memcpy(row, frame_image_.rgba.data() + static_cast<std::size_t>(y) * fr, fr);
-    std::memcpy(row + fr, panel_image_.rgba.data() + static_cast<std::size_t>(y) * pr, pr);
+    if (!answering && ex_.has_input()) return;
   }
-  const Clock::time_point encode_start = Clock::now();
-  std::vector<std::uint8_t> jpeg = encode_jpeg(composite_.data(), w, h, o_.jpeg_quality);
-  encode_ms_ = ms_since(encode_start);
+  const int w = o_.frame_width + o_.panel_width, h = o_.height;
+  std::vector<FramePart> parts;
+  double encode_ms = 0.0;
+  const auto add_part = [&](const char* name, int x, int width, const render::Image& image) {
+    const Clock::time_point encode_start = Clock::now();
+    FramePart p{name, x, 0, width, o_.height, 0, nullptr};
+    p.jpeg = std::make_shared<const std::vector<std::uint8_t>>(
+        encode_jpeg(image.rgba.data(), width, o_.height, o_.jpeg_quality));
+    encode_ms += ms_since(encode_start);
+    parts.push_back(std::move(p));
+  };
+  // Only a panel that looks different is sent (the pointer moving over a label changes nothing).
+  if (panel_image_.rgba != sent_panel_.rgba) {
+    add_part("panel", o_.frame_width, o_.panel_width, panel_image_);
+    sent_panel_.rgba = panel_image_.rgba;
+  }
+  // A world drawn and not sent yet goes with this frame, unless this frame answers input that did
+  // not change it (then it goes with the next one).
+  if (world_unsent_ && (world_due || !input)) {
+    add_part("world", 0, o_.frame_width, frame_image_);
+    world_unsent_ = false;
+  }
+  if (!parts.empty()) encode_ms_ = encode_ms;
   draw_ms_ = ms_since(start);
   ++rate_frames_;
   const double since = duration<double>(Clock::now() - rate_since_).count();
   if (since >= 1.0) {
     steps_per_s_ = static_cast<double>(rate_steps_) / since,
     frames_per_s_ = static_cast<double>(rate_frames_) / since;
+    shown_frame_ms_ = draw_ms_;
     rate_steps_ = rate_frames_ = 0;
     rate_since_ = Clock::now();
   }
   if (last_input_id_ != published_input_id_)
     input_ms_ = ms_since(last_input_received_), published_input_id_ = last_input_id_;
-  ex_.publish(std::move(jpeg), last_input_id_, state_json(ex_.frame_seq() + 1), contacts_json());
+  ex_.publish(std::move(parts), last_input_id_, w, h, state_json(ex_.frame_seq() + 1), contacts_json());
   published_at_ = Clock::now();
   steps_left_ = controls_.speed;
   // ImGui places a new popup (the colour-by list) in the frame after the one that opened it: an
@@ -272,6 +295,7 @@ void Inspector::render_world() {
   }
   frame_canvas_.pop_clip();
   frame_canvas_.end(frame_image_);
+  world_unsent_ = true;
   world_drawn_at_ = Clock::now();
   world_ms_ = ms_since(start);
 }
@@ -313,6 +337,7 @@ bool Inspector::apply_controls() {
     changed = true;
     if (live()) {
       step_once();
+      world_dirty_ = true;  // the input changed the world: its frame shows the step
     } else {
       controls_.cycle_index = std::min(controls_.cycle_count - 1, controls_.cycle_index + 1);
       world_dirty_ = history_changed_ = true;
@@ -437,7 +462,7 @@ void Inspector::update_panel_text() {
                                  (sim().cycle() >= 0 ? ", cycle " + std::to_string(sim().cycle()) : ""));
     controls_.status.push_back(format("%.0f steps/s", steps_per_s_) +
                                format(", %.1f frames/s", frames_per_s_) +
-                               format(", %.0f ms a frame", draw_ms_));
+                               format(", %.0f ms a frame", shown_frame_ms_));
     if (ended()) controls_.status.push_back("ended: " + sim().ended());
     controls_.can_play = !ended();
   } else {

@@ -1,7 +1,8 @@
 // The inspector thread of `ratchet serve`: the only thread that steps the simulation and the only
-// one that calls ImGui and OpenGL. Each published frame is one JPEG of two canvases side by side:
-// the simulation frame (render::draw_frame, with the selection highlighted) on the left, the ImGui
-// control panel (render::ui) on the right. Input comes from the Exchange's queue.
+// one that calls ImGui and OpenGL. A frame is two canvases side by side, the simulation frame
+// (render::draw_frame, with the selection highlighted) on the left and the ImGui control panel
+// (render::ui) on the right, published as two JPEG parts, each only when it changed (a press on a
+// button sends the small panel alone). Input comes from the Exchange's queue.
 //
 // [SECTION] index
 //   InspectorOptions  canvas sizes, JPEG quality, pacing
@@ -34,7 +35,8 @@ struct InspectorOptions {
   /// While playing, stepping stops after this long so a frame is drawn (unit: ms).
   int step_budget_ms = 40;
   int min_frame_ms = 33;  ///< frames at most this often while playing (~30 fps)
-  /// A frame answering input redraws a stale (but unchanged) world only when it is this old (unit: ms).
+  /// A frame answering pointer moves redraws a stale (but unchanged) world only when it is this old
+  /// (unit: ms); a frame answering a press or a release never does.
   int input_world_ms = 100;
   int replay_frame_ms = 150;            ///< replay: a new cycle at most this often while playing
   std::size_t history_capacity = 4000;  ///< samples kept of the selected contact (a ring)
@@ -92,18 +94,20 @@ class Inspector {
   render::Canvas frame_canvas_, panel_canvas_;
   render::ui::InspectorControls controls_, before_;
   render::Image frame_image_, panel_image_;
-  std::vector<std::uint8_t> composite_;
+  render::Image sent_panel_;  // the panel as last sent
   Frame frame_;
   render::FrameLayout layout_;
   bool has_layout_ = false;
   bool world_stale_ = true;    // the simulation moved on since frame_ was taken
   bool world_dirty_ = true;    // frame_image_ must be redrawn (layers, selection, cycle changed)
+  bool world_unsent_ = false;  // frame_image_ was drawn since the world was last sent
   bool settle_frame_ = false;  // one more frame after an input (for ImGui's popups)
   Clock::time_point world_drawn_at_{}, published_at_{}, last_replay_advance_{};
   Clock::time_point panel_drawn_at_ = Clock::now();
   std::int64_t steps_left_ = 0;
   std::deque<InputEvent> pending_;
   Pointer pointer_;
+  bool button_ = false;  // the last input consumed was a press or a release
   std::uint64_t last_input_id_ = 0, published_input_id_ = 0;
   Clock::time_point last_input_received_{};
   double input_ms_ = 0.0;  // the last input's arrival → its frame published (unit: ms)
@@ -114,7 +118,8 @@ class Inspector {
   // Rates for the status lines.
   Clock::time_point rate_since_ = Clock::now();
   std::int64_t rate_steps_ = 0, rate_frames_ = 0;
-  double steps_per_s_ = 0.0, frames_per_s_ = 0.0;
+  // Updated once a second, like the rates: a panel that only shows them again is not sent again.
+  double steps_per_s_ = 0.0, frames_per_s_ = 0.0, shown_frame_ms_ = 0.0;
   double draw_ms_ = 0.0;                                      // the last published frame, all of it
   double world_ms_ = 0.0, panel_ms_ = 0.0, encode_ms_ = 0.0;  // its parts (the last of each)
 };

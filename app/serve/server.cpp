@@ -170,9 +170,21 @@ void add_routes(httplib::Server& svr, Exchange& ex) {
       res.set_header("X-Frame-Seq", std::to_string(ex.frame_seq()));
       return;
     }
+    // The changed parts' JPEGs one after the other; X-Frame-Parts says where each goes and how
+    // long it is: "NAME X Y WIDTH HEIGHT BYTES", comma-separated, in body order.
+    std::string body, parts;
+    for (const FramePart& p : f->parts) {
+      if (!parts.empty()) parts += ",";
+      parts += p.name + " " + std::to_string(p.x) + " " + std::to_string(p.y) + " " +
+               std::to_string(p.width) + " " + std::to_string(p.height) + " " +
+               std::to_string(p.jpeg->size());
+      body.append(reinterpret_cast<const char*>(p.jpeg->data()), p.jpeg->size());
+    }
     res.set_header("X-Frame-Seq", std::to_string(f->seq));
     res.set_header("X-Input-Applied", std::to_string(f->input_applied));
-    res.set_content(reinterpret_cast<const char*>(f->jpeg->data()), f->jpeg->size(), "image/jpeg");
+    res.set_header("X-Frame-Size", std::to_string(f->width) + "x" + std::to_string(f->height));
+    res.set_header("X-Frame-Parts", parts);
+    res.set_content(std::move(body), "application/octet-stream");
   });
 
   svr.Post("/input", [&ex](const httplib::Request& req, httplib::Response& res) {

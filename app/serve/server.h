@@ -4,8 +4,11 @@
 //
 // Routes (everything else is 404; bodies over 64 KiB are 413; malformed input is 400):
 //   GET  /, /index.html, /inspector.js, /inspector.css   the page (from memory)
-//   GET  /frame?after=<seq>[&timeout=<ms>]   the next JPEG frame after seq (long poll, ≤ 30 s);
-//        headers X-Frame-Seq and X-Input-Applied; 204 when none came in time
+//   GET  /frame?after=<seq>[&timeout=<ms>]   the next frame after seq (long poll, ≤ 30 s): the
+//        JPEGs of the parts (world, panel) that changed after seq, one after the other; headers
+//        X-Frame-Seq, X-Input-Applied, X-Frame-Size ("1320x760") and X-Frame-Parts ("world 0 0
+//        920 760 BYTES,panel 920 0 400 760 BYTES": name, x, y, width, height, length, in body
+//        order; empty when the picture did not change); 204 when none came in time
 //   POST /input   a pointer event: JSON {"type": "down", "x": 10, "y": 20, "button": 0} or the same
 //        as form fields; answers {"id": n}
 //   GET  /state   the inspector's state as JSON (playing, step, layers, selection, frame seq, …)

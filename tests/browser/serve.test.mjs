@@ -143,11 +143,12 @@ async function openBrowser(port) {
 const shown = (page) => page.evaluate(() => ({ ...window.inspector, latencies: [...window.inspector.latencies] }));
 
 // A click at frame pixel (x, y), through the page: Chromium's pointer events, the page's POSTs.
+// The page draws the frame's parts on one canvas of the frame's size (in frame pixels).
 async function clickFrame(page, x, y) {
   const box = await page.evaluate(() => {
-    const img = document.getElementById('frame');
-    const r = img.getBoundingClientRect();
-    return { left: r.left, top: r.top, width: r.width, height: r.height, nw: img.naturalWidth, nh: img.naturalHeight };
+    const canvas = document.getElementById('frame');
+    const r = canvas.getBoundingClientRect();
+    return { left: r.left, top: r.top, width: r.width, height: r.height, nw: canvas.width, nh: canvas.height };
   });
   await page.mouse.click(box.left + (x * box.width) / box.nw, box.top + (y * box.height) / box.nh);
 }

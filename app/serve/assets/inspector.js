@@ -1,11 +1,13 @@
-// The inspector page: long-polls JPEG frames from the server (GET /frame?after=<seq>) and posts
-// pointer events back (POST /input), in frame pixels. The server draws everything else, the ImGui
-// control panel included. window.inspector exposes counters and the input → frame latencies for
-// scripts and tests.
+// The inspector page: long-polls frames from the server (GET /frame?after=<seq>: the JPEGs of the
+// parts that changed, the world and the panel) and draws each part where it goes on one canvas;
+// posts pointer events back (POST /input), in frame pixels. The server draws everything else, the
+// ImGui control panel included. window.inspector exposes counters and the input → frame latencies
+// for scripts and tests.
 'use strict';
 (() => {
   const view = document.getElementById('view');
-  let img = document.getElementById('frame');  // replaced by each new frame
+  const canvas = document.getElementById('frame');  // the whole frame, in frame pixels
+  const ctx = canvas.getContext('2d', { alpha: false });
   const statusLine = document.getElementById('status');
   const state = {
     seq: 0,             // the last frame shown
@@ -23,10 +25,21 @@
     return s.length % 2 ? s[(s.length - 1) / 2] : 0.5 * (s[s.length / 2 - 1] + s[s.length / 2]);
   };
 
-  // [SECTION] frames: the next request goes out while the last frame decodes; the newest frame
-  // received is decoded next (older ones waiting are dropped), then swapped in for the shown one.
-  let asked = 0;  // the newest seq received
-  let fpsCount = 0, fpsSince = performance.now(), fps = 0;
+  // [SECTION] frames: the next request goes out while the last frame decodes; the frames received
+  // meanwhile are merged (the newest version of each part) and decoded next, then drawn at once,
+  // so the canvas always shows one whole frame.
+  let waiting = null, decoding = false;
+  let asked = 0;  // the newest seq received (0: send every part)
+  let fpsCount = 0, fpsSince = performance.now(), fps = 0, statusAt = -Infinity;
+  // Parts lost (a part that did not decode, a new size, a server restarted): what was received
+  // until now is dropped, and the next answer brings every part.
+  let epoch = 0;
+  const resync = () => {
+    asked = 0;
+    state.seq = 0;
+    waiting = null;
+    ++epoch;
+  };
   const awaiting = [];  // button events sent: {sent, id}; id is null until the server answers
 
   function settle(now) {
@@ -39,8 +52,9 @@
     }
   }
 
-  let waiting = null, decoding = false;
   function show(frame) {
+    if (frame.epoch !== epoch) return;
+    if (waiting) for (const [name, part] of waiting.parts) if (!frame.parts.has(name)) frame.parts.set(name, part);
     waiting = frame;
     if (!decoding) drain();
   }
@@ -50,22 +64,27 @@
       const f = waiting;
       waiting = null;
       if (f.seq <= state.seq) continue;
-      const url = URL.createObjectURL(f.blob);
-      const next = new Image();
-      next.alt = img.alt;
-      next.draggable = false;
-      next.src = url;
+      let decoded;
       try {
-        await next.decode();
+        decoded = await Promise.all([...f.parts.values()].map(async (p) => ({ p, bitmap: await createImageBitmap(p.blob) })));
       } catch (e) {
-        URL.revokeObjectURL(url);
+        resync();
         continue;
       }
-      const old = img;
-      next.id = 'frame';
-      old.replaceWith(next);
-      img = next;
-      if (old.src.startsWith('blob:')) URL.revokeObjectURL(old.src);
+      if (f.epoch !== epoch) continue;
+      if (canvas.width !== f.width || canvas.height !== f.height) {
+        const first = !canvas.width;
+        canvas.width = f.width;  // which clears it
+        canvas.height = f.height;
+        if (!first) {
+          resync();
+          continue;
+        }
+      }
+      for (const { p, bitmap } of decoded) {
+        ctx.drawImage(bitmap, p.x, p.y);
+        bitmap.close();
+      }
       state.seq = f.seq;
       state.inputApplied = f.applied;
       state.framesShown += 1;
@@ -74,24 +93,45 @@
       settle(now);
       ++fpsCount;
       if (now - fpsSince >= 1000) fps = (1000 * fpsCount) / (now - fpsSince), fpsCount = 0, fpsSince = now;
-      showStatus();
+      if (now - statusAt >= 250) statusAt = now, showStatus();  // a new line costs the page a layout
     }
     decoding = false;
+  }
+
+  // X-Frame-Parts: "NAME X Y WIDTH HEIGHT BYTES", comma-separated, in the body's order.
+  function parts(header, blob) {
+    const out = new Map();
+    let at = 0;
+    for (const item of (header || '').split(',')) {
+      const f = item.trim().split(' ');
+      if (f.length !== 6) continue;
+      const [x, y, bytes] = [Number(f[1]), Number(f[2]), Number(f[5])];
+      out.set(f[0], { x, y, blob: blob.slice(at, at + bytes, 'image/jpeg') });
+      at += bytes;
+    }
+    return out;
   }
 
   async function pollFrames() {
     for (;;) {
       try {
-        const r = await fetch(`/frame?after=${asked}&timeout=10000`, { cache: 'no-store' });
-        if (r.status === 204) continue;
+        const after = asked, since = epoch;
+        const r = await fetch(`/frame?after=${after}&timeout=10000`, { cache: 'no-store' });
+        if (r.status === 204) {
+          if (Number(r.headers.get('X-Frame-Seq')) < after) resync();  // a new server
+          continue;
+        }
         if (!r.ok) throw new Error(`HTTP ${r.status}`);
         const seq = Number(r.headers.get('X-Frame-Seq'));
         const applied = Number(r.headers.get('X-Input-Applied'));
+        const [width, height] = (r.headers.get('X-Frame-Size') || '0x0').split('x').map(Number);
         const blob = await r.blob();
+        if (since !== epoch) continue;  // asked before a resync
         asked = Math.max(asked, seq);
-        show({ seq, applied, blob });
+        show({ seq, applied, width, height, epoch: since, parts: parts(r.headers.get('X-Frame-Parts'), blob) });
       } catch (e) {
         state.connected = false;
+        resync();
         statusLine.textContent = `disconnected (${e.message}); retrying…`;
         await sleep(1000);
       }
@@ -110,11 +150,11 @@
   let sending = false;
 
   function framePoint(e) {
-    const r = img.getBoundingClientRect();
-    if (!img.naturalWidth || r.width <= 0 || r.height <= 0) return null;
+    const r = canvas.getBoundingClientRect();
+    if (!canvas.width || r.width <= 0 || r.height <= 0) return null;
     return {
-      x: ((e.clientX - r.left) * img.naturalWidth) / r.width,
-      y: ((e.clientY - r.top) * img.naturalHeight) / r.height,
+      x: ((e.clientX - r.left) * canvas.width) / r.width,
+      y: ((e.clientY - r.top) * canvas.height) / r.height,
     };
   }
 
