@@ -346,18 +346,17 @@ namespace {
 // The scalar path; `out` is a default Overlap.
 void overlap_scalar_into(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb,
                          Overlap& out) {
-  const Vec2 dr_world = pb.r - pa.r;  // exact for nearby bodies, however far from the origin
-  const double ra = a.bounding_radius(), rb = b.bounding_radius();
-  const double reach = ra + rb;
-  if (dr_world.squaredNorm() > reach * reach) {
+  overlap_detail::PairFrame f;
+  const bool meet = overlap_detail::frame_pair(a, pa, b, pb, f);
+  const Vec2& dr_world = f.dr_world;
+  if (!meet) {
     set_normal(out, fallback_normal(-dr_world));
     return;
   }
+  const double rb = f.rb, drx = f.drx, dry = f.dry, s = f.s, tol = f.tol;
+  const Rot rel = f.rel;
 
   // b in a's body frame.
-  const Vec2 dr = pa.q.apply_inv(dr_world);
-  const double drx = dr.x(), dry = dr.y();
-  const Rot rel = pa.q.relative(pb.q);
   ClipPoly bufs[2];
   ClipPoly* cur = &bufs[0];
   ClipPoly* tmp = &bufs[1];
@@ -419,8 +418,6 @@ void overlap_scalar_into(const ConvexPolygon& a, const Pose& pa, const ConvexPol
     cut |= r == Clip::kCut;
   }
 
-  const double s = std::max(ra, rb);
-  const double tol = OverlapTolerance::kLength * s;
   const Shape shape = area_centroid(*cur, tol);
   out.area = std::max(shape.area, 0.0);
   out.centroid = pa.q.apply(shape.centroid);

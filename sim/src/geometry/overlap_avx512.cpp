@@ -232,18 +232,15 @@ bool avx512_enabled() {
 RATCHET_AVX512 bool overlap_avx512(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b,
                                    const Pose& pb, Overlap& out) {
   // The scalar code's prologue.
-  const Vec2 dr_world = pb.r - pa.r;
-  const double ra = a.bounding_radius(), rb = b.bounding_radius();
-  const double reach = ra + rb;
-  if (dr_world.squaredNorm() > reach * reach) {
+  PairFrame f;
+  const bool meet = frame_pair(a, pa, b, pb, f);
+  const Vec2& dr_world = f.dr_world;
+  if (!meet) {
     set_normal(out, fallback_normal(-dr_world));
     return true;
   }
-  const Vec2 dr = pa.q.apply_inv(dr_world);
-  const double drx = dr.x(), dry = dr.y();
-  const Rot rel = pa.q.relative(pb.q);
-  const double s = std::max(ra, rb);
-  const double tol = OverlapTolerance::kLength * s;
+  const double ra = f.ra, rb = f.rb, drx = f.drx, dry = f.dry, s = f.s, tol = f.tol;
+  const Rot rel = f.rel;
 
   // b in a's body frame.
   Lanes p;

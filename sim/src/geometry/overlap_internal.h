@@ -33,6 +33,31 @@ inline void set_normal(Overlap& o, const Vec2& n_world) {
   o.tangent = perp(n_world);
 }
 
+/// What both paths compute of a pair before clipping, in one place: their results are bitwise the
+/// same only while these expressions are.
+struct PairFrame {
+  Vec2 dr_world;    ///< b's centroid from a's, world axes (exact for nearby bodies)
+  double ra, rb;    ///< bounding radii
+  double drx, dry;  ///< dr_world in a's body frame
+  Rot rel;          ///< b's rotation seen from a
+  double s, tol;    ///< the larger bounding radius, and the debris length
+};
+
+/// Fills `f`; false (with only dr_world, ra and rb set) when the bounding circles do not meet.
+inline bool frame_pair(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb,
+                       PairFrame& f) {
+  f.dr_world = pb.r - pa.r;
+  f.ra = a.bounding_radius(), f.rb = b.bounding_radius();
+  const double reach = f.ra + f.rb;
+  if (f.dr_world.squaredNorm() > reach * reach) return false;
+  const Vec2 dr = pa.q.apply_inv(f.dr_world);
+  f.drx = dr.x(), f.dry = dr.y();
+  f.rel = pa.q.relative(pb.q);
+  f.s = std::max(f.ra, f.rb);
+  f.tol = OverlapTolerance::kLength * f.s;
+  return true;
+}
+
 /// Chains (in a's body frame, relative to its centroid), normal, tangent and kind of an overlap
 /// whose area (> 0) and centroid are already in `out`. s is the larger bounding radius, tol the
 /// debris length.

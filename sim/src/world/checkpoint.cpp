@@ -95,6 +95,8 @@ bool get_memories(Reader& r, std::vector<std::uint64_t>& keys, std::vector<Conta
   return r.ok;
 }
 
+// Nothing to store. Unlike ContactMemory::is_zero (the contact loop's "already cleared"), a −0.0
+// counts as zero here, as it always has in this format.
 bool is_zero(const ContactMemory& m) {
   return m.xi_elastic == 0.0 && m.xi_total == 0.0 && !m.sliding;
 }
