@@ -89,11 +89,13 @@ int run_step_bench(const StepBenchOptions& o) {
 
   std::printf("\n%-13s %7s %9s %11s %11s %8s   %s\n", "variant", "threads", "us/step", "updates/s",
               "checks/s", "speedup", "phases (us/step): predict neighbours contacts walls integrate");
+  StepProfile full_one;  // the full model on one thread, for the pair counts below
   for (const Variant& v : variants) {
     double one = 0.0;
     for (int threads : {1, 2}) {
       const Measured m = measure(v.scene, threads, o.steps);
       if (threads == 1) one = m.us_per_step;
+      if (threads == 1 && &v == &variants[0]) full_one = m.profile;
       const double per = 1e6 / static_cast<double>(m.profile.steps);
       std::printf("%-13s %7d %9.1f %10.2fM %10.2fM %7.2fx   %.1f %.1f %.1f %.1f %.1f\n", v.name, threads,
                   m.us_per_step, m.updates_per_s / 1e6, m.checks_per_s / 1e6, one / m.us_per_step,
@@ -101,6 +103,12 @@ int run_step_bench(const StepBenchOptions& o) {
                   m.profile.walls * per, m.profile.integrate * per);
     }
   }
+  const double steps = static_cast<double>(std::max<std::int64_t>(full_one.steps, 1));
+  std::printf(
+      "\nfull model, per step: %.0f candidate pairs, %.0f of them skipped as proven apart (no overlap "
+      "computed),\n  %.0f overlapping\n",
+      static_cast<double>(full_one.pair_checks) / steps, static_cast<double>(full_one.pairs_apart) / steps,
+      static_cast<double>(full_one.contact_updates) / steps);
   std::printf(
       "\nupdates/s: overlapping grain-grain pairs whose force and memory were updated; checks/s: candidate "
       "pairs\n"

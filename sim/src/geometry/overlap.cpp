@@ -3,6 +3,7 @@
 // [SECTION] Clip buffer and one clip
 // [SECTION] Area, centroid, crossings and chains
 // [SECTION] Polygon–polygon
+// [SECTION] Separation bound
 // [SECTION] Polygon–half-plane
 // [SECTION] Public half-plane clip
 //
@@ -434,6 +435,42 @@ void overlap_scalar_into(const ConvexPolygon& a, const Pose& pa, const ConvexPol
 }
 
 }  // namespace
+
+// [SECTION] Separation bound
+
+namespace {
+
+// How far b lies beyond a's facing line, in a's body frame: min over b's vertices v of
+// n·(R v + dr) − c = (R⁻¹ n)·v + (n·dr − c). Negative or zero when the line does not separate.
+double facing_clearance(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb) {
+  const Vec2 dr = pa.q.apply_inv(pb.r - pa.r);
+  const Rot rel = pa.q.relative(pb.q);
+  const Vec2* an = a.normals().data();
+  int k = 0;
+  double best = -std::numeric_limits<double>::infinity();
+  for (int i = 0; i < a.size(); ++i) {
+    const double v = an[i].x() * dr.x() + an[i].y() * dr.y();
+    k = v > best ? i : k;
+    best = std::max(best, v);
+  }
+  const Vec2 nb = rel.apply_inv(an[k]);
+  const double base = an[k].x() * dr.x() + an[k].y() * dr.y() - a.offsets()[k];
+  double m = std::numeric_limits<double>::infinity();
+  for (const Vec2& v : b.vertices()) m = std::min(m, nb.x() * v.x() + nb.y() * v.y());
+  return m + base;
+}
+
+}  // namespace
+
+double separation_bound(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb) {
+  const double g = std::max(facing_clearance(a, pa, b, pb), facing_clearance(b, pb, a, pa));
+  // Each clearance is within ~10 u (r_a + r_b + |dr|) of the exact one (u the unit roundoff: the
+  // transform, the rotated normal, two dot products); the margin is far above that.
+  const Vec2 dr = pb.r - pa.r;
+  const double margin =
+      1e-12 * (a.bounding_radius() + b.bounding_radius() + std::abs(dr.x()) + std::abs(dr.y()));
+  return g > margin ? g - margin : 0.0;  // also 0 for NaN
+}
 
 // [SECTION] Polygon–half-plane
 

@@ -25,6 +25,20 @@ namespace {
 
 // [SECTION] kernels
 
+/// Advances each grain's odometer by how far its points can have moved since the last contact
+/// loop: |Δr|₁ + R (|Δcos θ| + |Δsin θ|) ≥ |Δr| + R |Δq| ≥ the displacement of any point within
+/// the bounding radius R (rotation moves a point at distance ρ ≤ R by ρ |Δq|).
+void advance_travel(World::Impl& w) {
+#pragma omp for schedule(static)
+  for (int i = 0; i < w.n; ++i) {
+    const Pose& now = w.pose[i];
+    Pose& seen = w.travel_pose[i];
+    w.travel[i] += std::abs(now.r.x() - seen.r.x()) + std::abs(now.r.y() - seen.r.y()) +
+                   w.radius[i] * (std::abs(now.q.c - seen.q.c) + std::abs(now.q.s - seen.q.s));
+    seen = now;
+  }
+}
+
 /// Grain–grain contacts. Per overlapping pair (FLOPS: the overlap, ~1500 instructions, dominates;
 /// the law adds ~40).
 template <bool kFriction, bool kViscous>
@@ -33,51 +47,76 @@ void contact_loop(World::Impl& w, double dt_memory) {
   const auto& keys = w.nl.keys;
   const auto np = static_cast<std::int64_t>(keys.size());
   const double max_fraction = w.scene.health.max_overlap_fraction;
-  std::int64_t active = 0;
+  const bool cache = w.apart_cache;
+  const std::int64_t step = w.step;
+  std::int64_t active = 0, skipped = 0;
   std::int64_t bad = std::numeric_limits<std::int64_t>::max();
-#pragma omp parallel for schedule(static) num_threads(w.threads) reduction(+ : active) reduction(min : bad)
-  for (std::int64_t p = 0; p < np; ++p) {
-    const std::uint32_t i = detail::key_first(keys[p]), j = detail::key_second(keys[p]);
-    PairOut& out = w.pair_out[p];
-    const Vec2 rij = w.pose[i].r - w.pose[j].r;
-    const double reach = w.radius[i] + w.radius[j];
-    // Initialised from the call (no copy of the 200-byte result into a default one).
-    const Overlap o = rij.squaredNorm() < reach * reach
-                          ? overlap(w.shape_of(i), w.pose[i], w.shape_of(j), w.pose[j])
-                          : Overlap{};
-    if (!o.normal_is_reliable() && o.kind != OverlapKind::kDegenerate &&
-        o.kind != OverlapKind::kContainment) {
-      // Separate or touching: no force, and the contact's memory is dropped. Most candidate
-      // pairs stay apart step after step: a slot already clear is only read, not written again.
-      if (out.area != 0.0) out = PairOut{};  // a written slot has area > 0
-      if constexpr (kFriction)
-        if (!w.memory[p].is_zero()) w.memory[p] = ContactMemory{};
-      continue;
+#pragma omp parallel num_threads(w.threads)
+  {
+    advance_travel(w);  // (ends with a barrier)
+#pragma omp for schedule(static) reduction(+ : active, skipped) reduction(min : bad)
+    for (std::int64_t p = 0; p < np; ++p) {
+      const std::uint32_t i = detail::key_first(keys[p]), j = detail::key_second(keys[p]);
+      World::Impl::Apart& apart = w.apart[p];
+      const double travelled = w.travel[i] + w.travel[j];
+      if (travelled < apart.limit) {  // still proven apart: nothing to compute or write
+        ++skipped;
+        continue;
+      }
+      PairOut& out = w.pair_out[p];
+      const Vec2 rij = w.pose[i].r - w.pose[j].r;
+      const double reach = w.radius[i] + w.radius[j];
+      // Initialised from the call (no copy of the 200-byte result into a default one).
+      const Overlap o = rij.squaredNorm() < reach * reach
+                            ? overlap(w.shape_of(i), w.pose[i], w.shape_of(j), w.pose[j])
+                            : Overlap{};
+      if (!o.normal_is_reliable() && o.kind != OverlapKind::kDegenerate &&
+          o.kind != OverlapKind::kContainment) {
+        // Separate or touching: no force, and the contact's memory is dropped. Most candidate
+        // pairs stay apart step after step: a slot already clear is only read, not written again.
+        if (out.area != 0.0) out = PairOut{};  // a written slot has area > 0
+        if constexpr (kFriction)
+          if (!w.memory[p].is_zero()) w.memory[p] = ContactMemory{};
+        // A pair within reach but apart: how long it surely stays so. Not sought again for a
+        // while where it would not last (a clearance smaller than a few steps' motion).
+        if (cache && o.kind == OverlapKind::kSeparate && step >= apart.retry) {
+          const bool lasted = apart.limit == 0.0 || step - apart.since >= 4;
+          const double gap =
+              lasted ? separation_bound(w.shape_of(i), w.pose[i], w.shape_of(j), w.pose[j]) : 0.0;
+          // The odometers are sums of positive terms, each rounded: 0.999 of the clearance leaves
+          // room for their rounding over any feasible run.
+          apart.limit = gap > 0.0 ? travelled + 0.999 * gap : 0.0;
+          apart.since = step;
+          apart.retry = gap > 0.0 ? step : step + 8;
+        }
+        continue;
+      }
+      if (o.kind == OverlapKind::kContainment || o.area > max_fraction * std::min(w.area[i], w.area[j]))
+        bad = std::min(bad, p);
+      ++active;
+      ContactState s;
+      s.normal = o.normal;
+      s.tangent = o.tangent;
+      s.area = o.area;
+      s.length = w.pair_const[p].length;
+      s.reduced_mass = w.pair_const[p].reduced_mass;
+      const Vec2 cj = o.centroid + rij;  // contact point relative to j's centroid
+      s.velocity = w.vel[i] + w.omega[i] * perp(o.centroid) - w.vel[j] - w.omega[j] * perp(cj);
+      ContactMemory scratch;
+      ContactMemory& mem = kFriction ? w.memory[p] : scratch;
+      const ContactForce f = law(s, dt_memory, mem);
+      out.force = f.force;
+      out.point = o.centroid;
+      out.normal = o.normal;
+      out.torque_i = cross(o.centroid, f.force);
+      out.torque_j = -cross(cj, f.force);
+      out.fn = f.fn;
+      out.ft = f.ft;
+      out.area = o.area;
     }
-    if (o.kind == OverlapKind::kContainment || o.area > max_fraction * std::min(w.area[i], w.area[j]))
-      bad = std::min(bad, p);
-    ++active;
-    ContactState s;
-    s.normal = o.normal;
-    s.tangent = o.tangent;
-    s.area = o.area;
-    s.length = w.pair_const[p].length;
-    s.reduced_mass = w.pair_const[p].reduced_mass;
-    const Vec2 cj = o.centroid + rij;  // contact point relative to j's centroid
-    s.velocity = w.vel[i] + w.omega[i] * perp(o.centroid) - w.vel[j] - w.omega[j] * perp(cj);
-    ContactMemory scratch;
-    ContactMemory& mem = kFriction ? w.memory[p] : scratch;
-    const ContactForce f = law(s, dt_memory, mem);
-    out.force = f.force;
-    out.point = o.centroid;
-    out.normal = o.normal;
-    out.torque_i = cross(o.centroid, f.force);
-    out.torque_j = -cross(cj, f.force);
-    out.fn = f.fn;
-    out.ft = f.ft;
-    out.area = o.area;
   }
   w.active_pairs = active;
+  w.apart_skips = skipped;
   w.bad_pair = bad == std::numeric_limits<std::int64_t>::max() ? -1 : bad;
 }
 
@@ -198,6 +237,10 @@ void World::Impl::rebuild_neighbours() {
   if (friction) old_keys = nl.keys, old_memory = std::move(memory);
   nl.build(g.x, radius);  // the (predicted) centroids
   pair_out.assign(nl.keys.size(), PairOut{});
+  // The slots are new: no pair is proven apart, and the odometers start again from here.
+  apart.assign(nl.keys.size(), Apart{});
+  travel.assign(static_cast<std::size_t>(n), 0.0);
+  travel_pose = pose;
   pair_const.resize(nl.keys.size());
   for (std::size_t p = 0; p < nl.keys.size(); ++p) {
     const std::uint32_t i = detail::key_first(nl.keys[p]), j = detail::key_second(nl.keys[p]);
@@ -224,6 +267,7 @@ void World::Impl::evaluate_forces(double dt_memory) {
   profile.contacts += seconds_since(t0);
   profile.pair_checks += static_cast<std::int64_t>(nl.keys.size());
   profile.contact_updates += active_pairs;
+  profile.pairs_apart += apart_skips;
 
   t0 = Clock::now();
   wall_kernel(*this, dt_memory);

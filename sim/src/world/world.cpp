@@ -4,6 +4,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <sstream>
 #include <tuple>
 
@@ -56,6 +59,14 @@ Result<World> World::create(const SceneDef& scene) {
     w->wall[k].stress = d.mode == WallMode::kStress ? d.stress : 0.0;
   }
   choose_kernels(*w);
+  // RATCHET_APART=off: every candidate pair goes to the clipper at every step (to compare; the
+  // results are the same). Anything but "off" or "auto" is a typo, said so, not silently obeyed.
+  if (const char* env = std::getenv("RATCHET_APART"); env != nullptr && *env != '\0') {
+    if (std::strcmp(env, "off") == 0)
+      w->apart_cache = false;
+    else if (std::strcmp(env, "auto") != 0)
+      std::fprintf(stderr, "ratchet: RATCHET_APART=%s is neither \"off\" nor \"auto\"; using auto\n", env);
+  }
 
   // State.
   GrainState& g = w->g;
@@ -141,6 +152,7 @@ void World::Impl::gear_startup() {
       if (is_stress_wall(k))
         fit(wacc[0][k], wacc[1][k], wacc[2][k], wacc[3][k], wall[k].b, wall[k].c, wall[k].d);
     memory = memory_start, wall_memory = wall_memory_start;
+    forget_apart();  // the memory went back: a pair skipped as apart might hold some again
   }
   // Back to t = 0 with the new derivatives, and the contact views of the initial state.
   const GrainState fitted = g;
@@ -155,6 +167,7 @@ void World::Impl::gear_startup() {
   update_planes();
   evaluate_forces(0.0);
   memory = memory_start, wall_memory = wall_memory_start;
+  forget_apart();
 }
 
 World::World(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}

@@ -87,6 +87,24 @@ struct World::Impl {
     double length, reduced_mass;
   };
   std::vector<PairConst> pair_const;
+  /// Pairs proven apart. A pair found separate gets a bound on its clearance (separation_bound);
+  /// it cannot touch before its two grains have moved, between them, that far. `travel` is an
+  /// odometer per grain: a bound on the path of any of its points since the neighbour list was
+  /// built, advanced at each contact loop from `travel_pose`, the pose it last saw. While
+  /// travel[i] + travel[j] < limit the contact loop skips the pair: its result, no force and no
+  /// memory, is known, and its slot is already clear. So skipping changes no result, bit for bit.
+  struct Apart {
+    double limit = 0.0;      ///< 0: not proven apart
+    std::int64_t since = 0;  ///< the step the limit was set at
+    std::int64_t retry = 0;  ///< no new bound is sought before this step
+  };
+  std::vector<Apart> apart;  ///< per candidate pair
+  std::vector<double> travel;
+  std::vector<Pose> travel_pose;
+  /// No pair proven apart any more: after anything but the contact loop changed the memory.
+  void forget_apart() { apart.assign(apart.size(), Apart{}); }
+  bool apart_cache = true;        ///< RATCHET_APART=off turns the skipping off (to compare)
+  std::int64_t apart_skips = 0;   ///< pairs skipped in the last contact loop
   std::vector<WallOut> wall_out;  ///< n × kWallCount
   std::vector<Vec2> acc_new;      ///< accelerations from this step's forces
   std::vector<double> alpha_new;

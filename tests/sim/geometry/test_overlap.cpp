@@ -4,8 +4,10 @@
 // few ulps of the polygon size, so 1e-9 relative area and 1e-9 ℓ centroid leave three orders of
 // margin while still failing on any wrong vertex. On the hard cases the area must be within
 // 1e-14 ℓ² absolute: about 50 ulps of 1 ℓ², the rounding of the body-frame transform.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <string>
@@ -257,6 +259,85 @@ TEST_CASE("overlap: separate polygons and bounding circles", "[geometry][overlap
   const Overlap near = overlap(s, Pose::from(Vec2(0, 0), 0), s, Pose::from(Vec2(1.2, 1.2), 0.2));
   CHECK(near.kind == K::kSeparate);
   CHECK(near.area == 0.0);
+}
+
+namespace {
+// The distance between two separate convex polygons: the least vertex-to-edge distance of either
+// to the other (brute force, in world coordinates; rounding ~1e-16).
+double brute_distance(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb) {
+  auto world = [](const ConvexPolygon& p, const Pose& q) {
+    std::vector<Vec2> v;
+    for (int k = 0; k < p.size(); ++k) v.push_back(q.to_world(p.vertex(k)));
+    return v;
+  };
+  auto point_segment = [](const Vec2& x, const Vec2& s0, const Vec2& s1) {
+    const Vec2 e = s1 - s0;
+    const double t = std::clamp((x - s0).dot(e) / e.squaredNorm(), 0.0, 1.0);
+    return (x - (s0 + t * e)).norm();
+  };
+  const auto va = world(a, pa), vb = world(b, pb);
+  double d = std::numeric_limits<double>::infinity();
+  for (const auto* pair : {&va, &vb}) {
+    const auto& from = *pair;
+    const auto& to = pair == &va ? vb : va;
+    for (const Vec2& x : from)
+      for (std::size_t k = 0; k < to.size(); ++k)
+        d = std::min(d, point_segment(x, to[k], to[(k + 1) % to.size()]));
+  }
+  return d;
+}
+}  // namespace
+
+TEST_CASE("separation bound: never more than the distance, and found across facing edges",
+          "[geometry][separation]") {
+  // Realistic overlapping pairs: no clearance. The same pairs drawn apart along the centre line
+  // by 1e-9 … 0.1 ℓ (and turned): the bound may not exceed the true distance (brute force,
+  // rounding ~1e-16, so 1e-14 of slack covers it), and for neighbouring cells, whose shared edge
+  // faces across the centre line, it should find most of the distance.
+  auto sample = make_voronoi_sample({20, 20, 1.0, 5}).value();
+  PairSetDef def;
+  def.count = 400;
+  const auto pairs = make_pair_set(sample, def);
+  REQUIRE(pairs.size() >= 350);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> turn(-0.3, 0.3);
+  int found = 0, apart = 0;
+  for (const auto& pr : pairs) {
+    const ConvexPolygon& a = sample.grains[pr.a];
+    const ConvexPolygon& b = sample.grains[pr.b];
+    CHECK(separation_bound(a, pr.pa, b, pr.pb) == 0.0);
+    for (double gap : {1e-9, 1e-6, 1e-3, 0.1}) {
+      // Move b away until the distance is about `gap` (the overlap depth is ≤ 1 % of the size).
+      const Vec2 u = (pr.pb.r - pr.pa.r).normalized();
+      Pose pb = pr.pb;
+      pb.q = Rot::from_angle(std::atan2(pb.q.s, pb.q.c) + (gap > 1e-3 ? turn(rng) : 0.0));
+      double step = 0.05;
+      pb.r = pr.pb.r + step * u;
+      while (overlap(a, pr.pa, b, pb).area > 0.0) pb.r += step * u;
+      const double d = brute_distance(a, pr.pa, b, pb);
+      pb.r += (gap - d) * u;  // about `gap` now (the centre line is not the normal: not exactly)
+      const double dist = brute_distance(a, pr.pa, b, pb);
+      if (!(overlap(a, pr.pa, b, pb).area == 0.0)) continue;
+      ++apart;
+      const double bound = separation_bound(a, pr.pa, b, pb);
+      const double back = separation_bound(b, pb, a, pr.pa);
+      INFO("pair " << pr.a << "-" << pr.b << " gap " << gap << " distance " << dist << " bound " << bound);
+      CHECK(bound >= 0.0);
+      CHECK(bound <= dist + 1e-14);
+      CHECK(back <= dist + 1e-14);
+      found += bound >= 0.5 * dist;
+    }
+  }
+  CHECK(apart >= 4 * 350 * 9 / 10);
+  CHECK(found >= apart * 8 / 10);
+  // Far apart, any orientation: still a lower bound; NaN gives 0.
+  const ConvexPolygon s = box(1.0, 1.0);
+  const Pose p0 = Pose::from(Vec2(0, 0), 0.0);
+  for (int k = 0; k < 200; ++k) {
+    const Pose p1 = Pose::from(Vec2(1.3 + 0.01 * k, 0.02 * k - 2.0), turn(rng) * 5.0);
+    CHECK(separation_bound(s, p0, s, p1) <= brute_distance(s, p0, s, p1) + 1e-14);
+  }
+  CHECK(separation_bound(s, p0, s, Pose::from(Vec2(std::nan(""), 0.0), 0.0)) == 0.0);
 }
 
 TEST_CASE("overlap: a grain against a wall", "[geometry][overlap][wall]") {

@@ -3,6 +3,8 @@
 // are absent when the scene does not name them, and numerical failures that stop with a reason.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdlib>
+#include <random>
 
 #include "ratchet/sim/world/world.h"
 #include "support/scenes.h"
@@ -39,6 +41,37 @@ TEST_CASE("neighbours: results do not depend on the skin (bitwise)", "[world][ne
   CHECK(run_hash(s, 1, 1500, 0.0) == h);  // rebuilt every step
   CHECK(run_hash(s, 1, 1500, 0.02) == h);
   CHECK(run_hash(s, 2, 1500, 0.5) == h);
+}
+
+TEST_CASE("apart pairs: skipping the pairs proven apart changes no result (bitwise)", "[world][apart]") {
+  // A packing that closes up from gaps of 2 %, and the same with every grain thrown about (moving
+  // and spinning fast, so that the odometers' rotation term matters): the contact loop skips pairs
+  // it has proven apart until their grains have moved that far. Turned off (RATCHET_APART=off)
+  // every pair is clipped at every step; the states must be bitwise the same.
+  SceneDef calm = voronoi_box(8, 8, 6);
+  SceneDef wild = calm;
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (GrainDef& g : wild.grains) g.velocity = Vec2(0.02 * u(rng), 0.02 * u(rng)), g.omega = 0.05 * u(rng);
+  for (const SceneDef* s : {&calm, &wild}) {
+    auto run = [&](const char* mode, int threads, std::int64_t& skipped) {
+      ::setenv("RATCHET_APART", mode, 1);
+      World w = make_world(*s);
+      ::unsetenv("RATCHET_APART");
+      w.set_threads(threads);
+      REQUIRE(w.advance(1500));
+      REQUIRE(w.contact_count() > 20);
+      skipped = w.profile().pairs_apart;
+      return w.state_hash();
+    };
+    std::int64_t on = 0, on2 = 0, off = 0;
+    const auto h = run("auto", 1, on);
+    CHECK(run("off", 1, off) == h);
+    CHECK(run("auto", 2, on2) == h);
+    CHECK(off == 0);
+    CHECK(on > 0);  // it did skip, so the comparison says something
+    CHECK(on2 == on);
+  }
 }
 
 TEST_CASE("neighbours: the list is rebuilt when grains have moved by the skin", "[world][neighbours]") {

@@ -88,6 +88,14 @@ Overlap overlap_scalar(const ConvexPolygon& a, const Pose& pa, const ConvexPolyg
 /// Which path overlap() takes for small pairs on this machine: "avx512" or "scalar".
 const char* overlap_path();
 
+/// A lower bound on the distance between polygon a at pa and polygon b at pb (unit: ℓ), for a
+/// contact loop that wants to know how long a pair will surely stay apart. It is the clearance of
+/// each polygon beyond the other's facing edge (the edge whose outward normal is most nearly along
+/// the centre line), the larger of the two, less a margin that covers its rounding; 0 when neither
+/// of those two edges separates the polygons (a separating edge elsewhere is not looked for). One
+/// pass over each polygon's normals and vertices.
+double separation_bound(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb);
+
 /// A rigid wall: the solid half-plane {x : normal·x ≤ offset}; `normal` (unit) points out of the
 /// solid, into the box.
 struct HalfPlane {

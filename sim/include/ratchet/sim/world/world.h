@@ -28,6 +28,7 @@ struct StepProfile {
   std::int64_t steps = 0;
   std::int64_t pair_checks = 0;      ///< candidate pairs tested (grain–grain)
   std::int64_t contact_updates = 0;  ///< grain–grain contacts with an overlap, force and memory updated
+  std::int64_t pairs_apart = 0;      ///< candidate pairs skipped as proven apart (no overlap computed)
   std::int64_t wall_contacts = 0;    ///< grain–wall contacts updated
   std::int64_t rebuilds = 0;         ///< neighbour-list builds
   double total() const { return predict + neighbours + contacts + walls + integrate; }
