@@ -192,20 +192,42 @@ void World::Impl::update_planes() {
   plane[3] = {Vec2(-1.0, 0.0), -wall[3].x};
 }
 
+namespace {
+
+// Gear-5 on arrays of m doubles (an array of Vec2 is 2n of them): gear5's operations on each
+// element, in loops the compiler vectorises (the same operations in the same order per element, so
+// the same bits as one call per grain).
+double* flat(std::vector<Vec2>& v) {
+  return v.empty() ? nullptr : v.front().data();
+}
+void gear_predict_all(double* __restrict x, double* __restrict v, double* __restrict a, double* __restrict b,
+                      double* __restrict c, const double* __restrict d, std::size_t m, double h) {
+  const gear5::Predictor pred(h);
+  for (std::size_t k = 0; k < m; ++k) pred.apply(x[k], v[k], a[k], b[k], c[k], d[k]);
+}
+void gear_correct_all(double* __restrict x, double* __restrict v, double* __restrict a, double* __restrict b,
+                      double* __restrict c, double* __restrict d, const double* __restrict a_new,
+                      std::size_t m, const gear5::Corrector& cor) {
+  for (std::size_t k = 0; k < m; ++k) cor.apply(x[k], v[k], a[k], b[k], c[k], d[k], a_new[k]);
+}
+
+}  // namespace
+
 void World::Impl::predict() {
   const double h = scene.dt;
-  for (int i = 0; i < n; ++i) {
-    if (gear) {
-      gear5::predict(g.x[i], g.v[i], g.a[i], g.b[i], g.c[i], g.d[i], h);
-      gear5::predict(g.th[i], g.w[i], g.al[i], g.tb[i], g.tc[i], g.td[i], h);
-      vel[i] = g.v[i];
-      omega[i] = g.w[i];
-    } else {
+  const auto un = static_cast<std::size_t>(n);
+  if (gear) {
+    gear_predict_all(flat(g.x), flat(g.v), flat(g.a), flat(g.b), flat(g.c), flat(g.d), 2 * un, h);
+    gear_predict_all(g.th.data(), g.w.data(), g.al.data(), g.tb.data(), g.tc.data(), g.td.data(), un, h);
+    std::copy(g.v.begin(), g.v.end(), vel.begin());
+    std::copy(g.w.begin(), g.w.end(), omega.begin());
+  } else {
+    for (int i = 0; i < n; ++i) {
       vel[i] = verlet::predict(g.x[i], g.v[i], g.a[i], h);
       omega[i] = verlet::predict(g.th[i], g.w[i], g.al[i], h);
     }
-    pose[i] = Pose::from(g.x[i], g.th[i]);
   }
+  for (int i = 0; i < n; ++i) pose[i] = Pose::from(g.x[i], g.th[i]);
   const double t_next = static_cast<double>(step + 1) * h;
   for (int k = 0; k < kWallCount; ++k) {
     if (!has_wall[k]) continue;
@@ -323,10 +345,11 @@ void World::Impl::correct() {
   const double h = scene.dt;
   const gear5::Corrector cor(h);
   if (gear) {
-    for (int i = 0; i < n; ++i) {
-      cor.apply(g.x[i], g.v[i], g.a[i], g.b[i], g.c[i], g.d[i], acc_new[i]);
-      cor.apply(g.th[i], g.w[i], g.al[i], g.tb[i], g.tc[i], g.td[i], alpha_new[i]);
-    }
+    const auto un = static_cast<std::size_t>(n);
+    gear_correct_all(flat(g.x), flat(g.v), flat(g.a), flat(g.b), flat(g.c), flat(g.d), flat(acc_new), 2 * un,
+                     cor);
+    gear_correct_all(g.th.data(), g.w.data(), g.al.data(), g.tb.data(), g.tc.data(), g.td.data(),
+                     alpha_new.data(), un, cor);
   } else {
     for (int i = 0; i < n; ++i) {
       verlet::correct(g.v[i], g.a[i], acc_new[i], h);

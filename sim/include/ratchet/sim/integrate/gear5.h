@@ -9,14 +9,26 @@
 
 namespace ratchet::gear5 {
 
+/// The Taylor series advanced by h, with the step's fractions h/k computed once (a loop over many
+/// values then has no division in it).
+struct Predictor {
+  double h, h2, h3, h4, h5;  ///< h and h/2 … h/5
+  explicit Predictor(double step) : h(step), h2(step / 2.0), h3(step / 3.0), h4(step / 4.0), h5(step / 5.0) {}
+
+  template <class T>
+  void apply(T& x, T& v, T& a, T& b, T& c, const T& d) const {
+    x += h * (v + h2 * (a + h3 * (b + h4 * (c + h5 * d))));
+    v += h * (a + h2 * (b + h3 * (c + h4 * d)));
+    a += h * (b + h2 * (c + h3 * d));
+    b += h * (c + h2 * d);
+    c += h * d;
+  }
+};
+
 /// Advances the Taylor series by h (in place).
 template <class T>
 inline void predict(T& x, T& v, T& a, T& b, T& c, const T& d, double h) {
-  x += h * (v + (h / 2.0) * (a + (h / 3.0) * (b + (h / 4.0) * (c + (h / 5.0) * d))));
-  v += h * (a + (h / 2.0) * (b + (h / 3.0) * (c + (h / 4.0) * d)));
-  a += h * (b + (h / 2.0) * (c + (h / 3.0) * d));
-  b += h * (c + (h / 2.0) * d);
-  c += h * d;
+  Predictor(h).apply(x, v, a, b, c, d);
 }
 
 /// Multipliers of (a_new − a_pred) for each derivative: c_k k!/h^k · h²/2.
