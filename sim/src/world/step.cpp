@@ -54,7 +54,11 @@ void contact_loop(World::Impl& w, double dt_memory) {
 #pragma omp parallel num_threads(w.threads)
   {
     advance_travel(w);  // (ends with a barrier)
-#pragma omp for schedule(static) reduction(+ : active, skipped) reduction(min : bad)
+    // Chunks of 16 pairs handed out as the threads ask: the pairs skipped as apart are not spread
+    // evenly over the list (a static split left one thread 55 us and the other 84 us a step). Each
+    // pair's slots are its own and the reductions do not depend on order, so the split changes no
+    // result.
+#pragma omp for schedule(dynamic, 16) reduction(+ : active, skipped) reduction(min : bad)
     for (std::int64_t p = 0; p < np; ++p) {
       const std::uint32_t i = detail::key_first(keys[p]), j = detail::key_second(keys[p]);
       World::Impl::Apart& apart = w.apart[p];
