@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "commands/commands.h"
+#include "ratchet/sim/geometry/overlap.h"
 #include "commands/prepared_state.h"
 #include "io/atomic_file.h"
 #include "ratchet/sim/protocol/protocol.h"
@@ -106,9 +107,10 @@ int run_step_bench(const StepBenchOptions& o) {
   const double steps = static_cast<double>(std::max<std::int64_t>(full_one.steps, 1));
   std::printf(
       "\nfull model, per step: %.0f candidate pairs, %.0f of them skipped as proven apart (no overlap "
-      "computed),\n  %.0f overlapping\n",
+      "computed),\n  %.0f overlapping; %.0f grain-wall contacts; overlap path: %s\n",
       static_cast<double>(full_one.pair_checks) / steps, static_cast<double>(full_one.pairs_apart) / steps,
-      static_cast<double>(full_one.contact_updates) / steps);
+      static_cast<double>(full_one.contact_updates) / steps, static_cast<double>(full_one.wall_contacts) / steps,
+      overlap_path());
   std::printf(
       "\nupdates/s: overlapping grain-grain pairs whose force and memory were updated; checks/s: candidate "
       "pairs\n"
