@@ -14,9 +14,9 @@
 #include <vector>
 
 #include "commands/commands.h"
-#include "ratchet/sim/geometry/overlap.h"
 #include "commands/prepared_state.h"
 #include "io/atomic_file.h"
+#include "ratchet/sim/geometry/overlap.h"
 #include "ratchet/sim/protocol/protocol.h"
 #include "ratchet/sim/world/world.h"
 #include "scene/scene_file.h"
@@ -109,8 +109,8 @@ int run_step_bench(const StepBenchOptions& o) {
       "\nfull model, per step: %.0f candidate pairs, %.0f of them skipped as proven apart (no overlap "
       "computed),\n  %.0f overlapping; %.0f grain-wall contacts; overlap path: %s\n",
       static_cast<double>(full_one.pair_checks) / steps, static_cast<double>(full_one.pairs_apart) / steps,
-      static_cast<double>(full_one.contact_updates) / steps, static_cast<double>(full_one.wall_contacts) / steps,
-      overlap_path());
+      static_cast<double>(full_one.contact_updates) / steps,
+      static_cast<double>(full_one.wall_contacts) / steps, overlap_path());
   std::printf(
       "\nupdates/s: overlapping grain-grain pairs whose force and memory were updated; checks/s: candidate "
       "pairs\n"

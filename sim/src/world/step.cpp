@@ -135,14 +135,20 @@ void wall_loop(World::Impl& w, double dt_memory) {
       const auto slot = static_cast<std::size_t>(i) * kWallCount + k;
       WallOut& out = w.wall_out[slot];
       if (!w.has_wall[k]) continue;
-      const HalfPlane& plane = w.plane[k];
-      const Overlap o = plane.normal.dot(w.pose[i].r) - plane.offset < w.radius[i]
-                            ? overlap(w.shape_of(i), w.pose[i], plane)
-                            : Overlap{};
-      if (!(o.area > 0.0) || o.kind == OverlapKind::kTouching || o.kind == OverlapKind::kSeparate) {
-        if (out.area != 0.0) out = WallOut{};  // as for pairs: only a written slot is cleared
+      // Apart: no force, and the memory is dropped; as for pairs, only a written slot is cleared.
+      auto clear = [&] {
+        if (out.area != 0.0) out = WallOut{};
         if constexpr (kWallFriction)
           if (!w.wall_memory[slot].is_zero()) w.wall_memory[slot] = ContactMemory{};
+      };
+      const HalfPlane& plane = w.plane[k];
+      if (!(plane.normal.dot(w.pose[i].r) - plane.offset < w.radius[i])) {  // (no Overlap to build)
+        clear();
+        continue;
+      }
+      const Overlap o = overlap(w.shape_of(i), w.pose[i], plane);
+      if (!(o.area > 0.0) || o.kind == OverlapKind::kTouching || o.kind == OverlapKind::kSeparate) {
+        clear();
         continue;
       }
       if (o.kind == OverlapKind::kContainment || o.area > max_fraction * w.area[i])
