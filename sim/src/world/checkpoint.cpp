@@ -30,15 +30,19 @@ std::uint64_t fnv1a(const std::uint8_t* p, std::size_t n) {
 }
 
 // Appends raw bytes. Health checks take a snapshot every few steps, so this is on the step's
-// path: one reservation up front, and whole arrays copied at once (a std::vector<Vec2> is its
-// doubles in order, the bytes put() of each element would write).
+// path: the buffer is sized once for the whole snapshot and written through a cursor (a resize
+// per value cost ~60 us a snapshot of the paper sample), and whole arrays are copied at once (a
+// std::vector<Vec2> is its doubles in order, the bytes put() of each element would write).
+// finish() trims the buffer to what was written.
 struct Writer {
   std::vector<std::uint8_t>& out;
+  std::size_t at = 0;
   void raw(const void* p, std::size_t n) {
-    const std::size_t at = out.size();
-    out.resize(at + n);
+    if (at + n > out.size()) out.resize(std::max(2 * out.size(), at + n));  // (the estimate fell short)
     std::memcpy(out.data() + at, p, n);
+    at += n;
   }
+  void finish() { out.resize(at); }
   template <class T>
   void put(const T& v) {
     raw(&v, sizeof(T));
@@ -133,10 +137,12 @@ std::vector<std::uint8_t> World::Impl::save(bool seal) const {
 }
 
 void World::Impl::save_into(std::vector<std::uint8_t>& bytes, bool seal) const {
-  bytes.clear();  // keeps the capacity: a health check's snapshot reuses its buffer
+  // An upper bound of the size (per grain 176 bytes of state and pose, per memory 25, per pair
+  // and wall contact 96 and 72, a few hundred fixed): the reused buffer of a health check's
+  // snapshot only grows (zero-filled) by what the last one did not have.
   Writer w{bytes};
-  w.out.reserve(256 + static_cast<std::size_t>(n) * 360 + memory.size() * 33 + pair_out.size() * 96 +
-                wall_out.size() * 72);
+  bytes.resize(1024 + static_cast<std::size_t>(n) * 360 + (memory.size() + wall_memory.size()) * 33 +
+               pair_out.size() * 96 + wall_out.size() * 72);
   w.raw(kMagic, sizeof kMagic);
   const std::string version = RATCHET_VERSION;
   w.put(kFormat), w.put(static_cast<std::uint32_t>(version.size()));
@@ -177,6 +183,7 @@ void World::Impl::save_into(std::vector<std::uint8_t>& bytes, bool seal) const {
   for (const double f : wall_contact_force) w.put(f);
 
   w.put(std::uint64_t{0});
+  w.finish();
   if (seal) seal_checkpoint(w.out);
 }
 
