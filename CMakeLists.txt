@@ -26,7 +26,11 @@ if(RATCHET_WERROR)
   add_compile_options(-Werror)
 endif()
 if(RATCHET_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  # GCC 12's -Wmaybe-uninitialized sees the sanitizers' instrumentation as reads of unset values
+  # (false positives in CGAL's lazy kernel, tests/support/exact_overlap.cpp): a warning there, not
+  # an error, in this build only.
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all
+                      -Wno-error=maybe-uninitialized)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

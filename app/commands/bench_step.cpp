@@ -1,11 +1,12 @@
 // `ratchet bench step`: what one step of the engine costs on the paper's 400-grain sample in its
 // compressed state — µs per step, contact updates per second and the time per phase — for the
 // full model and for variants without friction and without viscosity, with 1 and 2 threads, all
-// in one run so that ratios are measured under the same machine load.
+// in one run, in rounds that take turns, so that ratios are measured under the same machine load.
 //
 // The compressed state is prepared once by running the scene with its walls loaded (gravity on)
 // and cached as a checkpoint beside the other outputs (out/bench/); later runs reuse it when the
 // scene has not changed.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -29,6 +30,7 @@ struct StepBenchOptions {
   std::string scene = "assets/scenes/paper.toml";
   std::int64_t prepare_steps = 30000;
   std::int64_t steps = 2000;
+  int rounds = 5;
   std::string cache = "out/bench";
 };
 
@@ -41,29 +43,38 @@ World create_or_throw(const SceneDef& s) {
 /// The scene's grains and walls moved to where `w` has them, at rest: a compressed packing that a
 /// variant scene (other effects) can start from.
 
-struct Measured {
-  double us_per_step = 0.0;
-  double updates_per_s = 0.0;  // grain–grain contact updates (overlapping pairs) per second
-  double checks_per_s = 0.0;   // candidate pairs tested per second
-  StepProfile profile;
-  double contacts = 0.0;  // mean active contacts
+// One variant at one thread count: its World, and what each round measured of it.
+struct Config {
+  const char* name;
+  int threads;
+  World world;
+  std::vector<double> us;            // µs per step, per round
+  std::vector<StepProfile> profile;  // per round
 };
 
-Measured measure(const SceneDef& s, int threads, std::int64_t steps) {
-  World w = create_or_throw(s);
-  w.set_threads(threads);
-  if (!w.advance(steps / 10)) throw std::runtime_error("bench step: " + w.failure()->message);  // warm-up
-  w.reset_profile();
-  const auto t0 = std::chrono::steady_clock::now();
-  if (!w.advance(steps)) throw std::runtime_error("bench step: " + w.failure()->message);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  Measured m;
-  m.profile = w.profile();
-  m.us_per_step = seconds / static_cast<double>(steps) * 1e6;
-  m.updates_per_s = static_cast<double>(m.profile.contact_updates) / seconds;
-  m.checks_per_s = static_cast<double>(m.profile.pair_checks) / seconds;
-  m.contacts = static_cast<double>(m.profile.contact_updates) / static_cast<double>(steps);
-  return m;
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0.0 : v[v.size() / 2];
+}
+
+// The measured steps of every configuration in `rounds` parts, the configurations taking turns
+// round by round: a slow moment of a shared machine then falls on all of them alike, and each
+// ratio is taken between rounds run next to each other.
+void measure(std::vector<Config>& configs, std::int64_t steps, int rounds) {
+  const std::int64_t per = std::max<std::int64_t>(1, steps / rounds);
+  for (Config& c : configs)  // warm-up: caches, the neighbour list, the pairs proven apart
+    if (!c.world.advance(std::max<std::int64_t>(1, steps / 10)))
+      throw std::runtime_error("bench step: " + c.world.failure()->message);
+  for (int r = 0; r < rounds; ++r) {
+    for (Config& c : configs) {
+      c.world.reset_profile();
+      const auto t0 = std::chrono::steady_clock::now();
+      if (!c.world.advance(per)) throw std::runtime_error("bench step: " + c.world.failure()->message);
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      c.us.push_back(seconds / static_cast<double>(per) * 1e6);
+      c.profile.push_back(c.world.profile());
+    }
+  }
 }
 
 int run_step_bench(const StepBenchOptions& o) {
@@ -88,22 +99,44 @@ int run_step_bench(const StepBenchOptions& o) {
     if (w) w->friction = 0.0;
   variants[2].scene.viscosity.reset();
 
+  std::vector<Config> configs;
+  for (const Variant& v : variants)
+    for (int threads : {1, 2}) {
+      configs.push_back({v.name, threads, create_or_throw(v.scene), {}, {}});
+      configs.back().world.set_threads(threads);
+    }
+  measure(configs, o.steps, o.rounds);
+
   std::printf("\n%-13s %7s %9s %11s %11s %8s   %s\n", "variant", "threads", "us/step", "updates/s",
               "checks/s", "speedup", "phases (us/step): predict neighbours contacts walls integrate");
-  StepProfile full_one;  // the full model on one thread, for the pair counts below
-  for (const Variant& v : variants) {
-    double one = 0.0;
-    for (int threads : {1, 2}) {
-      const Measured m = measure(v.scene, threads, o.steps);
-      if (threads == 1) one = m.us_per_step;
-      if (threads == 1 && &v == &variants[0]) full_one = m.profile;
-      const double per = 1e6 / static_cast<double>(m.profile.steps);
-      std::printf("%-13s %7d %9.1f %10.2fM %10.2fM %7.2fx   %.1f %.1f %.1f %.1f %.1f\n", v.name, threads,
-                  m.us_per_step, m.updates_per_s / 1e6, m.checks_per_s / 1e6, one / m.us_per_step,
-                  m.profile.predict * per, m.profile.neighbours * per, m.profile.contacts * per,
-                  m.profile.walls * per, m.profile.integrate * per);
+  StepProfile full_one;  // the full model on one thread, all rounds, for the pair counts below
+  for (std::size_t k = 0; k < configs.size(); ++k) {
+    const Config& c = configs[k];
+    const Config& one = configs[k - k % 2];  // the same variant on one thread
+    StepProfile sum;
+    std::vector<double> ratio, phase[5];
+    for (std::size_t r = 0; r < c.us.size(); ++r) {
+      const StepProfile& p = c.profile[r];
+      sum.steps += p.steps, sum.pair_checks += p.pair_checks, sum.contact_updates += p.contact_updates;
+      sum.pairs_apart += p.pairs_apart, sum.wall_contacts += p.wall_contacts;
+      ratio.push_back(one.us[r] / c.us[r]);
+      const double per = 1e6 / static_cast<double>(std::max<std::int64_t>(p.steps, 1));
+      const double ph[5] = {p.predict, p.neighbours, p.contacts, p.walls, p.integrate};
+      for (int q = 0; q < 5; ++q) phase[q].push_back(ph[q] * per);
     }
+    if (k == 0) full_one = sum;
+    const double us = median(c.us);
+    const double steps = static_cast<double>(std::max<std::int64_t>(sum.steps, 1));
+    const double updates = static_cast<double>(sum.contact_updates) / steps / (us * 1e-6);
+    const double checks = static_cast<double>(sum.pair_checks) / steps / (us * 1e-6);
+    std::printf("%-13s %7d %9.1f %10.2fM %10.2fM %7.2fx   %.1f %.1f %.1f %.1f %.1f\n", c.name, c.threads, us,
+                updates / 1e6, checks / 1e6, median(ratio), median(phase[0]), median(phase[1]),
+                median(phase[2]), median(phase[3]), median(phase[4]));
   }
+  std::printf(
+      "\nmedians of %d rounds of %lld steps each; the configurations take turns round by round, and the\n"
+      "speed-up is the median of the ratios within a round\n",
+      o.rounds, static_cast<long long>(std::max<std::int64_t>(1, o.steps / o.rounds)));
   const double steps = static_cast<double>(std::max<std::int64_t>(full_one.steps, 1));
   std::printf(
       "\nfull model, per step: %.0f candidate pairs, %.0f of them skipped as proven apart (no overlap "
@@ -136,6 +169,10 @@ void add_bench_step_command(CLI::App& bench, Runner& run) {
   cmd->add_option("--steps", o->steps, "Measured steps per variant and thread count")
       ->capture_default_str()
       ->check(CLI::Range(std::int64_t{10}, std::int64_t{100000000}));
+  cmd->add_option("--rounds", o->rounds,
+                  "Parts the measured steps are split into; the configurations take turns part by part")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
   cmd->add_option("--cache", o->cache, "Directory for the cached compressed state")->capture_default_str();
   cmd->footer("Example: ratchet bench step --steps 2000");
   cmd->callback([o, &run] { run = [o] { return run_step_bench(*o); }; });
