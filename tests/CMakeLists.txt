@@ -6,6 +6,11 @@ include(Catch)
 add_library(ratchet_exact_reference STATIC support/exact_overlap.cpp)
 target_include_directories(ratchet_exact_reference PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ratchet_exact_reference PUBLIC ratchet_sim PRIVATE CGAL::CGAL)
+if(RATCHET_SANITIZE)
+  # CGAL's arrangement iterators downcast a base-class face to the derived type (UBSan's vptr check
+  # stops there); that is CGAL's code, the rest of the sanitizer checks stay on.
+  target_compile_options(ratchet_exact_reference PRIVATE -fno-sanitize=vptr)
+endif()
 
 add_executable(ratchet_tests
   sim/geometry/test_polygon.cpp
