@@ -129,8 +129,21 @@ template <bool kWallFriction, bool kViscous>
 void wall_loop(World::Impl& w, double dt_memory) {
   const double max_fraction = w.scene.health.max_overlap_fraction;
   std::int64_t bad = std::numeric_limits<std::int64_t>::max();
+  // The walls' odometer: how far the wall lines have moved, all together, since the neighbour
+  // list was built (a bound on any one wall's move). The grains' odometers are the contact loop's.
+  for (int k = 0; k < kWallCount; ++k) {
+    w.wall_travel += std::abs(w.plane[k].offset - w.wall_seen[k]);
+    w.wall_seen[k] = w.plane[k].offset;
+  }
+  const double wall_travel = w.wall_travel;
+  const bool cache = w.apart_cache;
 #pragma omp parallel for schedule(static) num_threads(w.threads) reduction(min : bad)
   for (int i = 0; i < w.n; ++i) {
+    // A grain proven clear of every wall until it and the walls have moved its clearance: its
+    // slots are clear already (as for pairs proven apart, nothing is computed or written).
+    const double travelled = w.travel[i] + wall_travel;
+    if (travelled < w.wall_apart[i]) continue;
+    double clearance = std::numeric_limits<double>::infinity();  // the least, over the walls
     for (int k = 0; k < kWallCount; ++k) {
       const auto slot = static_cast<std::size_t>(i) * kWallCount + k;
       WallOut& out = w.wall_out[slot];
@@ -142,10 +155,13 @@ void wall_loop(World::Impl& w, double dt_memory) {
           if (!w.wall_memory[slot].is_zero()) w.wall_memory[slot] = ContactMemory{};
       };
       const HalfPlane& plane = w.plane[k];
+      const double gap = plane.normal.dot(w.pose[i].r) - plane.offset - w.radius[i];
       if (!(plane.normal.dot(w.pose[i].r) - plane.offset < w.radius[i])) {  // (no Overlap to build)
         clear();
+        clearance = std::min(clearance, gap);
         continue;
       }
+      clearance = -1.0;  // within reach of this wall
       const Overlap o = overlap(w.shape_of(i), w.pose[i], plane);
       if (!(o.area > 0.0) || o.kind == OverlapKind::kTouching || o.kind == OverlapKind::kSeparate) {
         clear();
@@ -174,6 +190,15 @@ void wall_loop(World::Impl& w, double dt_memory) {
       out.ft = f.ft;
       out.area = o.area;
     }
+    // Clear of every wall: the circle's clearance less 1e-12 of the distances for rounding (the
+    // test above computes n·r − c to within a few units of roundoff of |r| + |c|), and 0.999 of it
+    // for the odometers' own rounding, as for pairs.
+    const double margin = 1e-12 * (std::abs(w.pose[i].r.x()) + std::abs(w.pose[i].r.y()) + w.radius[i] +
+                                   std::abs(w.plane[0].offset) + std::abs(w.plane[1].offset) +
+                                   std::abs(w.plane[2].offset) + std::abs(w.plane[3].offset));
+    w.wall_apart[i] = cache && clearance > margin && clearance != std::numeric_limits<double>::infinity()
+                          ? travelled + 0.999 * (clearance - margin)
+                          : 0.0;
   }
   w.bad_wall = bad == std::numeric_limits<std::int64_t>::max() ? -1 : bad;
 }
@@ -273,6 +298,9 @@ void World::Impl::rebuild_neighbours() {
   apart.assign(nl.keys.size(), Apart{});
   travel.assign(static_cast<std::size_t>(n), 0.0);
   travel_pose = pose;
+  wall_apart.assign(static_cast<std::size_t>(n), 0.0);
+  wall_travel = 0.0;
+  for (int k = 0; k < kWallCount; ++k) wall_seen[k] = plane[k].offset;
   pair_const.resize(nl.keys.size());
   for (std::size_t p = 0; p < nl.keys.size(); ++p) {
     const std::uint32_t i = detail::key_first(nl.keys[p]), j = detail::key_second(nl.keys[p]);

@@ -101,8 +101,16 @@ struct World::Impl {
   std::vector<Apart> apart;  ///< per candidate pair
   std::vector<double> travel;
   std::vector<Pose> travel_pose;
+  /// The same for grains and walls: per grain, the odometer sum (its own plus the walls') below
+  /// which its bounding circle cannot reach any wall; the walls' odometer and the lines it last saw.
+  std::vector<double> wall_apart;
+  double wall_travel = 0.0;
+  std::array<double, kWallCount> wall_seen{};
   /// No pair proven apart any more: after anything but the contact loop changed the memory.
-  void forget_apart() { apart.assign(apart.size(), Apart{}); }
+  void forget_apart() {
+    apart.assign(apart.size(), Apart{});
+    wall_apart.assign(wall_apart.size(), 0.0);
+  }
   bool apart_cache = true;        ///< RATCHET_APART=off turns the skipping off (to compare)
   std::int64_t apart_skips = 0;   ///< pairs skipped in the last contact loop
   std::vector<WallOut> wall_out;  ///< n × kWallCount

@@ -74,6 +74,45 @@ TEST_CASE("apart pairs: skipping the pairs proven apart changes no result (bitwi
   }
 }
 
+TEST_CASE("apart from the walls: skipping grains proven clear of every wall changes no result",
+          "[world][apart]") {
+  // Grains that start far from the walls and reach them: some thrown at the fixed walls, some
+  // waited for by walls that move in (one at a set velocity, one pushed by its stress). The skip
+  // must end before each first touch, or the states would differ from RATCHET_APART=off.
+  SceneDef s;
+  s.friction = FrictionDef{};
+  s.viscosity = ViscosityDef{};
+  s.dt = 0.05;
+  s.skin = 4.0;  // rebuilds (which start every bound afresh) rare: the bounds must hold for long
+  const ConvexPolygon square = rectangle(0.8, 0.8);
+  s.grains.push_back(grain(square, Vec2(5.0, 5.0), Vec2(-0.03, 0.0)));              // to the left wall
+  s.grains.push_back(grain(square, Vec2(4.0, 4.0), Vec2(0.0, -0.025), 0.3, 0.02));  // to the bottom
+  s.grains.push_back(grain(square, Vec2(6.0, 6.0)));  // waits for the top and right walls
+  s.grains.push_back(grain(square, Vec2(3.0, 6.5), Vec2(0.0, 0.0), 0.0, 0.05));  // spins, waits
+  wall(s, WallSide::kBottom) = fixed_wall(0.0);
+  wall(s, WallSide::kLeft) = fixed_wall(0.0, 0.3);
+  WallDef top = fixed_wall(9.0);
+  top.mode = WallMode::kVelocity;
+  top.velocity = -0.02;
+  wall(s, WallSide::kTop) = top;
+  wall(s, WallSide::kRight) = stress_wall(9.0, 2e-3, 5.0);
+  auto run = [&](const char* mode, std::int64_t& contacts) {
+    ::setenv("RATCHET_APART", mode, 1);
+    World w = make_world(s);
+    ::unsetenv("RATCHET_APART");
+    const bool ok = w.advance(4000);
+    INFO(mode << ": " << (ok ? std::string("ok") : w.failure()->message));
+    REQUIRE(ok);
+    contacts = w.profile().wall_contacts;  // grain–wall contacts updated, summed over the steps
+    return w.state_hash();
+  };
+  std::int64_t on = 0, off = 0;
+  const auto h = run("auto", on);
+  CHECK(run("off", off) == h);
+  CHECK(on == off);
+  CHECK(on > 0);  // the walls were reached, so the comparison says something
+}
+
 TEST_CASE("neighbours: the list is rebuilt when grains have moved by the skin", "[world][neighbours]") {
   SceneDef s;
   s.grains.push_back(grain(rectangle(1.0, 1.0), Vec2(0.0, 0.0), Vec2(0.1, 0.0)));
