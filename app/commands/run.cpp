@@ -733,8 +733,9 @@ class Run {
               ", \"total\": " + format("%.6g", p.total()) + "}");
     field("profile_counts",
           "{\"steps\": " + std::to_string(p.steps) + ", \"pair_checks\": " + std::to_string(p.pair_checks) +
-              ", \"contact_updates\": " + std::to_string(p.contact_updates) + ", \"wall_contacts\": " +
-              std::to_string(p.wall_contacts) + ", \"rebuilds\": " + std::to_string(p.rebuilds) + "}");
+              ", \"contact_updates\": " + std::to_string(p.contact_updates) + ", \"pairs_apart\": " +
+              std::to_string(p.pairs_apart) + ", \"wall_contacts\": " + std::to_string(p.wall_contacts) +
+              ", \"rebuilds\": " + std::to_string(p.rebuilds) + "}");
     field("states_every", std::to_string(file_.output.states_every));
     field("contacts_every", std::to_string(file_.output.contacts_every));
     field("series_every", std::to_string(file_.output.series_every));
