@@ -155,10 +155,10 @@ void wall_loop(World::Impl& w, double dt_memory) {
           if (!w.wall_memory[slot].is_zero()) w.wall_memory[slot] = ContactMemory{};
       };
       const HalfPlane& plane = w.plane[k];
-      const double gap = plane.normal.dot(w.pose[i].r) - plane.offset - w.radius[i];
-      if (!(plane.normal.dot(w.pose[i].r) - plane.offset < w.radius[i])) {  // (no Overlap to build)
+      const double reach = plane.normal.dot(w.pose[i].r) - plane.offset;  // the centre's distance
+      if (!(reach < w.radius[i])) {  // out of reach (no Overlap to build)
         clear();
-        clearance = std::min(clearance, gap);
+        clearance = std::min(clearance, reach - w.radius[i]);
         continue;
       }
       clearance = -1.0;  // within reach of this wall
