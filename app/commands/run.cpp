@@ -362,6 +362,7 @@ class Run {
 
   int fresh() {
     if (!o_.start_from.empty()) start_from_checkpoint();
+    keep_earlier_run();
     // Nothing of an earlier run in this directory may be taken for part of this one.
     io::ensure_directory(dir_);
     std::error_code ec;
@@ -387,6 +388,32 @@ class Run {
     write_rows();
     checkpoint();
     return advance();
+  }
+
+  /// A directory that holds a run (its run.json) is not overwritten by a fresh one: what the run
+  /// and the commands that read it wrote there (run.json, the CSVs, the checkpoints, frames/,
+  /// figures/, an mp4, temporaries) moves to DIR/backup-N, N the first free number, and stderr
+  /// says so. Anything else (a scene file beside them, say) stays. (--start-from has read its
+  /// checkpoint already.)
+  void keep_earlier_run() const {
+    std::error_code ec;
+    if (!fs::exists(dir_ / kRunJson, ec)) return;
+    auto ends = [](const std::string& s, const std::string& tail) {
+      return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
+    };
+    auto of_the_run = [&](const std::string& f) {
+      return f == kRunJson || f == "frames" || f == "figures" || ends(f, ".bin") || ends(f, ".csv") ||
+             ends(f, ".csv.partial") || ends(f, ".mp4") || f.find(".tmp.") != std::string::npos;
+    };
+    std::vector<fs::path> move;
+    for (const fs::directory_entry& e : fs::directory_iterator(dir_))
+      if (of_the_run(e.path().filename().string())) move.push_back(e.path());
+    int n = 1;
+    while (fs::exists(dir_ / ("backup-" + std::to_string(n)))) ++n;
+    const fs::path to = dir_ / ("backup-" + std::to_string(n));
+    fs::create_directory(to);
+    for (const fs::path& p : move) fs::rename(p, to / p.filename());
+    std::fprintf(stderr, "ratchet: %s held an earlier run; it is kept in %s\n", dir_.c_str(), to.c_str());
   }
 
   /// --start-from: the World and the measurement state of another run's stage checkpoint; the

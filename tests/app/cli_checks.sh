@@ -220,5 +220,26 @@ TOML
     RATCHET_SIMD=of "$ratchet" run "$work/settle.toml" -o "$work/typo" 2>"$work/typo.err" >/dev/null || fail "run (typo) exited $?"
     grep -q 'RATCHET_SIMD=of is neither' "$work/typo.err" || fail "a mistyped RATCHET_SIMD is not reported"
     exit 0 ;;
+  run_again_keeps_earlier)
+    # A fresh run into a directory that holds a run keeps the earlier one in backup-N (the next
+    # free N), says so in one line, and leaves other files (the scene beside it) where they are.
+    cp "$scenes/impact.toml" "$work/impact.toml"
+    "$ratchet" run "$work/impact.toml" -o "$work" >/dev/null 2>"$work/first.err" || fail "first run exited $?"
+    [ -e "$work/backup-1" ] && fail "a first run made a backup"
+    cp "$work/states.csv" "$work/first-states.keep"
+    for n in 1 2; do
+      "$ratchet" run "$work/impact.toml" -o "$work" >/dev/null 2>"$work/again.err" || fail "run $n exited $?"
+      one_line "$work/again.err" "run again"
+      grep -q "held an earlier run; it is kept in $work/backup-$n" "$work/again.err" || fail "message: $(cat "$work/again.err")"
+      for f in run.json states.csv contacts.csv checkpoint.bin; do
+        [ -s "$work/backup-$n/$f" ] || fail "backup-$n has no $f"
+        [ -s "$work/$f" ] || fail "the new run has no $f"
+      done
+    done
+    cmp -s "$work/first-states.keep" "$work/backup-1/states.csv" || fail "backup-1 is not the first run"
+    same_run "$work" "$work/backup-2"
+    [ -s "$work/impact.toml" ] || fail "the scene beside the run was moved"
+    grep -q '"status": "completed"' "$work/run.json" || fail "the new run did not complete"
+    exit 0 ;;
   *) fail "unknown check $check" ;;
 esac
