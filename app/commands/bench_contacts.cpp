@@ -140,25 +140,35 @@ int run_bench(const BenchOptions& o) {
   (void)sink;
 
   const double mo = median(t_ours), ms = median(t_scalar), mw = median(t_world), mb = median(t_box2d);
+  // The ratios are taken within each repetition (the four methods run back to back in it) and
+  // their median reported: a slow stretch of a shared machine then moves both sides of a ratio.
+  auto ratio = [&](const std::vector<double>& t) {
+    std::vector<double> r;
+    for (std::size_t k = 0; k < t.size() && k < t_box2d.size(); ++k)
+      if (t_box2d[k] > 0.0) r.push_back(t[k] / t_box2d[k]);
+    return median(r);
+  };
   std::printf(
       "ratchet bench contacts: %zu realistic pairs (neighbouring cells of a 20x20 sample, seed %llu,\n"
       "  each turned by up to ±3°, overlap depth 0.1-1 %% of the size), median of %d repetitions\n\n",
       pairs.size(), static_cast<unsigned long long>(o.seed), o.reps);
   std::printf("  %-46s %8s %14s\n", "method", "ns/pair", "ratio to Box2D");
-  auto row = [&](const char* name, double ns) {
+  auto row = [&](const char* name, double ns, const std::vector<double>& t) {
     if (mb > 0.0)
-      std::printf("  %-46s %8.1f %14.2f\n", name, ns, ns / mb);
+      std::printf("  %-46s %8.1f %14.2f\n", name, ns, ratio(t));
     else
       std::printf("  %-46s %8.1f %14s\n", name, ns, "n/a");
   };
   const std::string path = overlap_path();
-  row(path == "avx512" ? "(a) ratchet clipper (body frame, AVX-512)" : "(a) ratchet clipper (body frame)",
-      mo);
-  if (path == "avx512") row("(a') the same, scalar path (RATCHET_SIMD=off)", ms);
-  row("(b) world-frame Sutherland-Hodgman", mw);
+  row(path == "avx512" ? "(a) ratchet clipper (body frame, AVX-512)" : "(a) ratchet clipper (body frame)", mo,
+      t_ours);
+  if (path == "avx512") row("(a') the same, scalar path (RATCHET_SIMD=off)", ms, t_scalar);
+  row("(b) world-frame Sutherland-Hodgman", mw, t_world);
 #ifdef RATCHET_HAVE_BOX2D
-  row("(c) Box2D 2.4.1 b2CollidePolygons", mb);
-  std::printf("\n  target (a)/(c) <= 0.50: %s (%.2f)\n", mo / mb <= 0.5 ? "met" : "NOT met", mo / mb);
+  row("(c) Box2D 2.4.1 b2CollidePolygons", mb, t_box2d);
+  const double target = ratio(t_ours);
+  std::printf("\n  ns/pair: medians over the repetitions; ratios: the median of each repetition's ratio\n");
+  std::printf("  target (a)/(c) <= 0.50: %s (%.2f)\n", target <= 0.5 ? "met" : "NOT met", target);
 #else
   std::printf("  (c) Box2D: not built (install libbox2d-dev and reconfigure)\n");
 #endif
