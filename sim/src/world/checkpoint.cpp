@@ -30,8 +30,9 @@ std::uint64_t fnv1a(const std::uint8_t* p, std::size_t n) {
 }
 
 // Appends raw bytes. Health checks take a snapshot every few steps, so this is on the step's
-// path: the buffer is sized once for the whole snapshot and written through a cursor (a resize
-// per value cost ~60 us a snapshot of the paper sample), and whole arrays are copied at once (a
+// path: the buffer is sized once for the whole snapshot and written through a cursor (with a
+// resize per value, bench step's integrate phase took 8.5 instead of 7.8 us a step), and whole
+// arrays are copied at once (a
 // std::vector<Vec2> is its doubles in order, the bytes put() of each element would write).
 // finish() trims the buffer to what was written.
 struct Writer {

@@ -2,6 +2,7 @@
 #include "ratchet/sim/world/world.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -64,7 +65,7 @@ Result<World> World::create(const SceneDef& scene) {
   if (const char* env = std::getenv("RATCHET_APART"); env != nullptr && *env != '\0') {
     if (std::strcmp(env, "off") == 0)
       w->apart_cache = false;
-    else if (std::strcmp(env, "auto") != 0)
+    else if (static std::atomic<bool> said{false}; std::strcmp(env, "auto") != 0 && !said.exchange(true))
       std::fprintf(stderr, "ratchet: RATCHET_APART=%s is neither \"off\" nor \"auto\"; using auto\n", env);
   }
 
