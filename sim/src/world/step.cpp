@@ -83,15 +83,17 @@ void contact_loop(World::Impl& w, double dt_memory) {
           if (!w.memory[p].is_zero()) w.memory[p] = ContactMemory{};
         // A pair within reach but apart: how long it surely stays so. Not sought again for a
         // while where it would not last (a clearance smaller than a few steps' motion).
-        if (cache && o.kind == OverlapKind::kSeparate && step >= apart.retry) {
-          const bool lasted = apart.limit == 0.0 || step - apart.since >= 4;
+        // (A look that found no clearance waits 8 steps; a bound that lasted under 4 is not
+        // renewed at once but counts as such a look.)
+        const bool expired = apart.limit != 0.0;
+        if (cache && o.kind == OverlapKind::kSeparate && (expired || step - apart.since >= 8)) {
+          const bool look = !expired || step - apart.since >= 4;
           const double gap =
-              lasted ? separation_bound(w.shape_of(i), w.pose[i], w.shape_of(j), w.pose[j]) : 0.0;
+              look ? separation_bound(w.shape_of(i), w.pose[i], w.shape_of(j), w.pose[j]) : 0.0;
           // The odometers are sums of positive terms, each rounded: 0.999 of the clearance leaves
           // room for their rounding over any feasible run.
           apart.limit = gap > 0.0 ? travelled + 0.999 * gap : 0.0;
           apart.since = step;
-          apart.retry = gap > 0.0 ? step : step + 8;
         }
         continue;
       }
@@ -193,12 +195,12 @@ void wall_loop(World::Impl& w, double dt_memory) {
     // Clear of every wall: the circle's clearance less 1e-12 of the distances for rounding (the
     // test above computes n·r − c to within a few units of roundoff of |r| + |c|), and 0.999 of it
     // for the odometers' own rounding, as for pairs.
+    w.wall_apart[i] = 0.0;
+    if (!cache || !(clearance > 0.0) || clearance == std::numeric_limits<double>::infinity()) continue;
     const double margin = 1e-12 * (std::abs(w.pose[i].r.x()) + std::abs(w.pose[i].r.y()) + w.radius[i] +
                                    std::abs(w.plane[0].offset) + std::abs(w.plane[1].offset) +
                                    std::abs(w.plane[2].offset) + std::abs(w.plane[3].offset));
-    w.wall_apart[i] = cache && clearance > margin && clearance != std::numeric_limits<double>::infinity()
-                          ? travelled + 0.999 * (clearance - margin)
-                          : 0.0;
+    if (clearance > margin) w.wall_apart[i] = travelled + 0.999 * (clearance - margin);
   }
   w.bad_wall = bad == std::numeric_limits<std::int64_t>::max() ? -1 : bad;
 }

@@ -10,6 +10,7 @@
 #include <array>
 #include <chrono>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -94,9 +95,10 @@ struct World::Impl {
   /// travel[i] + travel[j] < limit the contact loop skips the pair: its result, no force and no
   /// memory, is known, and its slot is already clear. So skipping changes no result, bit for bit.
   struct Apart {
-    double limit = 0.0;      ///< 0: not proven apart
-    std::int64_t since = 0;  ///< the step the limit was set at
-    std::int64_t retry = 0;  ///< no new bound is sought before this step
+    double limit = 0.0;  ///< 0: not proven apart
+    /// The step the pair was last bounded at: with a limit, since when it holds; without one, when
+    /// the last look found no clearance (the next is some steps later). Far past at first.
+    std::int64_t since = std::numeric_limits<std::int32_t>::min();
   };
   std::vector<Apart> apart;  ///< per candidate pair
   std::vector<double> travel;
