@@ -251,25 +251,31 @@ struct Shape {
 
 Shape area_centroid(const ClipPoly& p, double tol) {
   Shape s;
-  const double ox = p.x[0], oy = p.y[0];
+  // Locals and restrict pointers: through `p` and the returned `s` GCC cannot rule out aliasing,
+  // and stores start and end and reloads p.n on every vertex (callgrind: 60 instructions a vertex).
+  const int n = p.n;
+  const double* __restrict vx = p.x;
+  const double* __restrict vy = p.y;
+  const std::uint8_t* __restrict po = p.owner;
+  const double ox = vx[0], oy = vy[0];
   double a2 = 0.0, cx = 0.0, cy = 0.0;
-  int prev = p.owner[p.n - 1], changes = 0;
-  for (int k = 0; k < p.n; ++k) {
-    const double px = p.x[k] - ox, py = p.y[k] - oy, qx = p.x[k + 1] - ox, qy = p.y[k + 1] - oy;
+  int prev = po[n - 1], changes = 0, start = 0, end = 0;
+  for (int k = 0; k < n; ++k) {
+    const double px = vx[k] - ox, py = vy[k] - oy, qx = vx[k + 1] - ox, qy = vy[k + 1] - oy;
     const double w = px * qy - py * qx;  // 0 for k = 0 and k = n − 1: harmless
     a2 += w;
     cx += w * (px + qx);
     cy += w * (py + qy);
-    const int o = p.owner[k];
-    const int ms = (prev == kClipper) & (o == kSubject), me = (prev == kSubject) & (o == kClipper);
-    s.start ^= (s.start ^ k) & -ms;
-    s.end ^= (s.end ^ k) & -me;
+    const int o = po[k];
+    start = prev > o ? k : start;  // clipper → subject (owners are 0 or 1)
+    end = o > prev ? k : end;      // subject → clipper
     changes += prev != o;
     prev = o;
   }
+  s.start = start, s.end = end;
   // With exactly two owner changes and a chord longer than the debris tolerance, neither run can be
   // all debris, so this is the chain find_chains would find (up to debris-sized end points).
-  const double chx = p.x[s.end] - p.x[s.start], chy = p.y[s.end] - p.y[s.start];
+  const double chx = vx[end] - vx[start], chy = vy[end] - vy[start];
   s.simple = changes == 2 && chx * chx + chy * chy > 16.0 * tol * tol;
   s.area = 0.5 * a2;
   // For a convex polygon every fan weight is ≥ 0 (up to rounding), so |c / a2| stays within twice
@@ -278,8 +284,8 @@ Shape area_centroid(const ClipPoly& p, double tol) {
     s.centroid = Vec2(ox + cx / (3.0 * a2), oy + cy / (3.0 * a2));
   } else {
     double mx = 0.0, my = 0.0;
-    for (int k = 0; k < p.n; ++k) mx += p.x[k] - ox, my += p.y[k] - oy;
-    s.centroid = Vec2(ox + mx / p.n, oy + my / p.n);
+    for (int k = 0; k < n; ++k) mx += vx[k] - ox, my += vy[k] - oy;
+    s.centroid = Vec2(ox + mx / n, oy + my / n);
   }
   return s;
 }
