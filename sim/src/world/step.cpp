@@ -19,20 +19,38 @@
 #include "ratchet/sim/integrate/verlet.h"
 #include "world/world_impl.h"
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 namespace ratchet {
 
 namespace {
 
 // [SECTION] kernels
 
-/// Advances each grain's odometer by how far its points can have moved since the last contact
-/// loop: |Δr|₁ + R (|Δcos θ| + |Δsin θ|) ≥ |Δr| + R |Δq| ≥ the displacement of any point within
-/// the bounding radius R (rotation moves a point at distance ρ ≤ R by ρ |Δq|).
-void advance_travel(World::Impl& w) {
+/// The index of the calling thread in the force loops' parallel region (0 without OpenMP).
+int thread_index() {
+#ifdef _OPENMP
+  return omp_get_thread_num();
+#else
+  return 0;
+#endif
+}
+
+/// The predicted poses (a sine and cosine per grain: most of the time predict used to take), and
+/// each grain's odometer advanced by how far its points can have moved since the last force loops:
+/// |Δr|₁ + R (|Δcos θ| + |Δsin θ|) ≥ |Δr| + R |Δq| ≥ the displacement of any point within the
+/// bounding radius R (rotation moves a point at distance ρ ≤ R by ρ |Δq|). After a neighbour-list
+/// build the odometers start again from these poses.
+void poses_and_travel(World::Impl& w) {
+  const bool reset = w.travel_reset;
 #pragma omp for schedule(static)
   for (int i = 0; i < w.n; ++i) {
-    const Pose& now = w.pose[i];
+    const Pose now = Pose::from(w.g.x[i], w.g.th[i]);
+    w.pose[i] = now;
     Pose& seen = w.travel_pose[i];
+    if (reset) seen = now;
     w.travel[i] += std::abs(now.r.x() - seen.r.x()) + std::abs(now.r.y() - seen.r.y()) +
                    w.radius[i] * (std::abs(now.q.c - seen.q.c) + std::abs(now.q.s - seen.q.s));
     seen = now;
@@ -42,7 +60,7 @@ void advance_travel(World::Impl& w) {
 /// Grain–grain contacts. Per overlapping pair (FLOPS: the overlap, ~1500 instructions, dominates;
 /// the law adds ~40).
 template <bool kFriction, bool kViscous>
-void contact_loop(World::Impl& w, double dt_memory) {
+void contact_loop(World::Impl& w, double dt_memory, ThreadTally& tally) {
   const ContactLaw<kFriction, kViscous> law{w.params};
   const auto& keys = w.nl.keys;
   const auto np = static_cast<std::int64_t>(keys.size());
@@ -51,14 +69,12 @@ void contact_loop(World::Impl& w, double dt_memory) {
   const std::int64_t step = w.step;
   std::int64_t active = 0, skipped = 0;
   std::int64_t bad = std::numeric_limits<std::int64_t>::max();
-#pragma omp parallel num_threads(w.threads)
   {
-    advance_travel(w);  // (ends with a barrier)
     // Chunks of 16 pairs handed out as the threads ask: the pairs skipped as apart are not spread
     // evenly over the list (a static split left one thread 55 us and the other 84 us a step). Each
-    // pair's slots are its own and the reductions do not depend on order, so the split changes no
+    // pair's slots are its own and the tallies do not depend on order, so the split changes no
     // result.
-#pragma omp for schedule(dynamic, 16) reduction(+ : active, skipped) reduction(min : bad)
+#pragma omp for schedule(dynamic, 16)
     for (std::int64_t p = 0; p < np; ++p) {
       const std::uint32_t i = detail::key_first(keys[p]), j = detail::key_second(keys[p]);
       World::Impl::Apart& apart = w.apart[p];
@@ -121,31 +137,26 @@ void contact_loop(World::Impl& w, double dt_memory) {
       out.area = o.area;
     }
   }
-  w.active_pairs = active;
-  w.apart_skips = skipped;
-  w.bad_pair = bad == std::numeric_limits<std::int64_t>::max() ? -1 : bad;
+  tally.active += active;
+  tally.skipped += skipped;
+  tally.bad_pair = std::min(tally.bad_pair, bad);
 }
 
 /// Grain–wall contacts: each grain against each wall it can reach. One slot per grain and wall.
 template <bool kWallFriction, bool kViscous>
-void wall_loop(World::Impl& w, double dt_memory) {
+void wall_loop(World::Impl& w, double dt_memory, ThreadTally& tally) {
   const double max_fraction = w.scene.health.max_overlap_fraction;
   std::int64_t bad = std::numeric_limits<std::int64_t>::max();
-  // The walls' odometer: how far the wall lines have moved, all together, since the neighbour
-  // list was built (a bound on any one wall's move). The grains' odometers are the contact loop's.
-  for (int k = 0; k < kWallCount; ++k) {
-    w.wall_travel += std::abs(w.plane[k].offset - w.wall_seen[k]);
-    w.wall_seen[k] = w.plane[k].offset;
-  }
-  const double wall_travel = w.wall_travel;
+  const double wall_travel = w.wall_travel;  // advanced by evaluate_forces before the loops
   const bool cache = w.apart_cache;
-#pragma omp parallel for schedule(static) num_threads(w.threads) reduction(min : bad)
+#pragma omp for schedule(static)
   for (int i = 0; i < w.n; ++i) {
     // A grain proven clear of every wall until it and the walls have moved its clearance: its
     // slots are clear already (as for pairs proven apart, nothing is computed or written).
     const double travelled = w.travel[i] + wall_travel;
     if (travelled < w.wall_apart[i]) continue;
     double clearance = std::numeric_limits<double>::infinity();  // the least, over the walls
+    unsigned hit = 0;
     for (int k = 0; k < kWallCount; ++k) {
       const auto slot = static_cast<std::size_t>(i) * kWallCount + k;
       WallOut& out = w.wall_out[slot];
@@ -191,7 +202,9 @@ void wall_loop(World::Impl& w, double dt_memory) {
       out.fn = f.fn;
       out.ft = f.ft;
       out.area = o.area;
+      hit |= 1u << k;
     }
+    w.wall_hit[i] = static_cast<std::uint8_t>(hit);
     // Clear of every wall: the circle's clearance less 1e-12 of the distances for rounding (the
     // test above computes n·r − c to within a few units of roundoff of |r| + |c|), and 0.999 of it
     // for the odometers' own rounding, as for pairs.
@@ -202,7 +215,7 @@ void wall_loop(World::Impl& w, double dt_memory) {
                                    std::abs(w.plane[2].offset) + std::abs(w.plane[3].offset));
     if (clearance > margin) w.wall_apart[i] = travelled + 0.999 * (clearance - margin);
   }
-  w.bad_wall = bad == std::numeric_limits<std::int64_t>::max() ? -1 : bad;
+  tally.bad_wall = std::min(tally.bad_wall, bad);
 }
 
 }  // namespace
@@ -264,7 +277,7 @@ void World::Impl::predict() {
       omega[i] = verlet::predict(g.th[i], g.w[i], g.al[i], h);
     }
   }
-  for (int i = 0; i < n; ++i) pose[i] = Pose::from(g.x[i], g.th[i]);
+  // (The poses are computed from g.x and g.th by the force loops, on all threads.)
   const double t_next = static_cast<double>(step + 1) * h;
   for (int k = 0; k < kWallCount; ++k) {
     if (!has_wall[k]) continue;
@@ -299,7 +312,8 @@ void World::Impl::rebuild_neighbours() {
   // The slots are new: no pair is proven apart, and the odometers start again from here.
   apart.assign(nl.keys.size(), Apart{});
   travel.assign(static_cast<std::size_t>(n), 0.0);
-  travel_pose = pose;
+  travel_pose.resize(static_cast<std::size_t>(n));
+  travel_reset = true;  // from the poses of the next force loops
   wall_apart.assign(static_cast<std::size_t>(n), 0.0);
   wall_travel = 0.0;
   for (int k = 0; k < kWallCount; ++k) wall_seen[k] = plane[k].offset;
@@ -324,61 +338,99 @@ void World::Impl::neighbours() {
 }
 
 void World::Impl::evaluate_forces(double dt_memory) {
-  auto t0 = Clock::now();
-  contact_kernel(*this, dt_memory);
-  profile.contacts += seconds_since(t0);
+  // The walls' odometer: how far the wall lines have moved, all together, since the neighbour list
+  // was built (a bound on any one wall's move). The grains' odometers are the force loops'.
+  for (int k = 0; k < kWallCount; ++k) {
+    wall_travel += std::abs(plane[k].offset - wall_seen[k]);
+    wall_seen[k] = plane[k].offset;
+  }
+  tally.assign(static_cast<std::size_t>(threads), ThreadTally{});
+  const Vec2 g_acc = gravity.value_or(Vec2::Zero());
+  const bool has_gravity = gravity.has_value();
+  // One parallel region for all the per-step loops, each ending at a barrier: a region costs a
+  // fork and a join (several us on a shared machine), and the poses, contacts, walls and sums
+  // used to take four. Thread 0 takes the phase times at the barriers.
+  const auto t0 = Clock::now();
+  auto t_poses = t0, t_contacts = t0;
+#pragma omp parallel num_threads(threads)
+  {
+    const int t = thread_index();
+    ThreadTally& mine = tally[static_cast<std::size_t>(t)];
+    poses_and_travel(*this);
+    if (t == 0) t_poses = Clock::now();
+    contact_kernel(*this, dt_memory, mine);
+    if (t == 0) t_contacts = Clock::now();
+    wall_kernel(*this, dt_memory, mine);
+    // Per grain: forces in key order (the incidence list), then the wall slots, then gravity.
+#pragma omp for schedule(static)
+    for (int i = 0; i < n; ++i) {
+      Vec2 f = Vec2::Zero();
+      double tau = 0.0;
+      for (std::uint32_t e = nl.offset[i]; e < nl.offset[i + 1]; ++e) {
+        const std::uint32_t code = nl.incidence[e];
+        const PairOut& po = pair_out[code >> 1];
+        if (code & 1u)
+          f -= po.force, tau += po.torque_j;
+        else
+          f += po.force, tau += po.torque_i;
+      }
+      for (int k = 0; k < kWallCount; ++k) {
+        const WallOut& wo = wall_out[static_cast<std::size_t>(i) * kWallCount + k];
+        f += wo.force;
+        tau += wo.torque;
+      }
+      acc_new[i] = f * inv_mass[i];
+      if (has_gravity) acc_new[i] += g_acc;
+      alpha_new[i] = tau * inv_inertia[i];
+    }
+  }
+  travel_reset = false;
+  ThreadTally sum;
+  for (const ThreadTally& m : tally) {
+    sum.active += m.active, sum.skipped += m.skipped;
+    sum.bad_pair = std::min(sum.bad_pair, m.bad_pair), sum.bad_wall = std::min(sum.bad_wall, m.bad_wall);
+  }
+  constexpr auto kNone = std::numeric_limits<std::int64_t>::max();
+  active_pairs = sum.active;
+  apart_skips = sum.skipped;
+  bad_pair = sum.bad_pair == kNone ? -1 : sum.bad_pair;
+  bad_wall = sum.bad_wall == kNone ? -1 : sum.bad_wall;
+  profile.predict += std::chrono::duration<double>(t_poses - t0).count();
+  profile.contacts += std::chrono::duration<double>(t_contacts - t_poses).count();
   profile.pair_checks += static_cast<std::int64_t>(nl.keys.size());
   profile.contact_updates += active_pairs;
   profile.pairs_apart += apart_skips;
 
-  t0 = Clock::now();
-  wall_kernel(*this, dt_memory);
-  // Per grain: forces in key order (the incidence list), then the wall slots, then gravity.
-  const Vec2 g_acc = gravity.value_or(Vec2::Zero());
-  const bool has_gravity = gravity.has_value();
-#pragma omp parallel for schedule(static) num_threads(threads)
-  for (int i = 0; i < n; ++i) {
-    Vec2 f = Vec2::Zero();
-    double tau = 0.0;
-    for (std::uint32_t e = nl.offset[i]; e < nl.offset[i + 1]; ++e) {
-      const std::uint32_t code = nl.incidence[e];
-      const PairOut& po = pair_out[code >> 1];
-      if (code & 1u)
-        f -= po.force, tau += po.torque_j;
-      else
-        f += po.force, tau += po.torque_i;
-    }
-    for (int k = 0; k < kWallCount; ++k) {
-      const WallOut& wo = wall_out[static_cast<std::size_t>(i) * kWallCount + k];
-      f += wo.force;
-      tau += wo.torque;
-    }
-    acc_new[i] = f * inv_mass[i];
-    if (has_gravity) acc_new[i] += g_acc;
-    alpha_new[i] = tau * inv_inertia[i];
-  }
   // Walls: the grains' reaction, serially over grains (fixed order), the applied load, damping.
+  // Only the slots holding a contact are read: the others hold +0 forces, and subtracting +0
+  // leaves the sum's bits as they are, so this is the sum over every grain in order.
+  std::array<double, kWallCount> reaction{};  // along +axis, on the wall
+  std::array<Vec2, kWallCount> axis;
+  for (int k = 0; k < kWallCount; ++k) axis[k] = wall_axis(k);
   std::int64_t wall_contacts = 0;
+  for (int i = 0; i < n; ++i) {
+    const unsigned hit = wall_hit[i];
+    if (hit == 0) continue;
+    for (int k = 0; k < kWallCount; ++k) {
+      if (!(hit >> k & 1u)) continue;
+      const WallOut& wo = wall_out[static_cast<std::size_t>(i) * kWallCount + k];
+      reaction[k] -= wo.force.dot(axis[k]);
+      ++wall_contacts;
+    }
+  }
   for (int k = 0; k < kWallCount; ++k) {
     if (!has_wall[k]) continue;
-    const Vec2 axis = wall_axis(k);
-    double reaction = 0.0;  // along +axis, on the wall
-    for (int i = 0; i < n; ++i) {
-      const WallOut& wo = wall_out[static_cast<std::size_t>(i) * kWallCount + k];
-      reaction -= wo.force.dot(axis);
-      wall_contacts += wo.area > 0.0;
-    }
     // Positive when the grains push the wall outwards (into the solid).
-    wall_contact_force[k] = -reaction * plane[k].normal.dot(axis);
+    wall_contact_force[k] = -reaction[k] * plane[k].normal.dot(axis[k]);
     if (scene.walls[k]->mode != WallMode::kStress) continue;
     const double length = k <= 1 ? wall[3].x - wall[2].x : wall[1].x - wall[0].x;
-    const double applied = wall[k].stress * length * plane[k].normal.dot(axis);  // into the box
-    double force = reaction + applied;
+    const double applied = wall[k].stress * length * plane[k].normal.dot(axis[k]);  // into the box
+    double force = reaction[k] + applied;
     if (viscous) force -= scene.walls[k]->mass * nu * wall[k].v;
     wall_acc_new[k] = force / scene.walls[k]->mass;
   }
   profile.wall_contacts += wall_contacts;
-  profile.walls += seconds_since(t0);
+  profile.walls += seconds_since(t_contacts);
 }
 
 void World::Impl::correct() {

@@ -59,6 +59,14 @@ struct WallOut {
   double torque = 0.0, fn = 0.0, ft = 0.0, area = 0.0;
 };
 
+/// What one thread of the force loops counts, in its own cache line; summed after the loops (sums
+/// and minima of integers: the same for any split of the work).
+struct alignas(64) ThreadTally {
+  std::int64_t active = 0, skipped = 0;
+  std::int64_t bad_pair = std::numeric_limits<std::int64_t>::max();
+  std::int64_t bad_wall = std::numeric_limits<std::int64_t>::max();
+};
+
 struct World::Impl {
   SceneDef scene;                  ///< not changed after World::create
   std::uint64_t scene_digest = 0;  ///< scene_hash(scene), taken once (checkpoints carry it)
@@ -103,6 +111,7 @@ struct World::Impl {
   std::vector<Apart> apart;  ///< per candidate pair
   std::vector<double> travel;
   std::vector<Pose> travel_pose;
+  bool travel_reset = true;  ///< the odometers start again at the next force loops' poses
   /// The same for grains and walls: per grain, the odometer sum (its own plus the walls') below
   /// which its bounding circle cannot reach any wall; the walls' odometer and the lines it last saw.
   std::vector<double> wall_apart;
@@ -116,7 +125,10 @@ struct World::Impl {
   bool apart_cache = true;        ///< RATCHET_APART=off turns the skipping off (to compare)
   std::int64_t apart_skips = 0;   ///< pairs skipped in the last contact loop
   std::vector<WallOut> wall_out;  ///< n × kWallCount
-  std::vector<Vec2> acc_new;      ///< accelerations from this step's forces
+  /// Per grain, bit k: its slot for wall k holds a contact (area > 0). A grain skipped as clear of
+  /// the walls has 0 here, as its slots are clear.
+  std::vector<std::uint8_t> wall_hit;
+  std::vector<Vec2> acc_new;  ///< accelerations from this step's forces
   std::vector<double> alpha_new;
   std::array<double, kWallCount> wall_contact_force{};  ///< along the wall's axis, on the wall
   std::array<double, kWallCount> wall_acc_new{};
@@ -132,8 +144,11 @@ struct World::Impl {
   double nu = 0.0;
   ContactParams params;
   std::array<ContactParams, kWallCount> wall_params;
-  void (*contact_kernel)(Impl&, double dt_memory) = nullptr;
-  void (*wall_kernel)(Impl&, double dt_memory) = nullptr;
+  /// The force loops, one instantiation per set of effects. Each is an orphaned worksharing loop:
+  /// every thread of evaluate_forces' parallel region calls it, with its own tally.
+  void (*contact_kernel)(Impl&, double dt_memory, ThreadTally&) = nullptr;
+  void (*wall_kernel)(Impl&, double dt_memory, ThreadTally&) = nullptr;
+  std::vector<ThreadTally> tally;
 
   std::optional<Failure> failure;
   /// save(false) at the last passed health check: the checksum is left out (it costs more than the
