@@ -19,7 +19,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#include <immintrin.h>
+#endif
 
 #include "geometry/overlap_internal.h"
 #include "ratchet/sim/geometry/clip.h"
@@ -249,7 +254,7 @@ struct Shape {
   int start = 0, end = 0;
 };
 
-Shape area_centroid(const ClipPoly& p, double tol) {
+[[gnu::always_inline]] inline Shape area_centroid(const ClipPoly& p, double tol) {
   Shape s;
   // Locals and restrict pointers: through `p` and the returned `s` GCC cannot rule out aliasing,
   // and stores start and end and reloads p.n on every vertex (callgrind: 60 instructions a vertex).
@@ -335,9 +340,13 @@ void overlap_scalar_into(const ConvexPolygon& a, const Pose& pa, const ConvexPol
 
 Overlap overlap(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb) {
   Overlap out;  // every return is `out`: no copy of its partly unset chains
-  if (a.size() <= 8 && b.size() <= 8 && overlap_detail::avx512_enabled() &&
-      overlap_detail::overlap_avx512(a, pa, b, pb, out))
-    return out;
+  if (a.size() <= 8 && b.size() <= 8) {
+    if (overlap_detail::avx512_enabled() && overlap_detail::overlap_avx512(a, pa, b, pb, out)) return out;
+    if (overlap_detail::avx2_enabled()) {
+      overlap_detail::overlap_avx2(a, pa, b, pb, out);
+      return out;
+    }
+  }
   overlap_scalar_into(a, pa, b, pb, out);
   return out;
 }
@@ -350,6 +359,56 @@ Overlap overlap_scalar(const ConvexPolygon& a, const Pose& pa, const ConvexPolyg
 
 namespace {
 
+// What both the scalar path and the AVX2 one do once b is in a's frame (in *cur) and a's facing
+// line and the lines b's bounding circle reaches are known: clip by those lines, then area,
+// centroid, chains, normal and kind. Forced inline, so that each path keeps its clip loop.
+[[gnu::always_inline]] inline void clip_and_finish(const ConvexPolygon& a, const Pose& pa,
+                                                   const ConvexPolygon& b, const overlap_detail::PairFrame& f,
+                                                   ClipPoly* cur, ClipPoly* tmp, int facing,
+                                                   std::uint64_t reach_mask, Overlap& out) {
+  const Vec2& dr_world = f.dr_world;
+  const double s = f.s, tol = f.tol;
+  const int na = a.size();
+  const Vec2* an = a.normals().data();
+  const double* ad = a.offsets().data();
+  // The reaching lines in the order facing, facing + 1, …: the mask rotated so that bit 0 is the
+  // facing line.
+  const std::uint64_t all_lines = na == 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << na) - 1;
+  std::uint64_t todo =
+      facing == 0 ? reach_mask : ((reach_mask >> facing) | (reach_mask << (na - facing))) & all_lines;
+  // After the first cut, the box of what is left (a sliver for a shallow contact) says that a
+  // reaching line cannot cut far more often than b's circle.
+  bool cut = false;
+  Box box{};
+  while (todo != 0) {
+    int k = facing + __builtin_ctzll(todo);
+    todo &= todo - 1;
+    k -= (k >= na) ? na : 0;
+    const double nx = an[k].x(), ny = an[k].y(), c = ad[k];
+    if (cut && box.inside(nx, ny, c)) continue;
+    const Clip r = clip_line(cur, tmp, nx, ny, c, box);
+    if (r == Clip::kEmpty) {
+      set_normal(out, fallback_normal(-dr_world));
+      return;
+    }
+    cut |= r == Clip::kCut;
+  }
+
+  const Shape shape = area_centroid(*cur, tol);
+  out.area = std::max(shape.area, 0.0);
+  out.centroid = pa.q.apply(shape.centroid);
+  if (!(shape.area > 0.0)) {
+    out.area = 0.0;
+    set_normal(out, fallback_normal(-dr_world));
+    return;
+  }
+
+  const Chains ch = shape.simple ? Chains::one(Vec2(cur->x[shape.start], cur->y[shape.start]),
+                                               Vec2(cur->x[shape.end], cur->y[shape.end]))
+                                 : find_chains(*cur, tol);
+  finish_overlap(out, ch, a, pa, b, dr_world, s, tol);
+}
+
 // The scalar path; `out` is a default Overlap.
 void overlap_scalar_into(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb,
                          Overlap& out) {
@@ -360,7 +419,7 @@ void overlap_scalar_into(const ConvexPolygon& a, const Pose& pa, const ConvexPol
     set_normal(out, fallback_normal(-dr_world));
     return;
   }
-  const double rb = f.rb, drx = f.drx, dry = f.dry, s = f.s, tol = f.tol;
+  const double rb = f.rb, drx = f.drx, dry = f.dry;
   const Rot rel = f.rel;
 
   // b in a's body frame.
@@ -402,45 +461,143 @@ void overlap_scalar_into(const ConvexPolygon& a, const Pose& pa, const ConvexPol
     best = std::max(best, v);
     reach_mask |= std::uint64_t(v - ad[k] > -rb) << k;
   }
-  // The reaching lines in the order facing, facing + 1, …: the mask rotated so that bit 0 is the
-  // facing line.
-  const std::uint64_t all_lines = na == 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << na) - 1;
-  std::uint64_t todo =
-      facing == 0 ? reach_mask : ((reach_mask >> facing) | (reach_mask << (na - facing))) & all_lines;
-  // After the first cut, the box of what is left (a sliver for a shallow contact) says that a
-  // reaching line cannot cut far more often than b's circle.
-  bool cut = false;
-  Box box{};
-  while (todo != 0) {
-    int k = facing + __builtin_ctzll(todo);
-    todo &= todo - 1;
-    k -= (k >= na) ? na : 0;
-    const double nx = an[k].x(), ny = an[k].y(), c = ad[k];
-    if (cut && box.inside(nx, ny, c)) continue;
-    const Clip r = clip_line(cur, tmp, nx, ny, c, box);
-    if (r == Clip::kEmpty) {
-      set_normal(out, fallback_normal(-dr_world));
-      return;
-    }
-    cut |= r == Clip::kCut;
-  }
-
-  const Shape shape = area_centroid(*cur, tol);
-  out.area = std::max(shape.area, 0.0);
-  out.centroid = pa.q.apply(shape.centroid);
-  if (!(shape.area > 0.0)) {
-    out.area = 0.0;
-    set_normal(out, fallback_normal(-dr_world));
-    return;
-  }
-
-  const Chains ch = shape.simple ? Chains::one(Vec2(cur->x[shape.start], cur->y[shape.start]),
-                                               Vec2(cur->x[shape.end], cur->y[shape.end]))
-                                 : find_chains(*cur, tol);
-  finish_overlap(out, ch, a, pa, b, dr_world, s, tol);
+  clip_and_finish(a, pa, b, f, cur, tmp, facing, reach_mask, out);
 }
 
 }  // namespace
+
+// [SECTION] AVX2 prologue
+//
+// The scalar path with its two loops before clipping in 256-bit registers, for polygons of at
+// most 8 vertices: b's vertices into a's frame, and the facing line and reaching lines of a. Those
+// loops are about a fifth of the scalar path's instructions (callgrind), a shuffle-free job for
+// four lanes; the clips that follow need the scalar code's data-dependent control and share it.
+// Each lane does the scalar code's operations in its order (no FMA), maxima are exact in any
+// order, and the facing line is the first largest as in the scalar loop: bitwise the scalar
+// result, for every pair.
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+
+#define RATCHET_AVX2 __attribute__((target("avx2")))
+
+namespace {
+
+using V4 = __m256d;
+
+// Points 0–3 and 4–7 of up to 8 consecutive Vec2, deinterleaved into x and y lanes (lanes ≥ n are
+// 0). The masked loads read nothing beyond the n points.
+// Lane j set when base + j < n.
+RATCHET_AVX2 inline __m256i lanes_below(int n, long long base) {
+  return _mm256_cmpgt_epi64(_mm256_set1_epi64x(n), _mm256_setr_epi64x(base, base + 1, base + 2, base + 3));
+}
+
+// Bit j of the result: the sign of lane j of m0, bit 4 + j that of m1.
+RATCHET_AVX2 inline unsigned bits(V4 m0, V4 m1) {
+  return static_cast<unsigned>(_mm256_movemask_pd(m0)) | static_cast<unsigned>(_mm256_movemask_pd(m1)) << 4;
+}
+
+RATCHET_AVX2 inline void load_xy8(const Vec2* p, int n, V4& x0, V4& y0, V4& x1, V4& y1) {
+  const double* d = p->data();
+  // q0 = (x0 y0 x1 y1), q1 = (x2 y2 x3 y3); unpack gives (x0 x2 x1 x3), the permute (x0 x1 x2 x3).
+  const V4 q0 = _mm256_maskload_pd(d, lanes_below(2 * n, 0)),
+           q1 = _mm256_maskload_pd(d + 4, lanes_below(2 * n, 4));
+  x0 = _mm256_permute4x64_pd(_mm256_unpacklo_pd(q0, q1), 0xD8);
+  y0 = _mm256_permute4x64_pd(_mm256_unpackhi_pd(q0, q1), 0xD8);
+  if (n > 4) {
+    const V4 q2 = _mm256_maskload_pd(d + 8, lanes_below(2 * n, 8));
+    const V4 q3 = _mm256_maskload_pd(d + 12, lanes_below(2 * n, 12));
+    x1 = _mm256_permute4x64_pd(_mm256_unpacklo_pd(q2, q3), 0xD8);
+    y1 = _mm256_permute4x64_pd(_mm256_unpackhi_pd(q2, q3), 0xD8);
+  } else {
+    x1 = y1 = _mm256_setzero_pd();
+  }
+}
+
+}  // namespace
+
+namespace overlap_detail {
+
+RATCHET_AVX2 void overlap_avx2(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb,
+                               Overlap& out) {
+  const int na = a.size(), nb = b.size();
+  if (na > 8 || nb > 8) {
+    overlap_scalar_into(a, pa, b, pb, out);
+    return;
+  }
+  PairFrame f;
+  if (!frame_pair(a, pa, b, pb, f)) {
+    set_normal(out, fallback_normal(-f.dr_world));
+    return;
+  }
+
+  // The facing line (the first largest n_k·dr) and the lines b's bounding circle reaches.
+  int facing;
+  std::uint64_t reach_mask;
+  {
+    V4 nx0, ny0, nx1, ny1;
+    load_xy8(a.normals().data(), na, nx0, ny0, nx1, ny1);
+    const double* ad = a.offsets().data();
+    const __m256i valid0 = lanes_below(na, 0), valid1 = lanes_below(na, 4);
+    const V4 off0 = _mm256_maskload_pd(ad, valid0), off1 = _mm256_maskload_pd(ad + 4, valid1);
+    const V4 drx = _mm256_set1_pd(f.drx), dry = _mm256_set1_pd(f.dry);
+    const V4 v0 = _mm256_add_pd(_mm256_mul_pd(nx0, drx), _mm256_mul_pd(ny0, dry));
+    const V4 v1 = _mm256_add_pd(_mm256_mul_pd(nx1, drx), _mm256_mul_pd(ny1, dry));
+    const unsigned valid = (1u << na) - 1u;
+    if ((bits(_mm256_cmp_pd(v0, v0, _CMP_UNORD_Q), _mm256_cmp_pd(v1, v1, _CMP_UNORD_Q)) & valid) != 0) {
+      overlap_scalar_into(a, pa, b, pb, out);  // a NaN: the scalar loop's order decides
+      return;
+    }
+    const V4 lowest = _mm256_set1_pd(-std::numeric_limits<double>::infinity());
+    const V4 w0 = _mm256_blendv_pd(lowest, v0, _mm256_castsi256_pd(valid0));
+    const V4 w1 = _mm256_blendv_pd(lowest, v1, _mm256_castsi256_pd(valid1));
+    V4 m = _mm256_max_pd(w0, w1);
+    m = _mm256_max_pd(m, _mm256_permute2f128_pd(m, m, 1));
+    m = _mm256_max_pd(m, _mm256_permute_pd(m, 0b0101));  // the largest in every lane
+    facing = __builtin_ctz(bits(_mm256_cmp_pd(w0, m, _CMP_EQ_OQ), _mm256_cmp_pd(w1, m, _CMP_EQ_OQ)) & valid);
+    const V4 minus_rb = _mm256_set1_pd(-f.rb);
+    reach_mask = bits(_mm256_cmp_pd(_mm256_sub_pd(v0, off0), minus_rb, _CMP_GT_OQ),
+                      _mm256_cmp_pd(_mm256_sub_pd(v1, off1), minus_rb, _CMP_GT_OQ)) &
+                 valid;
+  }
+
+  // b in a's body frame.
+  ClipPoly bufs[2];
+  ClipPoly* cur = &bufs[0];
+  ClipPoly* tmp = &bufs[1];
+  {
+    V4 bx0, by0, bx1, by1;
+    load_xy8(b.vertices().data(), nb, bx0, by0, bx1, by1);
+    const V4 rc = _mm256_set1_pd(f.rel.c), rs = _mm256_set1_pd(f.rel.s);
+    const V4 drx = _mm256_set1_pd(f.drx), dry = _mm256_set1_pd(f.dry);
+    _mm256_storeu_pd(cur->x,
+                     _mm256_add_pd(_mm256_sub_pd(_mm256_mul_pd(rc, bx0), _mm256_mul_pd(rs, by0)), drx));
+    _mm256_storeu_pd(cur->y,
+                     _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(rs, bx0), _mm256_mul_pd(rc, by0)), dry));
+    if (nb > 4) {
+      _mm256_storeu_pd(cur->x + 4,
+                       _mm256_add_pd(_mm256_sub_pd(_mm256_mul_pd(rc, bx1), _mm256_mul_pd(rs, by1)), drx));
+      _mm256_storeu_pd(cur->y + 4,
+                       _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(rs, bx1), _mm256_mul_pd(rc, by1)), dry));
+    }
+    std::memset(cur->owner, kSubject, 8);
+  }
+  cur->n = nb;
+  cur->close();
+  clip_and_finish(a, pa, b, f, cur, tmp, facing, reach_mask, out);
+}
+
+}  // namespace overlap_detail
+
+#else
+
+namespace overlap_detail {
+void overlap_avx2(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb,
+                  Overlap& out) {
+  overlap_scalar_into(a, pa, b, pb, out);
+}
+}  // namespace overlap_detail
+
+#endif
 
 // [SECTION] Separation bound
 
@@ -494,6 +651,7 @@ Overlap overlap(const ConvexPolygon& a, const Pose& pa, const HalfPlane& wall) {
   ClipPoly* tmp = &bufs[1];
   cur->n = 0;
   for (const Vec2& v : a.vertices()) cur->push(v.x(), v.y(), kSubject);
+  if (cur->n < 3) return out;  // (a ConvexPolygon has 3 or more; says so to GCC's flow analysis)
   cur->close();
   Box box;
   if (clip_line(cur, tmp, n.x(), n.y(), h, box) == Clip::kEmpty) return out;

@@ -38,6 +38,9 @@ namespace overlap_detail {
 bool avx512_enabled() {
   return false;
 }
+bool avx2_enabled() {
+  return false;
+}
 bool overlap_avx512(const ConvexPolygon&, const Pose&, const ConvexPolygon&, const Pose&, Overlap&) {
   return false;
 }
@@ -46,13 +49,22 @@ bool overlap_avx512(const ConvexPolygon&, const Pose&, const ConvexPolygon&, con
 
 namespace {
 
+// RATCHET_SIMD=off turns the vector paths off (to compare, or to rule them out); "auto" or unset
+// uses them where the processor has them. Anything else is a typo, said so once, not silently
+// obeyed.
+bool simd_allowed() {
+  static const bool allowed = [] {
+    const char* env = std::getenv("RATCHET_SIMD");
+    if (env != nullptr && std::strcmp(env, "off") == 0) return false;
+    if (env != nullptr && *env != '\0' && std::strcmp(env, "auto") != 0)
+      std::fprintf(stderr, "ratchet: RATCHET_SIMD=%s is neither \"off\" nor \"auto\"; using auto\n", env);
+    return true;
+  }();
+  return allowed;
+}
+
 bool detect() {
-  // RATCHET_SIMD=off turns the path off (to compare, or to rule it out); "auto" or unset uses it
-  // where the processor has it. Anything else is a typo, said so once, not silently obeyed.
-  const char* env = std::getenv("RATCHET_SIMD");
-  if (env != nullptr && std::strcmp(env, "off") == 0) return false;
-  if (env != nullptr && *env != '\0' && std::strcmp(env, "auto") != 0)
-    std::fprintf(stderr, "ratchet: RATCHET_SIMD=%s is neither \"off\" nor \"auto\"; using auto\n", env);
+  if (!simd_allowed()) return false;
   __builtin_cpu_init();
   return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
          __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("bmi2") &&
@@ -229,6 +241,15 @@ bool avx512_enabled() {
   return on;
 }
 
+bool avx2_enabled() {
+  static const bool on = [] {
+    if (!simd_allowed()) return false;
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") != 0;
+  }();
+  return on;
+}
+
 RATCHET_AVX512 bool overlap_avx512(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b,
                                    const Pose& pb, Overlap& out) {
   // The scalar code's prologue.
@@ -351,7 +372,8 @@ RATCHET_AVX512 bool overlap_avx512(const ConvexPolygon& a, const Pose& pa, const
 }  // namespace overlap_detail
 
 const char* overlap_path() {
-  return overlap_detail::avx512_enabled() ? "avx512" : "scalar";
+  if (overlap_detail::avx512_enabled()) return "avx512";
+  return overlap_detail::avx2_enabled() ? "avx2" : "scalar";
 }
 
 }  // namespace ratchet

@@ -91,6 +91,15 @@ inline void finish_overlap(Overlap& out, const Chains& ch, const ConvexPolygon& 
 
 /// True when this processor runs the AVX-512 path and RATCHET_SIMD is not "off".
 bool avx512_enabled();
+/// True when this processor has AVX2 and RATCHET_SIMD is not "off".
+bool avx2_enabled();
+
+/// The scalar path with its prologue (b into a's frame, the facing and reaching lines) in AVX2
+/// registers, for a pair of at most 8 vertices each (others, and a non-finite prologue, go to the
+/// scalar code). Takes every case, and its result is the scalar code's bit for bit. Only for a
+/// processor with AVX2 (avx2_enabled()); `out` is a default Overlap.
+void overlap_avx2(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb,
+                  Overlap& out);
 
 /// The AVX-512 path, for a pair of at most 8 vertices each. It takes only the common path of the
 /// scalar clipper and returns false, with `out` untouched, for every other case: a clip that leaves

@@ -406,6 +406,63 @@ TEST_CASE("overlap: regression, the first line tried does not cut", "[geometry][
   CHECK(ex.crossings == 2);
 }
 
+TEST_CASE("overlap: the AVX2 path is bitwise the scalar path", "[geometry][overlap][simd]") {
+  // On processors with AVX2, pairs of at most 8 vertices each go through the scalar clipper with
+  // its prologue (b into a's frame, a's facing and reaching lines) in vector registers. Every field
+  // of every result must equal the scalar path's bit for bit: realistic pairs of three samples,
+  // pushed 0–30 % deeper, turned by up to ±0.5 rad, merely near (separate, touching), and far from
+  // the origin; the same pairs with a and b swapped.
+  if (!overlap_detail::avx2_enabled()) {
+    WARN("this processor has no AVX2 (or RATCHET_SIMD=off): the AVX2 path is not tested here");
+    return;
+  }
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  long compared = 0, kinds[6] = {};
+  for (std::uint64_t seed : {4, 5, 6}) {
+    auto sample = make_voronoi_sample({20, 20, 1.0, seed}).value();
+    PairSetDef def;
+    def.count = 1000;
+    for (const auto& pr : make_pair_set(sample, def)) {
+      const ConvexPolygon& a = sample.grains[pr.a];
+      const ConvexPolygon& b = sample.grains[pr.b];
+      for (int variant = 0; variant < 5; ++variant) {
+        Pose pa = pr.pa, pb = pr.pb;
+        const double size = std::sqrt(0.5 * (a.area() + b.area()));
+        if (variant == 1) pb.r += 0.3 * size * u(rng) * (pr.pa.r - pr.pb.r).normalized();
+        if (variant == 2) pb = Pose::from(pb.r + 0.05 * size * Vec2(u(rng), u(rng)), 0.5 * u(rng));
+        if (variant == 3) pb.r -= (0.001 + 0.01 * std::abs(u(rng))) * size * (pr.pa.r - pr.pb.r).normalized();
+        if (variant == 4) pa.r += Vec2(1e6, -1e6), pb.r += Vec2(1e6, -1e6);
+        for (int swap = 0; swap < 2; ++swap) {
+          const ConvexPolygon& p = swap ? b : a;
+          const ConvexPolygon& q = swap ? a : b;
+          const Pose& pp = swap ? pb : pa;
+          const Pose& pq = swap ? pa : pb;
+          Overlap o;
+          trapped([&] {
+            overlap_detail::overlap_avx2(p, pp, q, pq, o);
+            return o;
+          });
+          const Overlap s = overlap_scalar(p, pp, q, pq);
+          INFO("seed " << seed << " pair " << pr.a << "-" << pr.b << " variant " << variant << " swap "
+                       << swap << ": kind " << to_string(o.kind) << " / " << to_string(s.kind) << ", area "
+                       << o.area << " / " << s.area);
+          REQUIRE(bitwise_same(o, s));
+          ++kinds[static_cast<int>(s.kind)];
+          ++compared;
+        }
+      }
+    }
+  }
+  INFO(compared << " results compared");
+  CHECK(compared >= 20000);
+  // The variants reach the other kinds, not only plain contacts.
+  CHECK(kinds[static_cast<int>(OverlapKind::kSeparate)] > 0);
+  CHECK(kinds[static_cast<int>(OverlapKind::kMultiCrossing)] +
+            kinds[static_cast<int>(OverlapKind::kContainment)] >
+        0);
+}
+
 TEST_CASE("overlap: the AVX-512 path is bitwise the scalar path, and takes the common pairs",
           "[geometry][overlap][simd]") {
   // overlap() takes a vectorised path on processors with AVX-512 and falls back to the scalar code
