@@ -1,5 +1,5 @@
 // `ratchet bench contacts`: ns per realistic pair for the project's clipper (as overlap() runs it,
-// and its scalar path alone when the AVX-512 path is active), a plain world-frame
+// and its scalar path alone when a vector path (AVX-512 or AVX2) is active), a plain world-frame
 // Sutherland–Hodgman, and Box2D 2.4.1's b2CollidePolygons (a float manifold for ≤ 8 vertices: a
 // speed reference, not a correctness one), all on the same pairs, interleaved in one run.
 #include <algorithm>
@@ -160,9 +160,11 @@ int run_bench(const BenchOptions& o) {
       std::printf("  %-46s %8.1f %14s\n", name, ns, "n/a");
   };
   const std::string path = overlap_path();
-  row(path == "avx512" ? "(a) ratchet clipper (body frame, AVX-512)" : "(a) ratchet clipper (body frame)", mo,
-      t_ours);
-  if (path == "avx512") row("(a') the same, scalar path (RATCHET_SIMD=off)", ms, t_scalar);
+  row(path == "avx512" ? "(a) ratchet clipper (body frame, AVX-512)"
+      : path == "avx2" ? "(a) ratchet clipper (body frame, AVX2)"
+                       : "(a) ratchet clipper (body frame)",
+      mo, t_ours);
+  if (path != "scalar") row("(a') the same, scalar path (RATCHET_SIMD=off)", ms, t_scalar);
   row("(b) world-frame Sutherland-Hodgman", mw, t_world);
 #ifdef RATCHET_HAVE_BOX2D
   row("(c) Box2D 2.4.1 b2CollidePolygons", mb, t_box2d);
