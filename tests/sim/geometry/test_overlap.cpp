@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <initializer_list>
 #include <limits>
 #include <numbers>
 #include <random>
@@ -406,57 +407,76 @@ TEST_CASE("overlap: regression, the first line tried does not cut", "[geometry][
   CHECK(ex.crossings == 2);
 }
 
-TEST_CASE("overlap: the AVX2 path is bitwise the scalar path", "[geometry][overlap][simd]") {
-  // On processors with AVX2, pairs of at most 8 vertices each go through the scalar clipper with
-  // its prologue (b into a's frame, a's facing and reaching lines) in vector registers. Every field
-  // of every result must equal the scalar path's bit for bit: realistic pairs of three samples,
-  // pushed 0–30 % deeper, turned by up to ±0.5 rad, merely near (separate, touching), and far from
-  // the origin; the same pairs with a and b swapped.
-  if (!overlap_detail::avx2_enabled()) {
-    WARN("this processor has no AVX2 (or RATCHET_SIMD=off): the AVX2 path is not tested here");
-    return;
-  }
-  std::mt19937_64 rng(12);
+namespace {
+
+// The realistic pairs of the samples with these seeds (1000 each), each in `variants` of these
+// placements: 0 as it is; 1 pushed up to 30 % of its size deeper or pulled back; 2 moved and turned
+// by up to ±0.5 rad (containment, many crossings); 3 merely near (separate, touching); 4 far from
+// the origin. f(a, pa, b, pb, what) gets each, `what` naming it for a failure message.
+template <class F>
+void for_each_varied_pair(std::initializer_list<std::uint64_t> seeds, int variants, std::uint64_t rng_seed,
+                          F&& f) {
+  std::mt19937_64 rng(rng_seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  long compared = 0, kinds[6] = {};
-  for (std::uint64_t seed : {4, 5, 6}) {
+  for (std::uint64_t seed : seeds) {
     auto sample = make_voronoi_sample({20, 20, 1.0, seed}).value();
     PairSetDef def;
     def.count = 1000;
     for (const auto& pr : make_pair_set(sample, def)) {
       const ConvexPolygon& a = sample.grains[pr.a];
       const ConvexPolygon& b = sample.grains[pr.b];
-      for (int variant = 0; variant < 5; ++variant) {
+      const double size = std::sqrt(0.5 * (a.area() + b.area()));
+      const Vec2 away = (pr.pa.r - pr.pb.r).normalized();
+      for (int variant = 0; variant < variants; ++variant) {
         Pose pa = pr.pa, pb = pr.pb;
-        const double size = std::sqrt(0.5 * (a.area() + b.area()));
-        if (variant == 1) pb.r += 0.3 * size * u(rng) * (pr.pa.r - pr.pb.r).normalized();
+        if (variant == 1) pb.r += 0.3 * size * u(rng) * away;
         if (variant == 2) pb = Pose::from(pb.r + 0.05 * size * Vec2(u(rng), u(rng)), 0.5 * u(rng));
-        if (variant == 3) pb.r -= (0.001 + 0.01 * std::abs(u(rng))) * size * (pr.pa.r - pr.pb.r).normalized();
+        if (variant == 3) pb.r -= (0.001 + 0.01 * std::abs(u(rng))) * size * away;
         if (variant == 4) pa.r += Vec2(1e6, -1e6), pb.r += Vec2(1e6, -1e6);
-        for (int swap = 0; swap < 2; ++swap) {
-          const ConvexPolygon& p = swap ? b : a;
-          const ConvexPolygon& q = swap ? a : b;
-          const Pose& pp = swap ? pb : pa;
-          const Pose& pq = swap ? pa : pb;
-          Overlap o;
-          trapped([&] {
-            overlap_detail::overlap_avx2(p, pp, q, pq, o);
-            return o;
-          });
-          const Overlap s = overlap_scalar(p, pp, q, pq);
-          INFO("seed " << seed << " pair " << pr.a << "-" << pr.b << " variant " << variant << " swap "
-                       << swap << ": kind " << to_string(o.kind) << " / " << to_string(s.kind) << ", area "
-                       << o.area << " / " << s.area);
-          REQUIRE(bitwise_same(o, s));
-          ++kinds[static_cast<int>(s.kind)];
-          ++compared;
-        }
+        const std::string what = "seed " + std::to_string(seed) + " pair " + std::to_string(pr.a) + "-" +
+                                 std::to_string(pr.b) + " variant " + std::to_string(variant);
+        f(a, pa, b, pb, what);
       }
     }
   }
+}
+
+}  // namespace
+
+TEST_CASE("overlap: the AVX2 path is bitwise the scalar path", "[geometry][overlap][simd]") {
+  // On processors with AVX2, pairs of at most 8 vertices each go through the scalar clipper with
+  // its prologue (b into a's frame, a's facing and reaching lines) in vector registers. Every field
+  // of every result must equal the scalar path's bit for bit: realistic pairs of three samples in
+  // all five placements, each with a and b in both orders.
+  if (!overlap_detail::avx2_enabled()) {
+    WARN("this processor has no AVX2 (or RATCHET_SIMD=off): the AVX2 path is not tested here");
+    return;
+  }
+  long compared = 0, kinds[6] = {};
+  for_each_varied_pair({4, 5, 6}, 5, 12,
+                       [&](const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb,
+                           const std::string& what) {
+                         for (int swap = 0; swap < 2; ++swap) {
+                           const ConvexPolygon& p = swap ? b : a;
+                           const ConvexPolygon& q = swap ? a : b;
+                           const Pose& pp = swap ? pb : pa;
+                           const Pose& pq = swap ? pa : pb;
+                           Overlap o;
+                           trapped([&] {
+                             overlap_detail::overlap_avx2(p, pp, q, pq, o);
+                             return o;
+                           });
+                           const Overlap s = overlap_scalar(p, pp, q, pq);
+                           INFO(what << " swap " << swap << ": kind " << to_string(o.kind) << " / "
+                                     << to_string(s.kind) << ", area " << o.area << " / " << s.area);
+                           REQUIRE(bitwise_same(o, s));
+                           ++kinds[static_cast<int>(s.kind)];
+                           ++compared;
+                         }
+                       });
   INFO(compared << " results compared");
   CHECK(compared >= 20000);
-  // The variants reach the other kinds, not only plain contacts.
+  // The placements reach the other kinds, not only plain contacts.
   CHECK(kinds[static_cast<int>(OverlapKind::kSeparate)] > 0);
   CHECK(kinds[static_cast<int>(OverlapKind::kMultiCrossing)] +
             kinds[static_cast<int>(OverlapKind::kContainment)] >
@@ -472,40 +492,25 @@ TEST_CASE("overlap: the AVX-512 path is bitwise the scalar path, and takes the c
   // that are merely near (separate, touching). And the path must take at least 90 % of the
   // realistic pairs, or it would be dead weight.
   if (std::string(overlap_path()) != "avx512") {
-    WARN("this processor has no AVX-512 (or RATCHET_SIMD=off): overlap() is the scalar path itself");
+    WARN("this processor has no AVX-512 (or RATCHET_SIMD=off): overlap() is not the AVX-512 path");
     return;
   }
-  std::mt19937_64 rng(11);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
   long compared = 0, realistic = 0, taken = 0;
-  for (std::uint64_t seed : {1, 2, 3}) {
-    auto sample = make_voronoi_sample({20, 20, 1.0, seed}).value();
-    PairSetDef def;
-    def.count = 1000;
-    for (const auto& pr : make_pair_set(sample, def)) {
-      const ConvexPolygon& a = sample.grains[pr.a];
-      const ConvexPolygon& b = sample.grains[pr.b];
-      if (a.size() <= 8 && b.size() <= 8) {
-        ++realistic;
-        Overlap fast;
-        taken += overlap_detail::overlap_avx512(a, pr.pa, b, pr.pb, fast);
-      }
-      for (int variant = 0; variant < 4; ++variant) {
-        Pose pb = pr.pb;
-        const double size = std::sqrt(0.5 * (a.area() + b.area()));
-        if (variant == 1) pb.r += 0.3 * size * u(rng) * (pr.pa.r - pr.pb.r).normalized();
-        if (variant == 2) pb = Pose::from(pb.r + 0.05 * size * Vec2(u(rng), u(rng)), 0.5 * u(rng));
-        if (variant == 3) pb.r -= (0.001 + 0.01 * std::abs(u(rng))) * size * (pr.pa.r - pr.pb.r).normalized();
-        const Overlap o = trapped([&] { return overlap(a, pr.pa, b, pb); });
-        const Overlap s = overlap_scalar(a, pr.pa, b, pb);
-        INFO("seed " << seed << " pair " << pr.a << "-" << pr.b << " variant " << variant << ": kind "
-                     << to_string(o.kind) << " / " << to_string(s.kind) << ", area " << o.area << " / "
-                     << s.area);
-        REQUIRE(bitwise_same(o, s));
-        ++compared;
-      }
-    }
-  }
+  for_each_varied_pair({1, 2, 3}, 4, 11,
+                       [&](const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb,
+                           const std::string& what) {
+                         if (what.ends_with("variant 0") && a.size() <= 8 && b.size() <= 8) {
+                           ++realistic;
+                           Overlap fast;
+                           taken += overlap_detail::overlap_avx512(a, pa, b, pb, fast);
+                         }
+                         const Overlap o = trapped([&] { return overlap(a, pa, b, pb); });
+                         const Overlap s = overlap_scalar(a, pa, b, pb);
+                         INFO(what << ": kind " << to_string(o.kind) << " / " << to_string(s.kind)
+                                   << ", area " << o.area << " / " << s.area);
+                         REQUIRE(bitwise_same(o, s));
+                         ++compared;
+                       });
   INFO(compared << " results compared; the fast path took " << taken << " of " << realistic
                 << " realistic pairs");
   CHECK(compared >= 8000);
