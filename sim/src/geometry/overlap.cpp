@@ -513,6 +513,13 @@ RATCHET_AVX2 inline void load_xy8(const Vec2* p, int n, V4& x0, V4& y0, V4& x1, 
   }
 }
 
+// Four points (bx, by) rotated by (rc, rs) and moved by (drx, dry), stored at x and y: the scalar
+// transform's operations, rc·bx − rs·by + drx and rs·bx + rc·by + dry, in its order.
+RATCHET_AVX2 inline void to_frame(V4 rc, V4 rs, V4 drx, V4 dry, V4 bx, V4 by, double* x, double* y) {
+  _mm256_storeu_pd(x, _mm256_add_pd(_mm256_sub_pd(_mm256_mul_pd(rc, bx), _mm256_mul_pd(rs, by)), drx));
+  _mm256_storeu_pd(y, _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(rs, bx), _mm256_mul_pd(rc, by)), dry));
+}
+
 }  // namespace
 
 namespace overlap_detail {
@@ -569,16 +576,8 @@ RATCHET_AVX2 void overlap_avx2(const ConvexPolygon& a, const Pose& pa, const Con
     load_xy8(b.vertices().data(), nb, bx0, by0, bx1, by1);
     const V4 rc = _mm256_set1_pd(f.rel.c), rs = _mm256_set1_pd(f.rel.s);
     const V4 drx = _mm256_set1_pd(f.drx), dry = _mm256_set1_pd(f.dry);
-    _mm256_storeu_pd(cur->x,
-                     _mm256_add_pd(_mm256_sub_pd(_mm256_mul_pd(rc, bx0), _mm256_mul_pd(rs, by0)), drx));
-    _mm256_storeu_pd(cur->y,
-                     _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(rs, bx0), _mm256_mul_pd(rc, by0)), dry));
-    if (nb > 4) {
-      _mm256_storeu_pd(cur->x + 4,
-                       _mm256_add_pd(_mm256_sub_pd(_mm256_mul_pd(rc, bx1), _mm256_mul_pd(rs, by1)), drx));
-      _mm256_storeu_pd(cur->y + 4,
-                       _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(rs, bx1), _mm256_mul_pd(rc, by1)), dry));
-    }
+    to_frame(rc, rs, drx, dry, bx0, by0, cur->x, cur->y);
+    if (nb > 4) to_frame(rc, rs, drx, dry, bx1, by1, cur->x + 4, cur->y + 4);
     std::memset(cur->owner, kSubject, 8);
   }
   cur->n = nb;
