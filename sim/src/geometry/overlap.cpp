@@ -403,10 +403,12 @@ namespace {
     return;
   }
 
-  const Chains ch = shape.simple ? Chains::one(Vec2(cur->x[shape.start], cur->y[shape.start]),
-                                               Vec2(cur->x[shape.end], cur->y[shape.end]))
-                                 : find_chains(*cur, tol);
-  finish_overlap(out, ch, a, pa, b, dr_world, s, tol);
+  if (shape.simple)
+    overlap_detail::finish_overlap_one(out, Vec2(cur->x[shape.start], cur->y[shape.start]),
+                                       Vec2(cur->x[shape.end], cur->y[shape.end]), a, pa, b, dr_world, s,
+                                       tol);
+  else
+    finish_overlap(out, find_chains(*cur, tol), a, pa, b, dr_world, s, tol);
 }
 
 // The scalar path; `out` is a default Overlap.

@@ -363,7 +363,7 @@ RATCHET_AVX512 bool overlap_avx512(const ConvexPolygon& a, const Pose& pa, const
   // The scalar code's epilogue.
   out.area = area;
   out.centroid = pa.q.apply(centroid);
-  finish_overlap(out, Chains::one(Vec2(sx, sy), Vec2(ex, ey)), a, pa, b, dr_world, s, tol);
+  finish_overlap_one(out, Vec2(sx, sy), Vec2(ex, ey), a, pa, b, dr_world, s, tol);
   return true;
 }
 

@@ -13,14 +13,6 @@ struct Chains {
   int count = 0;
   Vec2 sum = Vec2::Zero();  // Σ (end − start) over subject stretches
   OverlapChain stored[Overlap::kMaxStoredChains];
-
-  static Chains one(const Vec2& start, const Vec2& end) {
-    Chains ch;
-    ch.count = 1;
-    ch.stored[0] = {start, end};
-    ch.sum = end - start;
-    return ch;
-  }
 };
 
 inline Vec2 fallback_normal(const Vec2& from_b_to_a) {
@@ -58,35 +50,54 @@ inline bool frame_pair(const ConvexPolygon& a, const Pose& pa, const ConvexPolyg
   return true;
 }
 
-/// Chains (in a's body frame, relative to its centroid), normal, tangent and kind of an overlap
-/// whose area (> 0) and centroid are already in `out`. s is the larger bounding radius, tol the
+/// Normal, tangent and kind of an overlap whose area (> 0) and centroid are already in `out`, from
+/// its chain count and chain sum (in a's body frame). s is the larger bounding radius, tol the
 /// debris length.
+inline void finish_normal_and_kind(Overlap& out, int count, const Vec2& sum, const ConvexPolygon& a,
+                                   const Pose& pa, const ConvexPolygon& b, const Vec2& dr_world, double s,
+                                   double tol) {
+  // The chain sum is the integral of b's outward normal over its boundary inside a (rotated by
+  // −90°): it points from b into a, and reduces to the chord normal for one chain.
+  const double sum_len = sum.norm();
+  const bool have_chord = count > 0 && sum_len > tol;
+  if (have_chord)
+    set_normal(out, pa.q.apply(Vec2(perp_cw(sum) / sum_len)));
+  else
+    set_normal(out, fallback_normal(-dr_world));
+
+  if (out.area <= OverlapTolerance::kArea * s * s) {
+    out.kind = OverlapKind::kTouching;
+  } else if (count == 0 || out.area >= OverlapTolerance::kContainment * std::min(a.area(), b.area())) {
+    out.kind = OverlapKind::kContainment;
+    set_normal(out, fallback_normal(-dr_world));
+  } else if (!have_chord) {
+    out.kind = OverlapKind::kDegenerate;
+  } else {
+    out.kind = count == 1 ? OverlapKind::kContact : OverlapKind::kMultiCrossing;
+  }
+}
+
+/// Chains (in a's body frame, relative to its centroid), normal, tangent and kind of an overlap
+/// whose area (> 0) and centroid are already in `out`.
 inline void finish_overlap(Overlap& out, const Chains& ch, const ConvexPolygon& a, const Pose& pa,
                            const ConvexPolygon& b, const Vec2& dr_world, double s, double tol) {
   out.crossings = 2 * ch.count;
   out.chain_count = ch.count;
   for (int c = 0; c < std::min(ch.count, Overlap::kMaxStoredChains); ++c)
     out.chains[c] = {pa.q.apply(ch.stored[c].start), pa.q.apply(ch.stored[c].end)};
+  finish_normal_and_kind(out, ch.count, ch.sum, a, pa, b, dr_world, s, tol);
+}
 
-  // The chain sum is the integral of b's outward normal over its boundary inside a (rotated by
-  // −90°): it points from b into a, and reduces to the chord normal for one chain.
-  const double sum_len = ch.sum.norm();
-  const bool have_chord = ch.count > 0 && sum_len > tol;
-  if (have_chord)
-    set_normal(out, pa.q.apply(Vec2(perp_cw(ch.sum) / sum_len)));
-  else
-    set_normal(out, fallback_normal(-dr_world));
-
-  if (out.area <= OverlapTolerance::kArea * s * s) {
-    out.kind = OverlapKind::kTouching;
-  } else if (ch.count == 0 || out.area >= OverlapTolerance::kContainment * std::min(a.area(), b.area())) {
-    out.kind = OverlapKind::kContainment;
-    set_normal(out, fallback_normal(-dr_world));
-  } else if (!have_chord) {
-    out.kind = OverlapKind::kDegenerate;
-  } else {
-    out.kind = ch.count == 1 ? OverlapKind::kContact : OverlapKind::kMultiCrossing;
-  }
+/// The same for the common case of one chain from `start` to `end`, which stay in registers: built
+/// into a Chains in memory and read back as one 256-bit load, they stalled the store forwarding
+/// (about 6 % of the AVX2 path's time, perf).
+inline void finish_overlap_one(Overlap& out, const Vec2& start, const Vec2& end, const ConvexPolygon& a,
+                               const Pose& pa, const ConvexPolygon& b, const Vec2& dr_world, double s,
+                               double tol) {
+  out.crossings = 2;
+  out.chain_count = 1;
+  out.chains[0] = {pa.q.apply(start), pa.q.apply(end)};
+  finish_normal_and_kind(out, 1, Vec2(end - start), a, pa, b, dr_world, s, tol);
 }
 
 /// True when this processor runs the AVX-512 path and RATCHET_SIMD is not "off".
