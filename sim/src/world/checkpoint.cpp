@@ -80,8 +80,19 @@ struct Reader {
   }
 };
 
+// The records of many contacts are written per snapshot: each is gathered into one small buffer
+// and appended at once (with a bounds check per value, the snapshots took most of bench step's
+// integrate phase). The bytes are those of the values put() one after the other.
+template <class... T>
+void put_packed(Writer& w, const T&... v) {
+  std::uint8_t buf[(sizeof(T) + ...)];
+  std::size_t at = 0;
+  ((std::memcpy(buf + at, &v, sizeof(T)), at += sizeof(T)), ...);
+  w.raw(buf, sizeof buf);
+}
+
 void put_memory(Writer& w, std::uint64_t key, const ContactMemory& m) {
-  w.put(key), w.put(m.xi_elastic), w.put(m.xi_total), w.put(static_cast<std::uint8_t>(m.sliding));
+  put_packed(w, key, m.xi_elastic, m.xi_total, static_cast<std::uint8_t>(m.sliding));
 }
 
 /// Reads a count and that many (key, memory) entries; false if the buffer ends first.
@@ -108,17 +119,16 @@ bool is_zero(const ContactMemory& m) {
 
 // The last step's contact results, as for_each_contact reports them: they were evaluated at the
 // predicted poses, which the corrected state does not hold, so they are saved rather than redone.
-void put_out(Writer& w, const PairOut& o) {
-  w.put(o.force.x()), w.put(o.force.y()), w.put(o.point.x()), w.put(o.point.y()), w.put(o.normal.x()),
-      w.put(o.normal.y()), w.put(o.torque_i), w.put(o.torque_j), w.put(o.fn), w.put(o.ft), w.put(o.area);
+void put_out(Writer& w, std::uint64_t key, const PairOut& o) {
+  put_packed(w, key, o.force.x(), o.force.y(), o.point.x(), o.point.y(), o.normal.x(), o.normal.y(),
+             o.torque_i, o.torque_j, o.fn, o.ft, o.area);
 }
 void get_out(Reader& r, PairOut& o) {
   r.get(o.force), r.get(o.point), r.get(o.normal), r.get(o.torque_i), r.get(o.torque_j), r.get(o.fn),
       r.get(o.ft), r.get(o.area);
 }
-void put_out(Writer& w, const WallOut& o) {
-  w.put(o.force.x()), w.put(o.force.y()), w.put(o.point.x()), w.put(o.point.y()), w.put(o.torque),
-      w.put(o.fn), w.put(o.ft), w.put(o.area);
+void put_out(Writer& w, std::uint64_t key, const WallOut& o) {
+  put_packed(w, key, o.force.x(), o.force.y(), o.point.x(), o.point.y(), o.torque, o.fn, o.ft, o.area);
 }
 void get_out(Reader& r, WallOut& o) {
   r.get(o.force), r.get(o.point), r.get(o.torque), r.get(o.fn), r.get(o.ft), r.get(o.area);
@@ -170,17 +180,17 @@ void World::Impl::save_into(std::vector<std::uint8_t>& bytes, bool seal) const {
     if (!is_zero(wall_memory[s])) put_memory(w, s, wall_memory[s]);
 
   // The last step's reported contacts and the predicted poses they were evaluated at.
-  for (const Pose& p : pose) w.put(p.r.x()), w.put(p.r.y()), w.put(p.q.c), w.put(p.q.s);
+  for (const Pose& p : pose) put_packed(w, p.r.x(), p.r.y(), p.q.c, p.q.s);
   count = 0;
   for (const PairOut& o : pair_out) count += o.area > 0.0;
   w.put(count);
   for (std::size_t p = 0; p < pair_out.size(); ++p)
-    if (pair_out[p].area > 0.0) w.put(nl.keys[p]), put_out(w, pair_out[p]);
+    if (pair_out[p].area > 0.0) put_out(w, nl.keys[p], pair_out[p]);
   count = 0;
   for (const WallOut& o : wall_out) count += o.area > 0.0;
   w.put(count);
   for (std::size_t q = 0; q < wall_out.size(); ++q)
-    if (wall_out[q].area > 0.0) w.put(static_cast<std::uint64_t>(q)), put_out(w, wall_out[q]);
+    if (wall_out[q].area > 0.0) put_out(w, static_cast<std::uint64_t>(q), wall_out[q]);
   for (const double f : wall_contact_force) w.put(f);
 
   w.put(std::uint64_t{0});

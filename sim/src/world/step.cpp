@@ -483,28 +483,35 @@ std::string World::Impl::cause_time_step() const {
 }
 
 bool World::Impl::check_health() {
-  std::ostringstream why;
-  why << "step " << step << " (t = " << static_cast<double>(step) * scene.dt << "): ";
-  if (bad_pair >= 0) {
-    const std::uint32_t i = detail::key_first(nl.keys[bad_pair]), j = detail::key_second(nl.keys[bad_pair]);
-    const double frac = pair_out[bad_pair].area / std::min(area[i], area[j]);
-    if (pair_out[bad_pair].area >= OverlapTolerance::kContainment * std::min(area[i], area[j]))
-      why << "grain " << std::min(i, j) << " lies inside grain " << std::max(i, j) << "; ";
-    else
-      why << "grains " << i << " and " << j << " overlap by " << frac * 100.0
-          << " % of the smaller grain (limit " << scene.health.max_overlap_fraction * 100.0 << " %); ";
-    why << cause_time_step() << ", or loads too large for k_n";
+  // The message is built only on a failure: an ostringstream made every step cost more than the
+  // checks themselves.
+  auto fail = [&](auto&& explain) {
+    std::ostringstream why;
+    why << "step " << step << " (t = " << static_cast<double>(step) * scene.dt << "): ";
+    explain(why);
     failure = Failure{step, why.str()};
     return false;
+  };
+  if (bad_pair >= 0) {
+    return fail([&](std::ostream& why) {
+      const std::uint32_t i = detail::key_first(nl.keys[bad_pair]), j = detail::key_second(nl.keys[bad_pair]);
+      const double frac = pair_out[bad_pair].area / std::min(area[i], area[j]);
+      if (pair_out[bad_pair].area >= OverlapTolerance::kContainment * std::min(area[i], area[j]))
+        why << "grain " << std::min(i, j) << " lies inside grain " << std::max(i, j) << "; ";
+      else
+        why << "grains " << i << " and " << j << " overlap by " << frac * 100.0
+            << " % of the smaller grain (limit " << scene.health.max_overlap_fraction * 100.0 << " %); ";
+      why << cause_time_step() << ", or loads too large for k_n";
+    });
   }
   if (bad_wall >= 0) {
-    const auto i = bad_wall / kWallCount;
-    const auto k = static_cast<WallSide>(bad_wall % kWallCount);
-    why << "grain " << i << " is " << wall_out[bad_wall].area / area[i] * 100.0 << " % into the "
-        << to_string(k) << " wall (limit " << scene.health.max_overlap_fraction * 100.0 << " %); "
-        << cause_time_step() << ", or wall loads too large for k_n";
-    failure = Failure{step, why.str()};
-    return false;
+    return fail([&](std::ostream& why) {
+      const auto i = bad_wall / kWallCount;
+      const auto k = static_cast<WallSide>(bad_wall % kWallCount);
+      why << "grain " << i << " is " << wall_out[bad_wall].area / area[i] * 100.0 << " % into the "
+          << to_string(k) << " wall (limit " << scene.health.max_overlap_fraction * 100.0 << " %); "
+          << cause_time_step() << ", or wall loads too large for k_n";
+    });
   }
   if (step % scene.health.check_every != 0) return true;
   double ke = 0.0;
@@ -512,28 +519,28 @@ bool World::Impl::check_health() {
     const bool finite = std::isfinite(g.x[i].x()) && std::isfinite(g.x[i].y()) && std::isfinite(g.th[i]) &&
                         std::isfinite(g.v[i].x()) && std::isfinite(g.v[i].y()) && std::isfinite(g.w[i]);
     if (!finite) {
-      why << "grain " << i << " has a non-finite position or velocity; " << cause_time_step();
-      failure = Failure{step, why.str()};
-      return false;
+      return fail([&](std::ostream& why) {
+        why << "grain " << i << " has a non-finite position or velocity; " << cause_time_step();
+      });
     }
     ke += 0.5 * (mass[i] * g.v[i].squaredNorm() + inertia[i] * g.w[i] * g.w[i]);
   }
   for (int k = 0; k < kWallCount; ++k) {
     if (has_wall[k] && !(std::isfinite(wall[k].x) && std::isfinite(wall[k].v))) {
-      why << "the " << to_string(static_cast<WallSide>(k)) << " wall has a non-finite position; "
-          << cause_time_step() << ", or the wall mass is too small";
-      failure = Failure{step, why.str()};
-      return false;
+      return fail([&](std::ostream& why) {
+        why << "the " << to_string(static_cast<WallSide>(k)) << " wall has a non-finite position; "
+            << cause_time_step() << ", or the wall mass is too small";
+      });
     }
   }
   if (ke / n > scene.health.max_kinetic_energy) {
-    int fastest = 0;
-    for (int i = 1; i < n; ++i)
-      if (g.v[i].squaredNorm() > g.v[fastest].squaredNorm()) fastest = i;
-    why << "runaway kinetic energy, " << ke / n << " k_n l^2 per grain (limit "
-        << scene.health.max_kinetic_energy << "), fastest grain " << fastest << "; " << cause_time_step();
-    failure = Failure{step, why.str()};
-    return false;
+    return fail([&](std::ostream& why) {
+      int fastest = 0;
+      for (int i = 1; i < n; ++i)
+        if (g.v[i].squaredNorm() > g.v[fastest].squaredNorm()) fastest = i;
+      why << "runaway kinetic energy, " << ke / n << " k_n l^2 per grain (limit "
+          << scene.health.max_kinetic_energy << "), fastest grain " << fastest << "; " << cause_time_step();
+    });
   }
   save_into(last_good, false);  // sealed when used
   return true;
