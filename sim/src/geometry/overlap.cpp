@@ -149,20 +149,18 @@ enum class Clip { kUncut, kCut, kEmpty };
 // misses about once: so there are only two, and no data-dependent branch inside them.
 // (FLOPS: 3 per vertex, then 6 per intersection.) Forced inline: GCC 12 otherwise keeps it a call
 // with a six-register prologue and cur/tmp in memory, about 35 instructions a clip (callgrind).
-[[gnu::always_inline]] inline Clip clip_line(ClipPoly*& cur, ClipPoly*& tmp, double nx, double ny, double c,
-                                             Box& box) {
+//
+// clip_known is the clip once the distances d[0 … n−1] of *cur's vertices from the line are known,
+// with (for n ≤ 64) bit i of `out_mask` set when vertex i is outside (d[i] > 0; d has room for
+// d[n]); clip_line computes them first.
+[[gnu::always_inline]] inline Clip clip_known(ClipPoly*& cur, ClipPoly*& tmp, double* d,
+                                              std::uint64_t out_mask, Box& box) {
   ClipPoly& in = *cur;
   const int n = in.n;
-  double d[kCapacity + 1];
   int changes = 0, enter = 0, leave = 0;
   if (n <= 64) {
-    // Bit i of `out_mask` says vertex i is outside. The edges that enter and leave the half-plane
-    // are where that bit changes, found with a rotate, an and and a count of trailing zeros.
-    std::uint64_t out_mask = 0;
-    for (int i = 0; i < n; ++i) {
-      d[i] = nx * in.x[i] + ny * in.y[i] - c;
-      out_mask |= std::uint64_t(d[i] > 0.0) << i;
-    }
+    // The edges that enter and leave the half-plane are where the bit of `out_mask` changes,
+    // found with a rotate, an and and a count of trailing zeros.
     const std::uint64_t all = n == 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << n) - 1;
     if (out_mask == 0) return Clip::kUncut;  // nothing outside: the line does not cut
     if (out_mask == all) {
@@ -176,10 +174,7 @@ enum class Clip { kUncut, kCut, kEmpty };
     changes = (enters & (enters - 1)) == 0 ? 2 : 4;  // one entering edge, or more (rounding)
   } else {
     int outside = 0;
-    for (int i = 0; i < n; ++i) {
-      d[i] = nx * in.x[i] + ny * in.y[i] - c;
-      outside += d[i] > 0.0;
-    }
+    for (int i = 0; i < n; ++i) outside += d[i] > 0.0;
     if (outside == 0) return Clip::kUncut;
     if (outside == n) {
       in.n = 0;
@@ -237,6 +232,23 @@ enum class Clip { kUncut, kCut, kEmpty };
   }
   std::swap(cur, tmp);
   return cur->n >= 3 ? Clip::kCut : Clip::kEmpty;
+}
+
+[[gnu::always_inline]] inline Clip clip_line(ClipPoly*& cur, ClipPoly*& tmp, double nx, double ny, double c,
+                                             Box& box) {
+  const ClipPoly& in = *cur;
+  const int n = in.n;
+  double d[kCapacity + 1];
+  std::uint64_t out_mask = 0;
+  if (n <= 64) {
+    for (int i = 0; i < n; ++i) {
+      d[i] = nx * in.x[i] + ny * in.y[i] - c;
+      out_mask |= std::uint64_t(d[i] > 0.0) << i;
+    }
+  } else {
+    for (int i = 0; i < n; ++i) d[i] = nx * in.x[i] + ny * in.y[i] - c;
+  }
+  return clip_known(cur, tmp, d, out_mask, box);
 }
 
 // [SECTION] Area, centroid, crossings and chains
@@ -365,7 +377,8 @@ namespace {
 [[gnu::always_inline]] inline void clip_and_finish(const ConvexPolygon& a, const Pose& pa,
                                                    const ConvexPolygon& b, const overlap_detail::PairFrame& f,
                                                    ClipPoly* cur, ClipPoly* tmp, int facing,
-                                                   std::uint64_t reach_mask, Overlap& out) {
+                                                   std::uint64_t reach_mask, Overlap& out, double* facing_d,
+                                                   std::uint64_t facing_mask) {
   const Vec2& dr_world = f.dr_world;
   const double s = f.s, tol = f.tol;
   const int na = a.size();
@@ -380,6 +393,17 @@ namespace {
   // reaching line cannot cut far more often than b's circle.
   bool cut = false;
   Box box{};
+  if ((todo & 1) != 0) {
+    // The facing line first, with the distances the caller computed (facing_d, facing_mask): no
+    // line has cut yet, so there is no box to test.
+    todo &= todo - 1;
+    const Clip r = clip_known(cur, tmp, facing_d, facing_mask, box);
+    if (r == Clip::kEmpty) {
+      set_normal(out, fallback_normal(-dr_world));
+      return;
+    }
+    cut = r == Clip::kCut;
+  }
   while (todo != 0) {
     int k = facing + __builtin_ctzll(todo);
     todo &= todo - 1;
@@ -424,28 +448,6 @@ void overlap_scalar_into(const ConvexPolygon& a, const Pose& pa, const ConvexPol
   const double rb = f.rb, drx = f.drx, dry = f.dry;
   const Rot rel = f.rel;
 
-  // b in a's body frame.
-  ClipPoly bufs[2];
-  ClipPoly* cur = &bufs[0];
-  ClipPoly* tmp = &bufs[1];
-  const int nb = b.size();
-  const Vec2* bv = b.vertices().data();
-  {
-    // Locals and restrict pointers, so that nothing is reloaded per vertex (FLOPS: 6 per vertex).
-    const double rc = rel.c, rs = rel.s;
-    double* __restrict x = cur->x;
-    double* __restrict y = cur->y;
-    std::uint8_t* __restrict owner = cur->owner;
-    for (int k = 0; k < nb; ++k) {
-      const double bx = bv[k].x(), by = bv[k].y();
-      x[k] = rc * bx - rs * by + drx;
-      y[k] = rs * bx + rc * by + dry;
-      owner[k] = kSubject;
-    }
-  }
-  cur->n = nb;
-  cur->close();
-
   // One pass over a's lines (FLOPS: 3 per line): the signed distance of b's centre from line k
   // gives the edge that faces b (the largest: it cuts b down to the overlap region at once, so the
   // later clips work on 3–5 vertices) and, in bit k of `reach_mask`, whether b's bounding circle
@@ -463,7 +465,36 @@ void overlap_scalar_into(const ConvexPolygon& a, const Pose& pa, const ConvexPol
     best = std::max(best, v);
     reach_mask |= std::uint64_t(v - ad[k] > -rb) << k;
   }
-  clip_and_finish(a, pa, b, f, cur, tmp, facing, reach_mask, out);
+
+  // b in a's body frame, and its vertices' distances from the facing line (clip_line's, computed
+  // here while the vertices are in registers).
+  ClipPoly bufs[2];
+  ClipPoly* cur = &bufs[0];
+  ClipPoly* tmp = &bufs[1];
+  const int nb = b.size();
+  const Vec2* bv = b.vertices().data();
+  double facing_d[kCapacity + 1];
+  std::uint64_t facing_mask = 0;
+  {
+    // Locals and restrict pointers, so that nothing is reloaded per vertex (FLOPS: 9 per vertex).
+    const double rc = rel.c, rs = rel.s;
+    const double fx = an[facing].x(), fy = an[facing].y(), fc = ad[facing];
+    double* __restrict x = cur->x;
+    double* __restrict y = cur->y;
+    double* __restrict d = facing_d;
+    std::uint8_t* __restrict owner = cur->owner;
+    for (int k = 0; k < nb; ++k) {
+      const double bx = bv[k].x(), by = bv[k].y();
+      const double px = rc * bx - rs * by + drx, py = rs * bx + rc * by + dry;
+      x[k] = px, y[k] = py;
+      owner[k] = kSubject;
+      d[k] = fx * px + fy * py - fc;
+      facing_mask |= std::uint64_t(d[k] > 0.0) << k;
+    }
+  }
+  cur->n = nb;
+  cur->close();
+  clip_and_finish(a, pa, b, f, cur, tmp, facing, reach_mask, out, facing_d, facing_mask);
 }
 
 }  // namespace
@@ -515,11 +546,13 @@ RATCHET_AVX2 inline void load_xy8(const Vec2* p, int n, V4& x0, V4& y0, V4& x1, 
   }
 }
 
-// Four points (bx, by) rotated by (rc, rs) and moved by (drx, dry), stored at x and y: the scalar
-// transform's operations, rc·bx − rs·by + drx and rs·bx + rc·by + dry, in its order.
-RATCHET_AVX2 inline void to_frame(V4 rc, V4 rs, V4 drx, V4 dry, V4 bx, V4 by, double* x, double* y) {
-  _mm256_storeu_pd(x, _mm256_add_pd(_mm256_sub_pd(_mm256_mul_pd(rc, bx), _mm256_mul_pd(rs, by)), drx));
-  _mm256_storeu_pd(y, _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(rs, bx), _mm256_mul_pd(rc, by)), dry));
+// Four points (bx, by) rotated by (rc, rs) and moved by (drx, dry): the scalar transform's
+// operations, rc·bx − rs·by + drx and rs·bx + rc·by + dry, in its order.
+RATCHET_AVX2 inline V4 to_frame_x(V4 rc, V4 rs, V4 drx, V4 bx, V4 by) {
+  return _mm256_add_pd(_mm256_sub_pd(_mm256_mul_pd(rc, bx), _mm256_mul_pd(rs, by)), drx);
+}
+RATCHET_AVX2 inline V4 to_frame_y(V4 rc, V4 rs, V4 dry, V4 bx, V4 by) {
+  return _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(rs, bx), _mm256_mul_pd(rc, by)), dry);
 }
 
 }  // namespace
@@ -573,18 +606,31 @@ RATCHET_AVX2 void overlap_avx2(const ConvexPolygon& a, const Pose& pa, const Con
   ClipPoly bufs[2];
   ClipPoly* cur = &bufs[0];
   ClipPoly* tmp = &bufs[1];
+  double facing_d[kCapacity + 1];
+  std::uint64_t facing_mask;
   {
     V4 bx0, by0, bx1, by1;
     load_xy8(b.vertices().data(), nb, bx0, by0, bx1, by1);
     const V4 rc = _mm256_set1_pd(f.rel.c), rs = _mm256_set1_pd(f.rel.s);
     const V4 drx = _mm256_set1_pd(f.drx), dry = _mm256_set1_pd(f.dry);
-    to_frame(rc, rs, drx, dry, bx0, by0, cur->x, cur->y);
-    if (nb > 4) to_frame(rc, rs, drx, dry, bx1, by1, cur->x + 4, cur->y + 4);
+    const V4 x0 = to_frame_x(rc, rs, drx, bx0, by0), y0 = to_frame_y(rc, rs, dry, bx0, by0);
+    const V4 x1 = to_frame_x(rc, rs, drx, bx1, by1), y1 = to_frame_y(rc, rs, dry, bx1, by1);
+    _mm256_storeu_pd(cur->x, x0), _mm256_storeu_pd(cur->y, y0);
+    if (nb > 4) _mm256_storeu_pd(cur->x + 4, x1), _mm256_storeu_pd(cur->y + 4, y1);
     std::memset(cur->owner, kSubject, 8);
+    // The facing line's distances, as clip_line computes them, from the vertices in registers.
+    const V4 nx = _mm256_set1_pd(a.normals()[facing].x()), ny = _mm256_set1_pd(a.normals()[facing].y());
+    const V4 c = _mm256_set1_pd(a.offsets()[facing]);
+    const V4 d0 = _mm256_sub_pd(_mm256_add_pd(_mm256_mul_pd(nx, x0), _mm256_mul_pd(ny, y0)), c);
+    const V4 d1 = _mm256_sub_pd(_mm256_add_pd(_mm256_mul_pd(nx, x1), _mm256_mul_pd(ny, y1)), c);
+    _mm256_storeu_pd(facing_d, d0), _mm256_storeu_pd(facing_d + 4, d1);
+    const V4 zero = _mm256_setzero_pd();
+    facing_mask =
+        bits(_mm256_cmp_pd(d0, zero, _CMP_GT_OQ), _mm256_cmp_pd(d1, zero, _CMP_GT_OQ)) & ((1u << nb) - 1u);
   }
   cur->n = nb;
   cur->close();
-  clip_and_finish(a, pa, b, f, cur, tmp, facing, reach_mask, out);
+  clip_and_finish(a, pa, b, f, cur, tmp, facing, reach_mask, out, facing_d, facing_mask);
 }
 
 }  // namespace overlap_detail
