@@ -511,7 +511,9 @@ void overlap_scalar_into(const ConvexPolygon& a, const Pose& pa, const ConvexPol
 
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 
-#define RATCHET_AVX2 __attribute__((target("avx2")))
+// With BMI1/2 as well (every AVX2 processor has them): shlx and tzcnt for the clips' bit masks,
+// 25 instructions a pair fewer (callgrind).
+#define RATCHET_AVX2 __attribute__((target("avx2,bmi,bmi2")))
 
 namespace {
 

@@ -245,7 +245,7 @@ bool avx2_enabled() {
   static const bool on = [] {
     if (!simd_allowed()) return false;
     __builtin_cpu_init();
-    return __builtin_cpu_supports("avx2") != 0;
+    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("bmi") && __builtin_cpu_supports("bmi2");
   }();
   return on;
 }

@@ -102,7 +102,7 @@ inline void finish_overlap_one(Overlap& out, const Vec2& start, const Vec2& end,
 
 /// True when this processor runs the AVX-512 path and RATCHET_SIMD is not "off".
 bool avx512_enabled();
-/// True when this processor has AVX2 and RATCHET_SIMD is not "off".
+/// True when this processor has AVX2, BMI1 and BMI2 and RATCHET_SIMD is not "off".
 bool avx2_enabled();
 
 /// The scalar path with its prologue (b into a's frame, the facing and reaching lines) in AVX2
