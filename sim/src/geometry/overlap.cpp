@@ -374,11 +374,21 @@ namespace {
 // What both the scalar path and the AVX2 one do once b is in a's frame (in *cur) and a's facing
 // line and the lines b's bounding circle reaches are known: clip by those lines, then area,
 // centroid, chains, normal and kind. Forced inline, so that each path keeps its clip loop.
+//
+// `after_first(cur, todo, out)` runs after the facing line has cut, with the lines left to do. It
+// may take over the rest of the pair (kDone: `out` is the result), or go some way and hand the
+// polygon back in *cur with the lines not yet done in todo (kHandedBack), or do nothing (kNone).
+enum class Taken { kNone, kDone, kHandedBack };
+struct NoHook {
+  Taken operator()(ClipPoly*, std::uint64_t&, Overlap&) const { return Taken::kNone; }
+};
+
+template <class AfterFirst>
 [[gnu::always_inline]] inline void clip_and_finish(const ConvexPolygon& a, const Pose& pa,
                                                    const ConvexPolygon& b, const overlap_detail::PairFrame& f,
                                                    ClipPoly* cur, ClipPoly* tmp, int facing,
                                                    std::uint64_t reach_mask, Overlap& out, double* facing_d,
-                                                   std::uint64_t facing_mask) {
+                                                   std::uint64_t facing_mask, AfterFirst&& after_first) {
   const Vec2& dr_world = f.dr_world;
   const double s = f.s, tol = f.tol;
   const int na = a.size();
@@ -403,6 +413,12 @@ namespace {
       return;
     }
     cut = r == Clip::kCut;
+    if (cut) {
+      const Taken t = after_first(cur, todo, out);
+      if (t == Taken::kDone) return;
+      // The box of what the last cut left, as that clip computed it (minima are exact).
+      if (t == Taken::kHandedBack) box = Box::of(*cur);
+    }
   }
   while (todo != 0) {
     int k = facing + __builtin_ctzll(todo);
@@ -494,7 +510,7 @@ void overlap_scalar_into(const ConvexPolygon& a, const Pose& pa, const ConvexPol
   }
   cur->n = nb;
   cur->close();
-  clip_and_finish(a, pa, b, f, cur, tmp, facing, reach_mask, out, facing_d, facing_mask);
+  clip_and_finish(a, pa, b, f, cur, tmp, facing, reach_mask, out, facing_d, facing_mask, NoHook{});
 }
 
 }  // namespace
@@ -555,6 +571,185 @@ RATCHET_AVX2 inline V4 to_frame_x(V4 rc, V4 rs, V4 drx, V4 bx, V4 by) {
 }
 RATCHET_AVX2 inline V4 to_frame_y(V4 rc, V4 rs, V4 dry, V4 bx, V4 by) {
   return _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(rs, bx), _mm256_mul_pd(rc, by)), dry);
+}
+
+// [SECTION] AVX2 clips in registers
+//
+// After the facing line has cut, the polygon has at most 4 vertices for nine pairs in ten: then it
+// is held in one register per coordinate (vertex i in lane i; lanes ≥ n hold copies of vertices),
+// and each later clip is a few vector operations — the distances, a movemask for the outside
+// vertices, the two crossings in scalar code from the lanes stored to the stack, and the new
+// polygon by one table-indexed permutation and two blends. Every value is the scalar clip's, by
+// the same operations in the same order. The scalar code's box test (skip a line when the box of
+// what is left lies inside it) is replaced by a bound that says when skipping and clipping agree,
+// as in the AVX-512 path; anything else — a vertex within rounding of a line, more than one
+// outside run, a result of more than 4 vertices, an area too small to divide by, more than one
+// chain — hands the polygon back to the scalar code at that point.
+
+// Lane permutations of 4 doubles as vpermps indices: row [n][e] sends lane j to vertex (e + j) mod n.
+struct Rot4Table {
+  alignas(32) std::int32_t v[5][4][8];
+  constexpr Rot4Table() : v{} {
+    for (int n = 1; n <= 4; ++n)
+      for (int e = 0; e < 4; ++e)
+        for (int j = 0; j < 4; ++j) {
+          v[n][e][2 * j] = 2 * ((e + j) % n);
+          v[n][e][2 * j + 1] = 2 * ((e + j) % n) + 1;
+        }
+  }
+};
+constexpr Rot4Table kRot4{};
+
+RATCHET_AVX2 inline V4 permute4(V4 v, int n, int e) {
+  const __m256i idx = _mm256_load_si256(reinterpret_cast<const __m256i*>(kRot4.v[n][e]));
+  return _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(v), idx));
+}
+
+// Lane j set when bit j of m is (m < 16).
+RATCHET_AVX2 inline V4 lane_mask(unsigned m) {
+  const __m256i bitsv = _mm256_setr_epi64x(1, 2, 4, 8);
+  const __m256i mv = _mm256_set1_epi64x(m);
+  return _mm256_castsi256_pd(_mm256_cmpeq_epi64(_mm256_and_si256(mv, bitsv), bitsv));
+}
+
+struct Lanes4 {
+  V4 x, y;
+  int n;           // 3 or 4
+  unsigned owner;  // bit i: the owner of edge i → i+1
+};
+
+// The polygon back into *cur, for the scalar code to go on from.
+RATCHET_AVX2 inline void hand_back(const Lanes4& p, ClipPoly* cur) {
+  _mm256_storeu_pd(cur->x, p.x);
+  _mm256_storeu_pd(cur->y, p.y);
+  for (int i = 0; i < p.n; ++i) cur->owner[i] = static_cast<std::uint8_t>(p.owner >> i & 1u);
+  cur->n = p.n;
+  cur->close();
+}
+
+[[gnu::always_inline]] RATCHET_AVX2 inline Taken clips_in_lanes(const ConvexPolygon& a, const Pose& pa,
+                                                                const ConvexPolygon& b,
+                                                                const overlap_detail::PairFrame& f,
+                                                                int facing, ClipPoly* cur,
+                                                                std::uint64_t& todo, Overlap& out) {
+  const int n0 = cur->n;
+  if (n0 > 4) return Taken::kNone;
+  Lanes4 p;
+  {
+    const double* x = cur->x;
+    const double* y = cur->y;
+    const int i3 = n0 == 4 ? 3 : 0;
+    p.x = _mm256_setr_pd(x[0], x[1], x[2], x[i3]);
+    p.y = _mm256_setr_pd(y[0], y[1], y[2], y[i3]);
+    p.n = n0;
+    std::uint32_t bytes;  // owner bytes 0–3 (0 or 1 each; byte 3 masked off for a triangle)
+    std::memcpy(&bytes, cur->owner, 4);
+    p.owner = _pext_u32(bytes, 0x01010101u) & ((1u << n0) - 1u);
+  }
+  const int na = a.size();
+  const Vec2* an = a.normals().data();
+  const double* ad = a.offsets().data();
+  // How far outside a line a vertex must be for the scalar box test to fail for certain (the
+  // AVX-512 path's bound, from the rounding of the box test and of the distances).
+  const double sure = 64.0 * (std::numeric_limits<double>::epsilon() / 2) * 2.0 * (f.ra + f.rb);
+  const V4 zero = _mm256_setzero_pd(), vsure = _mm256_set1_pd(sure);
+  alignas(32) double xs[4], ys[4], ds[4];
+  bool moved = false;  // p differs from *cur
+  while (todo != 0) {
+    int k = facing + __builtin_ctzll(todo);
+    k -= (k >= na) ? na : 0;
+    const int n = p.n;
+    const unsigned all = (1u << n) - 1u;
+    const V4 d = _mm256_sub_pd(_mm256_add_pd(_mm256_mul_pd(_mm256_set1_pd(an[k].x()), p.x),
+                                             _mm256_mul_pd(_mm256_set1_pd(an[k].y()), p.y)),
+                               _mm256_set1_pd(ad[k]));
+    const unsigned om = static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(d, zero, _CMP_GT_OQ))) & all;
+    if (om == 0) {  // nothing outside: skipped or uncut, the same
+      todo &= todo - 1;
+      continue;
+    }
+    const unsigned far = static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(d, vsure, _CMP_GT_OQ))) & all;
+    if (far == 0) break;  // within rounding of the line: the scalar box test decides
+    if (om == all) {
+      set_normal(out, fallback_normal(-f.dr_world));
+      return Taken::kDone;
+    }
+    const unsigned after = ((om >> 1) | (om << (n - 1))) & all;  // bit i: vertex i+1 outside
+    const unsigned enters = om & ~after, leaves = ~om & after & all;
+    if ((enters & (enters - 1)) != 0) break;  // more than one outside run
+    const int e = __builtin_ctz(enters), l = __builtin_ctz(leaves);
+    int run = l - e;
+    run += run <= 0 ? n : 0;  // inside vertices e+1 … l
+    if (run + 2 > 4) break;
+    todo &= todo - 1;
+    // The crossings, as the scalar clip computes them.
+    _mm256_store_pd(xs, p.x), _mm256_store_pd(ys, p.y), _mm256_store_pd(ds, d);
+    const int e1 = e + 1 == n ? 0 : e + 1, l1 = l + 1 == n ? 0 : l + 1;
+    const double ti = ds[e] / (ds[e] - ds[e1]);
+    const double xi = xs[e] + ti * (xs[e1] - xs[e]), yi = ys[e] + ti * (ys[e1] - ys[e]);
+    const double to = ds[l] / (ds[l] - ds[l1]);
+    const double xo = xs[l] + to * (xs[l1] - xs[l]), yo = ys[l] + to * (ys[l1] - ys[l]);
+    // Lane 0 the entering crossing, lanes 1 … run the inside vertices, lane run + 1 the leaving one.
+    const V4 first = lane_mask(1u), last = lane_mask(1u << (run + 1));
+    p.x = _mm256_blendv_pd(_mm256_blendv_pd(permute4(p.x, n, e), _mm256_set1_pd(xi), first),
+                           _mm256_set1_pd(xo), last);
+    p.y = _mm256_blendv_pd(_mm256_blendv_pd(permute4(p.y, n, e), _mm256_set1_pd(yi), first),
+                           _mm256_set1_pd(yo), last);
+    const unsigned rot = ((p.owner >> e) | (p.owner << (n - e))) & all;
+    p.owner = (rot & ((1u << (run + 1)) - 1u)) | (1u << (run + 1));
+    p.n = run + 2;
+    moved = true;
+  }
+  if (todo != 0) {
+    if (!moved) return Taken::kNone;
+    hand_back(p, cur);
+    return Taken::kHandedBack;
+  }
+
+  // Area and centroid by the fan around vertex 0 (area_centroid), the sums in lane order: the
+  // columns (w, w (px + qx), w (py + qy)) of lanes 0 … n−1 added one after the other.
+  const int n = p.n;
+  const double ox = _mm256_cvtsd_f64(p.x), oy = _mm256_cvtsd_f64(p.y);
+  const V4 vox = _mm256_set1_pd(ox), voy = _mm256_set1_pd(oy);
+  const V4 px = _mm256_sub_pd(p.x, vox), py = _mm256_sub_pd(p.y, voy);
+  const V4 qx = _mm256_sub_pd(permute4(p.x, n, 1), vox), qy = _mm256_sub_pd(permute4(p.y, n, 1), voy);
+  const V4 w = _mm256_sub_pd(_mm256_mul_pd(px, qy), _mm256_mul_pd(py, qx));
+  const V4 wx = _mm256_mul_pd(w, _mm256_add_pd(px, qx)), wy = _mm256_mul_pd(w, _mm256_add_pd(py, qy));
+  const V4 t0 = _mm256_unpacklo_pd(w, wx),
+           t1 = _mm256_unpackhi_pd(w, wx);  // (w0 wx0 w2 wx2), (w1 wx1 w3 wx3)
+  const V4 t2 = _mm256_unpacklo_pd(wy, zero), t3 = _mm256_unpackhi_pd(wy, zero);
+  V4 acc = _mm256_add_pd(zero, _mm256_permute2f128_pd(t0, t2, 0x20));  // column 0
+  acc = _mm256_add_pd(acc, _mm256_permute2f128_pd(t1, t3, 0x20));      // column 1
+  acc = _mm256_add_pd(acc, _mm256_permute2f128_pd(t0, t2, 0x31));      // column 2
+  if (n == 4) acc = _mm256_add_pd(acc, _mm256_permute2f128_pd(t1, t3, 0x31));
+  alignas(32) double sums[4];
+  _mm256_store_pd(sums, acc);
+  const double a2 = sums[0], cx = sums[1], cy = sums[2];
+  // One chain: the owner changes exactly twice, from the clipper to b at `start`, back at `end`.
+  const unsigned all = (1u << n) - 1u, ob = p.owner;
+  const unsigned prev = ((ob << 1) | (ob >> (n - 1))) & all;  // bit k: the owner of edge k − 1
+  const unsigned changed = prev ^ ob, ms = prev & ~ob & all, me = ~prev & ob & all;
+  const unsigned rest = changed & (changed - 1);
+  const bool two = changed != 0 && rest != 0 && (rest & (rest - 1)) == 0;
+  _mm256_store_pd(xs, p.x), _mm256_store_pd(ys, p.y);
+  const int start = 31 - __builtin_clz(ms | 1u), end = 31 - __builtin_clz(me | 1u);
+  const double chx = xs[end] - xs[start], chy = ys[end] - ys[start];
+  const double tol = f.tol;
+  if (!two || !(chx * chx + chy * chy > 16.0 * tol * tol) || !(a2 > 1e-290)) {
+    hand_back(p, cur);  // the scalar code's finish: find_chains, or the vertex mean
+    return Taken::kHandedBack;
+  }
+  const double area = 0.5 * a2;
+  out.area = std::max(area, 0.0);
+  out.centroid = pa.q.apply(Vec2(ox + cx / (3.0 * a2), oy + cy / (3.0 * a2)));
+  if (!(area > 0.0)) {
+    out.area = 0.0;
+    set_normal(out, fallback_normal(-f.dr_world));
+    return Taken::kDone;
+  }
+  overlap_detail::finish_overlap_one(out, Vec2(xs[start], ys[start]), Vec2(xs[end], ys[end]), a, pa, b,
+                                     f.dr_world, f.s, tol);
+  return Taken::kDone;
 }
 
 }  // namespace
@@ -632,7 +827,9 @@ RATCHET_AVX2 void overlap_avx2(const ConvexPolygon& a, const Pose& pa, const Con
   }
   cur->n = nb;
   cur->close();
-  clip_and_finish(a, pa, b, f, cur, tmp, facing, reach_mask, out, facing_d, facing_mask);
+  clip_and_finish(a, pa, b, f, cur, tmp, facing, reach_mask, out, facing_d, facing_mask,
+                  [&](ClipPoly* c, std::uint64_t& todo, Overlap& o)
+                      RATCHET_AVX2 { return clips_in_lanes(a, pa, b, f, facing, c, todo, o); });
 }
 
 }  // namespace overlap_detail

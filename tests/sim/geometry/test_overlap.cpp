@@ -483,6 +483,43 @@ TEST_CASE("overlap: the AVX2 path is bitwise the scalar path", "[geometry][overl
         0);
 }
 
+TEST_CASE("overlap: a vertex within rounding of a later line is left to the scalar box test",
+          "[geometry][overlap][simd]") {
+  // After the facing line has cut, the scalar code skips a line when the box of what is left lies
+  // inside it, even if a vertex is outside by a rounding error; the vector paths clip instead
+  // where a vertex is outside by more than that, and must hand such a line back. Here b pokes
+  // into a's top edge next to its right corner, with two vertices at x = 1 + k ulp, on or beside
+  // the line of a's right edge: the first clip leaves a quad whose right side is within rounding
+  // of that line. Every result must be the scalar path's bit for bit.
+  const ConvexPolygon a = box(2.0, 2.0);
+  const Pose pa{Vec2(0.0, 0.0), Rot::from_angle(0.0)};
+  long compared = 0;
+  for (double depth : {0.01, 0.003, 1e-4}) {
+    for (double left : {0.5, 0.9, 0.99}) {
+      for (int k = -6; k <= 6; ++k) {
+        const double edge = 1.0 + k * std::numeric_limits<double>::epsilon();
+        const std::vector<Vec2> world = {{left, 1.0 - depth}, {edge, 1.0 - depth}, {edge, 1.2}, {left, 1.2}};
+        Vec2 c;
+        auto made = ConvexPolygon::from_vertices(world, &c);
+        REQUIRE(made.ok());
+        const ConvexPolygon b = std::move(made).value();
+        for (double turn : {0.0, 1e-15, -1e-15}) {
+          const Pose pb{c, Rot::from_angle(turn)};
+          for (int swap = 0; swap < 2; ++swap) {
+            const Overlap o = trapped([&] { return swap ? overlap(b, pb, a, pa) : overlap(a, pa, b, pb); });
+            const Overlap s = swap ? overlap_scalar(b, pb, a, pa) : overlap_scalar(a, pa, b, pb);
+            INFO("depth " << depth << " left " << left << " k " << k << " turn " << turn << " swap " << swap
+                          << ": kind " << to_string(o.kind) << " / " << to_string(s.kind));
+            REQUIRE(bitwise_same(o, s));
+            ++compared;
+          }
+        }
+      }
+    }
+  }
+  CHECK(compared == 3 * 3 * 13 * 3 * 2);
+}
+
 TEST_CASE("overlap: the AVX-512 path is bitwise the scalar path, and takes the common pairs",
           "[geometry][overlap][simd]") {
   // overlap() takes a vectorised path on processors with AVX-512 and falls back to the scalar code
