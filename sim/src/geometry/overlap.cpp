@@ -375,20 +375,23 @@ namespace {
 // line and the lines b's bounding circle reaches are known: clip by those lines, then area,
 // centroid, chains, normal and kind. Forced inline, so that each path keeps its clip loop.
 //
-// `after_first(cur, todo, out)` runs after the facing line has cut, with the lines left to do. It
+// `hooks.after_first(cur, todo, out)` runs after the facing line has cut, with the lines left to do. It
 // may take over the rest of the pair (kDone: `out` is the result), or go some way and hand the
 // polygon back in *cur with the lines not yet done in todo (kHandedBack), or do nothing (kNone).
+// `before_first` is the same, run before the facing line: it may also take that line (clearing
+// bit 0 of todo) and hand back what it left.
 enum class Taken { kNone, kDone, kHandedBack };
 struct NoHook {
-  Taken operator()(ClipPoly*, std::uint64_t&, Overlap&) const { return Taken::kNone; }
+  Taken before_first(ClipPoly*, std::uint64_t&, Overlap&) const { return Taken::kNone; }
+  Taken after_first(ClipPoly*, std::uint64_t&, Overlap&) const { return Taken::kNone; }
 };
 
-template <class AfterFirst>
+template <class Hooks>
 [[gnu::always_inline]] inline void clip_and_finish(const ConvexPolygon& a, const Pose& pa,
                                                    const ConvexPolygon& b, const overlap_detail::PairFrame& f,
                                                    ClipPoly* cur, ClipPoly* tmp, int facing,
                                                    std::uint64_t reach_mask, Overlap& out, double* facing_d,
-                                                   std::uint64_t facing_mask, AfterFirst&& after_first) {
+                                                   std::uint64_t facing_mask, Hooks&& hooks) {
   const Vec2& dr_world = f.dr_world;
   const double s = f.s, tol = f.tol;
   const int na = a.size();
@@ -403,7 +406,12 @@ template <class AfterFirst>
   // reaching line cannot cut far more often than b's circle.
   bool cut = false;
   Box box{};
-  if ((todo & 1) != 0) {
+  const Taken early = hooks.before_first(cur, todo, out);
+  if (early == Taken::kDone) return;
+  if (early == Taken::kHandedBack) {
+    cut = true;
+    box = Box::of(*cur);
+  } else if ((todo & 1) != 0) {
     // The facing line first, with the distances the caller computed (facing_d, facing_mask): no
     // line has cut yet, so there is no box to test.
     todo &= todo - 1;
@@ -414,7 +422,7 @@ template <class AfterFirst>
     }
     cut = r == Clip::kCut;
     if (cut) {
-      const Taken t = after_first(cur, todo, out);
+      const Taken t = hooks.after_first(cur, todo, out);
       if (t == Taken::kDone) return;
       // The box of what the last cut left, as that clip computed it (minima are exact).
       if (t == Taken::kHandedBack) box = Box::of(*cur);
@@ -627,25 +635,13 @@ RATCHET_AVX2 inline void hand_back(const Lanes4& p, ClipPoly* cur) {
   cur->close();
 }
 
-[[gnu::always_inline]] RATCHET_AVX2 inline Taken clips_in_lanes(const ConvexPolygon& a, const Pose& pa,
-                                                                const ConvexPolygon& b,
-                                                                const overlap_detail::PairFrame& f,
-                                                                int facing, ClipPoly* cur,
-                                                                std::uint64_t& todo, Overlap& out) {
-  const int n0 = cur->n;
-  if (n0 > 4) return Taken::kNone;
-  Lanes4 p;
-  {
-    const double* x = cur->x;
-    const double* y = cur->y;
-    const int i3 = n0 == 4 ? 3 : 0;
-    p.x = _mm256_setr_pd(x[0], x[1], x[2], x[i3]);
-    p.y = _mm256_setr_pd(y[0], y[1], y[2], y[i3]);
-    p.n = n0;
-    std::uint32_t bytes;  // owner bytes 0–3 (0 or 1 each; byte 3 masked off for a triangle)
-    std::memcpy(&bytes, cur->owner, 4);
-    p.owner = _pext_u32(bytes, 0x01010101u) & ((1u << n0) - 1u);
-  }
+// The clips after the first and the finish, from the polygon in lanes. `moved`: p is not what
+// *cur holds.
+[[gnu::always_inline]] RATCHET_AVX2 inline Taken lanes_rest(Lanes4 p, bool moved, const ConvexPolygon& a,
+                                                            const Pose& pa, const ConvexPolygon& b,
+                                                            const overlap_detail::PairFrame& f, int facing,
+                                                            ClipPoly* cur, std::uint64_t& todo,
+                                                            Overlap& out) {
   const int na = a.size();
   const Vec2* an = a.normals().data();
   const double* ad = a.offsets().data();
@@ -654,7 +650,6 @@ RATCHET_AVX2 inline void hand_back(const Lanes4& p, ClipPoly* cur) {
   const double sure = 64.0 * (std::numeric_limits<double>::epsilon() / 2) * 2.0 * (f.ra + f.rb);
   const V4 zero = _mm256_setzero_pd(), vsure = _mm256_set1_pd(sure);
   alignas(32) double xs[4], ys[4], ds[4];
-  bool moved = false;  // p differs from *cur
   while (todo != 0) {
     int k = facing + __builtin_ctzll(todo);
     k -= (k >= na) ? na : 0;
@@ -752,6 +747,65 @@ RATCHET_AVX2 inline void hand_back(const Lanes4& p, ClipPoly* cur) {
   return Taken::kDone;
 }
 
+// After the facing line has cut (hooks.after_first): the polygon from *cur into lanes.
+[[gnu::always_inline]] RATCHET_AVX2 inline Taken clips_in_lanes(const ConvexPolygon& a, const Pose& pa,
+                                                                const ConvexPolygon& b,
+                                                                const overlap_detail::PairFrame& f,
+                                                                int facing, ClipPoly* cur,
+                                                                std::uint64_t& todo, Overlap& out) {
+  const int n0 = cur->n;
+  if (n0 > 4) return Taken::kNone;
+  Lanes4 p;
+  const double* x = cur->x;
+  const double* y = cur->y;
+  const int i3 = n0 == 4 ? 3 : 0;
+  p.x = _mm256_setr_pd(x[0], x[1], x[2], x[i3]);
+  p.y = _mm256_setr_pd(y[0], y[1], y[2], y[i3]);
+  p.n = n0;
+  std::uint32_t bytes;  // owner bytes 0–3 (0 or 1 each; byte 3 masked off for a triangle)
+  std::memcpy(&bytes, cur->owner, 4);
+  p.owner = _pext_u32(bytes, 0x01010101u) & ((1u << n0) - 1u);
+  return lanes_rest(p, false, a, pa, b, f, facing, cur, todo, out);
+}
+
+// Before the facing line (hooks.before_first): that clip of b (in *cur, all edges b's) from the
+// distances and outside bits the prologue computed, when it leaves at most 4 vertices. The
+// crossings and the new polygon are clip_known's fast path, value for value.
+[[gnu::always_inline]] RATCHET_AVX2 inline Taken first_in_lanes(
+    const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const overlap_detail::PairFrame& f,
+    int facing, ClipPoly* cur, const double* d, unsigned om, std::uint64_t& todo, Overlap& out) {
+  const int n = cur->n;
+  const unsigned all = (1u << n) - 1u;
+  if ((todo & 1) == 0 || om == 0 || om == all) return Taken::kNone;
+  const unsigned after = ((om >> 1) | (om << (n - 1))) & all;  // bit i: vertex i+1 outside
+  const unsigned enters = om & ~after, leaves = ~om & after & all;
+  if ((enters & (enters - 1)) != 0) return Taken::kNone;
+  const int e = __builtin_ctz(enters), l = __builtin_ctz(leaves);
+  int run = l - e;
+  run += run <= 0 ? n : 0;  // inside vertices e+1 … l
+  if (run > 2) return Taken::kNone;
+  todo &= todo - 1;
+  const double* x = cur->x;
+  const double* y = cur->y;
+  const int e1 = e + 1 == n ? 0 : e + 1, l1 = l + 1 == n ? 0 : l + 1;
+  const double ti = d[e] / (d[e] - d[e1]);
+  const double xi = x[e] + ti * (x[e1] - x[e]), yi = y[e] + ti * (y[e1] - y[e]);
+  const double to = d[l] / (d[l] - d[l1]);
+  const double xo = x[l] + to * (x[l1] - x[l]), yo = y[l] + to * (y[l1] - y[l]);
+  Lanes4 p;
+  if (run == 1) {  // e+1 = l
+    p.x = _mm256_setr_pd(xi, x[e1], xo, xi);
+    p.y = _mm256_setr_pd(yi, y[e1], yo, yi);
+  } else {
+    const int e2 = e1 + 1 == n ? 0 : e1 + 1;  // = l
+    p.x = _mm256_setr_pd(xi, x[e1], x[e2], xo);
+    p.y = _mm256_setr_pd(yi, y[e1], y[e2], yo);
+  }
+  p.n = run + 2;
+  p.owner = 1u << (run + 1);  // b's edges, then the clipper's from the leaving crossing
+  return lanes_rest(p, true, a, pa, b, f, facing, cur, todo, out);
+}
+
 }  // namespace
 
 namespace overlap_detail {
@@ -827,9 +881,23 @@ RATCHET_AVX2 void overlap_avx2(const ConvexPolygon& a, const Pose& pa, const Con
   }
   cur->n = nb;
   cur->close();
+  struct Hooks {
+    const ConvexPolygon& a;
+    const Pose& pa;
+    const ConvexPolygon& b;
+    const PairFrame& f;
+    int facing;
+    const double* facing_d;
+    unsigned facing_mask;
+    RATCHET_AVX2 Taken before_first(ClipPoly* c, std::uint64_t& todo, Overlap& o) const {
+      return first_in_lanes(a, pa, b, f, facing, c, facing_d, facing_mask, todo, o);
+    }
+    RATCHET_AVX2 Taken after_first(ClipPoly* c, std::uint64_t& todo, Overlap& o) const {
+      return clips_in_lanes(a, pa, b, f, facing, c, todo, o);
+    }
+  };
   clip_and_finish(a, pa, b, f, cur, tmp, facing, reach_mask, out, facing_d, facing_mask,
-                  [&](ClipPoly* c, std::uint64_t& todo, Overlap& o)
-                      RATCHET_AVX2 { return clips_in_lanes(a, pa, b, f, facing, c, todo, o); });
+                  Hooks{a, pa, b, f, facing, facing_d, static_cast<unsigned>(facing_mask)});
 }
 
 }  // namespace overlap_detail
