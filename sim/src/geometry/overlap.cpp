@@ -620,6 +620,27 @@ RATCHET_AVX2 inline V4 lane_mask(unsigned m) {
   return _mm256_castsi256_pd(_mm256_cmpeq_epi64(_mm256_and_si256(mv, bitsv), bitsv));
 }
 
+// Of a polygon of 5–8 vertices in two halves (lo: 0–3, hi: 4–7): lanes 1–4 (next_low), and lanes
+// 5 … nb−1 then vertex 0 (next_high), so that lane i of the pair holds vertex i+1 mod nb.
+RATCHET_AVX2 inline V4 next_low(V4 lo, V4 hi) {
+  return _mm256_shuffle_pd(lo, _mm256_permute2f128_pd(lo, hi, 0x21), 0b0101);
+}
+RATCHET_AVX2 inline V4 next_high(V4 lo, V4 hi, int nb, V4 wrap) {
+  return _mm256_blendv_pd(permute4(hi, nb - 4, 1), _mm256_permute4x64_pd(lo, 0), wrap);
+}
+
+// The crossing of every edge i → i+1 (ends x, y and xn, yn; distances d and dn; `outside` the
+// lanes with d > 0) with the line, stored at xc, yc: t = d / (d − dn), then x + t (xn − x), the
+// scalar clip's operations. An edge whose ends are on one side divides by 1 instead: no lane may
+// raise a floating-point exception (on a crossing edge |t| ≤ 1).
+RATCHET_AVX2 inline void crossings_into(V4 x, V4 y, V4 d, V4 outside, V4 xn, V4 yn, V4 dn, double* xc,
+                                        double* yc) {
+  const V4 cross = _mm256_xor_pd(outside, _mm256_cmp_pd(dn, _mm256_setzero_pd(), _CMP_GT_OQ));
+  const V4 t = _mm256_div_pd(d, _mm256_blendv_pd(_mm256_set1_pd(1.0), _mm256_sub_pd(d, dn), cross));
+  _mm256_store_pd(xc, _mm256_add_pd(x, _mm256_mul_pd(t, _mm256_sub_pd(xn, x))));
+  _mm256_store_pd(yc, _mm256_add_pd(y, _mm256_mul_pd(t, _mm256_sub_pd(yn, y))));
+}
+
 struct Lanes4 {
   V4 x, y;
   int n;           // 3 or 4
@@ -649,7 +670,7 @@ RATCHET_AVX2 inline void hand_back(const Lanes4& p, ClipPoly* cur) {
   // AVX-512 path's bound, from the rounding of the box test and of the distances).
   const double sure = 64.0 * (std::numeric_limits<double>::epsilon() / 2) * 2.0 * (f.ra + f.rb);
   const V4 zero = _mm256_setzero_pd(), vsure = _mm256_set1_pd(sure);
-  alignas(32) double xs[4], ys[4], ds[4];
+  alignas(32) double xs[4], ys[4];
   while (todo != 0) {
     int k = facing + __builtin_ctzll(todo);
     k -= (k >= na) ? na : 0;
@@ -658,11 +679,15 @@ RATCHET_AVX2 inline void hand_back(const Lanes4& p, ClipPoly* cur) {
     const V4 d = _mm256_sub_pd(_mm256_add_pd(_mm256_mul_pd(_mm256_set1_pd(an[k].x()), p.x),
                                              _mm256_mul_pd(_mm256_set1_pd(an[k].y()), p.y)),
                                _mm256_set1_pd(ad[k]));
-    const unsigned om = static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(d, zero, _CMP_GT_OQ))) & all;
+    const V4 outside = _mm256_cmp_pd(d, zero, _CMP_GT_OQ);
+    const unsigned om = static_cast<unsigned>(_mm256_movemask_pd(outside)) & all;
     if (om == 0) {  // nothing outside: skipped or uncut, the same
       todo &= todo - 1;
       continue;
     }
+    // The crossing on every edge at once, before the clip knows which two it needs, so that the
+    // divisions run beside the bit work that finds them.
+    crossings_into(p.x, p.y, d, outside, permute4(p.x, n, 1), permute4(p.y, n, 1), permute4(d, n, 1), xs, ys);
     const unsigned far = static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(d, vsure, _CMP_GT_OQ))) & all;
     if (far == 0) break;  // within rounding of the line: the scalar box test decides
     if (om == all) {
@@ -677,19 +702,13 @@ RATCHET_AVX2 inline void hand_back(const Lanes4& p, ClipPoly* cur) {
     run += run <= 0 ? n : 0;  // inside vertices e+1 … l
     if (run + 2 > 4) break;
     todo &= todo - 1;
-    // The crossings, as the scalar clip computes them.
-    _mm256_store_pd(xs, p.x), _mm256_store_pd(ys, p.y), _mm256_store_pd(ds, d);
-    const int e1 = e + 1 == n ? 0 : e + 1, l1 = l + 1 == n ? 0 : l + 1;
-    const double ti = ds[e] / (ds[e] - ds[e1]);
-    const double xi = xs[e] + ti * (xs[e1] - xs[e]), yi = ys[e] + ti * (ys[e1] - ys[e]);
-    const double to = ds[l] / (ds[l] - ds[l1]);
-    const double xo = xs[l] + to * (xs[l1] - xs[l]), yo = ys[l] + to * (ys[l1] - ys[l]);
-    // Lane 0 the entering crossing, lanes 1 … run the inside vertices, lane run + 1 the leaving one.
+    // Lane 0 the entering crossing (edge e), lanes 1 … run the inside vertices, lane run + 1 the
+    // leaving crossing (edge l).
     const V4 first = lane_mask(1u), last = lane_mask(1u << (run + 1));
-    p.x = _mm256_blendv_pd(_mm256_blendv_pd(permute4(p.x, n, e), _mm256_set1_pd(xi), first),
-                           _mm256_set1_pd(xo), last);
-    p.y = _mm256_blendv_pd(_mm256_blendv_pd(permute4(p.y, n, e), _mm256_set1_pd(yi), first),
-                           _mm256_set1_pd(yo), last);
+    p.x = _mm256_blendv_pd(_mm256_blendv_pd(permute4(p.x, n, e), _mm256_broadcast_sd(&xs[e]), first),
+                           _mm256_broadcast_sd(&xs[l]), last);
+    p.y = _mm256_blendv_pd(_mm256_blendv_pd(permute4(p.y, n, e), _mm256_broadcast_sd(&ys[e]), first),
+                           _mm256_broadcast_sd(&ys[l]), last);
     const unsigned rot = ((p.owner >> e) | (p.owner << (n - e))) & all;
     p.owner = (rot & ((1u << (run + 1)) - 1u)) | (1u << (run + 1));
     p.n = run + 2;
@@ -769,11 +788,14 @@ RATCHET_AVX2 inline void hand_back(const Lanes4& p, ClipPoly* cur) {
 }
 
 // Before the facing line (hooks.before_first): that clip of b (in *cur, all edges b's) from the
-// distances and outside bits the prologue computed, when it leaves at most 4 vertices. The
-// crossings and the new polygon are clip_known's fast path, value for value.
-[[gnu::always_inline]] RATCHET_AVX2 inline Taken first_in_lanes(
-    const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const overlap_detail::PairFrame& f,
-    int facing, ClipPoly* cur, const double* d, unsigned om, std::uint64_t& todo, Overlap& out) {
+// outside bits and the crossings on every edge (xc, yc) that the prologue computed, when it leaves
+// at most 4 vertices. The new polygon is clip_known's fast path, value for value.
+[[gnu::always_inline]] RATCHET_AVX2 inline Taken first_in_lanes(const ConvexPolygon& a, const Pose& pa,
+                                                                const ConvexPolygon& b,
+                                                                const overlap_detail::PairFrame& f,
+                                                                int facing, ClipPoly* cur, const double* xc,
+                                                                const double* yc, unsigned om,
+                                                                std::uint64_t& todo, Overlap& out) {
   const int n = cur->n;
   const unsigned all = (1u << n) - 1u;
   if ((todo & 1) == 0 || om == 0 || om == all) return Taken::kNone;
@@ -787,11 +809,8 @@ RATCHET_AVX2 inline void hand_back(const Lanes4& p, ClipPoly* cur) {
   todo &= todo - 1;
   const double* x = cur->x;
   const double* y = cur->y;
-  const int e1 = e + 1 == n ? 0 : e + 1, l1 = l + 1 == n ? 0 : l + 1;
-  const double ti = d[e] / (d[e] - d[e1]);
-  const double xi = x[e] + ti * (x[e1] - x[e]), yi = y[e] + ti * (y[e1] - y[e]);
-  const double to = d[l] / (d[l] - d[l1]);
-  const double xo = x[l] + to * (x[l1] - x[l]), yo = y[l] + to * (y[l1] - y[l]);
+  const int e1 = e + 1 == n ? 0 : e + 1;
+  const double xi = xc[e], yi = yc[e], xo = xc[l], yo = yc[l];
   Lanes4 p;
   if (run == 1) {  // e+1 = l
     p.x = _mm256_setr_pd(xi, x[e1], xo, xi);
@@ -859,6 +878,7 @@ RATCHET_AVX2 void overlap_avx2(const ConvexPolygon& a, const Pose& pa, const Con
   ClipPoly* tmp = &bufs[1];
   double facing_d[kCapacity + 1];
   std::uint64_t facing_mask;
+  alignas(32) double fxc[8], fyc[8];  // the crossings with the facing line, edge by edge
   {
     V4 bx0, by0, bx1, by1;
     load_xy8(b.vertices().data(), nb, bx0, by0, bx1, by1);
@@ -876,8 +896,21 @@ RATCHET_AVX2 void overlap_avx2(const ConvexPolygon& a, const Pose& pa, const Con
     const V4 d1 = _mm256_sub_pd(_mm256_add_pd(_mm256_mul_pd(nx, x1), _mm256_mul_pd(ny, y1)), c);
     _mm256_storeu_pd(facing_d, d0), _mm256_storeu_pd(facing_d + 4, d1);
     const V4 zero = _mm256_setzero_pd();
-    facing_mask =
-        bits(_mm256_cmp_pd(d0, zero, _CMP_GT_OQ), _mm256_cmp_pd(d1, zero, _CMP_GT_OQ)) & ((1u << nb) - 1u);
+    const V4 out0 = _mm256_cmp_pd(d0, zero, _CMP_GT_OQ), out1 = _mm256_cmp_pd(d1, zero, _CMP_GT_OQ);
+    facing_mask = bits(out0, out1) & ((1u << nb) - 1u);
+    // The crossing on every edge i → i+1 of b with the facing line, as the lane clips compute
+    // them (clips_in_lanes): the first clip then only picks two, and its divisions run beside the
+    // bit work that finds them. Lane i+1 of vertex i is the next lane, and vertex 0 for i = nb−1.
+    V4 xn0, yn0, dn0, xn1 = x1, yn1 = y1, dn1 = d1;
+    if (nb <= 4) {
+      xn0 = permute4(x0, nb, 1), yn0 = permute4(y0, nb, 1), dn0 = permute4(d0, nb, 1);
+    } else {
+      xn0 = next_low(x0, x1), yn0 = next_low(y0, y1), dn0 = next_low(d0, d1);
+      const V4 wrap = lane_mask(1u << (nb - 5));
+      xn1 = next_high(x0, x1, nb, wrap), yn1 = next_high(y0, y1, nb, wrap), dn1 = next_high(d0, d1, nb, wrap);
+    }
+    crossings_into(x0, y0, d0, out0, xn0, yn0, dn0, fxc, fyc);
+    if (nb > 4) crossings_into(x1, y1, d1, out1, xn1, yn1, dn1, fxc + 4, fyc + 4);
   }
   cur->n = nb;
   cur->close();
@@ -887,17 +920,18 @@ RATCHET_AVX2 void overlap_avx2(const ConvexPolygon& a, const Pose& pa, const Con
     const ConvexPolygon& b;
     const PairFrame& f;
     int facing;
-    const double* facing_d;
+    const double* xc;
+    const double* yc;
     unsigned facing_mask;
     RATCHET_AVX2 Taken before_first(ClipPoly* c, std::uint64_t& todo, Overlap& o) const {
-      return first_in_lanes(a, pa, b, f, facing, c, facing_d, facing_mask, todo, o);
+      return first_in_lanes(a, pa, b, f, facing, c, xc, yc, facing_mask, todo, o);
     }
     RATCHET_AVX2 Taken after_first(ClipPoly* c, std::uint64_t& todo, Overlap& o) const {
       return clips_in_lanes(a, pa, b, f, facing, c, todo, o);
     }
   };
   clip_and_finish(a, pa, b, f, cur, tmp, facing, reach_mask, out, facing_d, facing_mask,
-                  Hooks{a, pa, b, f, facing, facing_d, static_cast<unsigned>(facing_mask)});
+                  Hooks{a, pa, b, f, facing, fxc, fyc, static_cast<unsigned>(facing_mask)});
 }
 
 }  // namespace overlap_detail
