@@ -18,6 +18,7 @@
 #include "ratchet/sim/geometry/overlap.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -350,11 +351,31 @@ void overlap_scalar_into(const ConvexPolygon& a, const Pose& pa, const ConvexPol
                          Overlap& out);
 }  // namespace
 
+namespace {
+
+// The vector paths this processor takes, asked once and kept here: avx512_enabled() and
+// avx2_enabled() are calls into another file, each behind the guard of a function-local static
+// (in bench step, 2.6 % of the time went to the two calls). Bit 0: AVX-512, bit 1: AVX2, bit 2:
+// known. Relaxed atomics: every thread computes the same value.
+std::atomic<unsigned> g_vector_paths{0};
+
+unsigned vector_paths() {
+  unsigned p = g_vector_paths.load(std::memory_order_relaxed);
+  if (p == 0) {
+    p = 4u | (overlap_detail::avx512_enabled() ? 1u : 0u) | (overlap_detail::avx2_enabled() ? 2u : 0u);
+    g_vector_paths.store(p, std::memory_order_relaxed);
+  }
+  return p;
+}
+
+}  // namespace
+
 Overlap overlap(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb) {
   Overlap out;  // every return is `out`: no copy of its partly unset chains
   if (a.size() <= 8 && b.size() <= 8) {
-    if (overlap_detail::avx512_enabled() && overlap_detail::overlap_avx512(a, pa, b, pb, out)) return out;
-    if (overlap_detail::avx2_enabled()) {
+    const unsigned paths = vector_paths();
+    if ((paths & 1u) != 0 && overlap_detail::overlap_avx512(a, pa, b, pb, out)) return out;
+    if ((paths & 2u) != 0) {
       overlap_detail::overlap_avx2(a, pa, b, pb, out);
       return out;
     }
