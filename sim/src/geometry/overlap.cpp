@@ -3,6 +3,8 @@
 // [SECTION] Clip buffer and one clip
 // [SECTION] Area, centroid, crossings and chains
 // [SECTION] Polygon–polygon
+// [SECTION] AVX2 prologue
+// [SECTION] AVX2 clips in registers
 // [SECTION] Separation bound
 // [SECTION] Polygon–half-plane
 // [SECTION] Public half-plane clip
@@ -546,10 +548,10 @@ void overlap_scalar_into(const ConvexPolygon& a, const Pose& pa, const ConvexPol
 
 // [SECTION] AVX2 prologue
 //
-// The scalar path with its two loops before clipping in 256-bit registers, for polygons of at
-// most 8 vertices: b's vertices into a's frame, and the facing line and reaching lines of a. Those
-// loops are about a fifth of the scalar path's instructions (callgrind), a shuffle-free job for
-// four lanes; the clips that follow need the scalar code's data-dependent control and share it.
+// The scalar path's steps before clipping in 256-bit registers, for polygons of at most 8
+// vertices: b's vertices into a's frame, the facing line and reaching lines of a, the distances of
+// b's vertices from the facing line and the crossings on all of b's edges. Then the clips, in
+// registers while the polygon has at most 4 vertices (next section), else in the scalar code.
 // Each lane does the scalar code's operations in its order (no FMA), maxima are exact in any
 // order, and the facing line is the first largest as in the scalar loop: bitwise the scalar
 // result, for every pair.

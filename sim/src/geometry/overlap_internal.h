@@ -1,6 +1,7 @@
-// What the two polygon–polygon overlap paths share: the portable scalar clipper (overlap.cpp) and
-// the AVX-512 one (overlap_avx512.cpp). The second must give bitwise the scalar result, so the
-// part after clipping — chains to normal, tangent and kind — is one inline function both call.
+// What the polygon–polygon overlap paths share: the portable scalar clipper and the AVX2 one
+// (overlap.cpp), and the AVX-512 one (overlap_avx512.cpp). The vector paths must give bitwise the
+// scalar result, so the part after clipping — chains to normal, tangent and kind — is one inline
+// function they all call.
 #pragma once
 
 #include <algorithm>

@@ -75,17 +75,18 @@ struct OverlapTolerance {
 /// that owner changes. a's lines are exact in its own frame, so only b's vertices carry the
 /// rounding of the transform.
 ///
-/// On a processor with AVX-512 (F, DQ, VL and BMI2), pairs of at most 8 vertices each take a
-/// vectorised copy of the same steps, which falls back to the scalar code for every case outside
-/// its common path. Its operations and their order are the scalar path's, so the result is bitwise
-/// the same on every machine (tested); RATCHET_SIMD=off in the environment turns it off.
+/// On a processor with AVX-512 (F, DQ, VL and BMI2), or else with AVX2 (and BMI1/2), pairs of at
+/// most 8 vertices each take a vectorised copy of the same steps, which hands every case outside
+/// its common path to the scalar code. Its operations and their order are the scalar path's, so the
+/// result is bitwise the same on every machine (tested); RATCHET_SIMD=off in the environment turns
+/// the vector paths off.
 Overlap overlap(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb);
 
 /// The same overlap by the portable scalar path alone: the reference the vectorised path is
 /// tested against.
 Overlap overlap_scalar(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb);
 
-/// Which path overlap() takes for small pairs on this machine: "avx512" or "scalar".
+/// Which path overlap() takes for small pairs on this machine: "avx512", "avx2" or "scalar".
 const char* overlap_path();
 
 /// A lower bound on the distance between polygon a at pa and polygon b at pb (unit: ℓ), for a
