@@ -84,7 +84,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   FUZZ_CHECK(std::abs(o.area - ex.area) <= 1e-12 * s * s, "area");
   FUZZ_CHECK(!o.normal_is_reliable() || ex.shared_boundary || o.crossings == ex.crossings, "crossings");
   // The AVX-512 path (where the processor has it) against the scalar path: bit for bit.
-  FUZZ_CHECK(testing::bitwise_same(o, overlap_scalar(a, pa, b, pb)), "the AVX-512 and scalar paths differ");
+  FUZZ_CHECK(testing::bitwise_same(o, overlap_scalar(a, pa, b, pb)), "the vector and scalar paths differ");
 #undef FUZZ_CHECK
   return 0;
 }
