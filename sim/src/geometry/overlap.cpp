@@ -609,9 +609,10 @@ RATCHET_AVX2 inline V4 to_frame_y(V4 rc, V4 rs, V4 dry, V4 bx, V4 by) {
 // After the facing line has cut, the polygon has at most 4 vertices for nine pairs in ten: then it
 // is held in one register per coordinate (vertex i in lane i; lanes ≥ n hold copies of vertices),
 // and each later clip is a few vector operations — the distances, a movemask for the outside
-// vertices, the two crossings in scalar code from the lanes stored to the stack, and the new
-// polygon by one table-indexed permutation and two blends. Every value is the scalar clip's, by
-// the same operations in the same order. The scalar code's box test (skip a line when the box of
+// vertices, the crossings on every edge (computed before the clip knows which two it needs, so
+// that the divisions run beside the bit work that finds them), and the new polygon by one
+// table-indexed permutation and two blends. Every value is the scalar clip's, by the same
+// operations in the same order. The scalar code's box test (skip a line when the box of
 // what is left lies inside it) is replaced by a bound that says when skipping and clipping agree,
 // as in the AVX-512 path; anything else — a vertex within rounding of a line, more than one
 // outside run, a result of more than 4 vertices, an area too small to divide by, more than one
