@@ -139,6 +139,29 @@ struct Box {
   }
 };
 
+// The run of inside vertices of an n-gon (n ≤ 64) cut by a line, from the bits of its vertices
+// outside the line (neither none nor all): the entering edge e (vertex e outside, e + 1 not), the
+// leaving edge l, and the inside vertices e + 1 … l, `run` of them, cyclically. The edges are
+// where the bit changes, found with a rotate, an and and a count of trailing zeros. `single` is
+// false when rounding made more than one outside run (then e and l are the first of each).
+struct InsideRun {
+  int enter, leave, run;
+  bool single;
+};
+
+[[gnu::always_inline]] inline InsideRun inside_run(std::uint64_t out_mask, int n) {
+  const std::uint64_t all = n == 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << n) - 1;
+  const std::uint64_t next = ((out_mask >> 1) | (out_mask << (n - 1))) & all;  // bit i: vertex i+1 outside
+  const std::uint64_t enters = out_mask & ~next, leaves = ~out_mask & next & all;
+  InsideRun r;
+  r.enter = __builtin_ctzll(enters);
+  r.leave = __builtin_ctzll(leaves);
+  r.single = (enters & (enters - 1)) == 0;
+  r.run = r.leave - r.enter;
+  r.run += r.run <= 0 ? n : 0;
+  return r;
+}
+
 enum class Clip { kUncut, kCut, kEmpty };
 
 // Clips *cur by the half-plane nx·x + ny·y ≤ c into *tmp and swaps the two; when it cuts, `box`
@@ -160,21 +183,17 @@ enum class Clip { kUncut, kCut, kEmpty };
                                               std::uint64_t out_mask, Box& box) {
   ClipPoly& in = *cur;
   const int n = in.n;
-  int changes = 0, enter = 0, leave = 0;
+  int changes = 0, enter = 0, leave = 0, run = 0;
   if (n <= 64) {
-    // The edges that enter and leave the half-plane are where the bit of `out_mask` changes,
-    // found with a rotate, an and and a count of trailing zeros.
     const std::uint64_t all = n == 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << n) - 1;
     if (out_mask == 0) return Clip::kUncut;  // nothing outside: the line does not cut
     if (out_mask == all) {
       in.n = 0;
       return Clip::kEmpty;
     }
-    const std::uint64_t next = ((out_mask >> 1) | (out_mask << (n - 1))) & all;  // bit i: vertex i+1 outside
-    const std::uint64_t enters = out_mask & ~next, leaves = ~out_mask & next & all;
-    enter = __builtin_ctzll(enters);
-    leave = __builtin_ctzll(leaves);
-    changes = (enters & (enters - 1)) == 0 ? 2 : 4;  // one entering edge, or more (rounding)
+    const InsideRun r = inside_run(out_mask, n);
+    enter = r.enter, leave = r.leave, run = r.run;
+    changes = r.single ? 2 : 4;  // one entering edge, or more (rounding)
   } else {
     int outside = 0;
     for (int i = 0; i < n; ++i) outside += d[i] > 0.0;
@@ -211,9 +230,7 @@ enum class Clip { kUncut, kCut, kEmpty };
     double lx = xi, hx = xi, ly = yi, hy = yi;
     int m = 1;
     int k = e1 == n ? 0 : e1;
-    int run = leave - enter;
-    run += run <= 0 ? n : 0;  // inside vertices enter+1 … leave, cyclically
-    for (int r = 0; r < run; ++r) {
+    for (int r = 0; r < run; ++r) {  // inside vertices enter+1 … leave, cyclically
       const double px = ix[k], py = iy[k];
       ox[m] = px, oy[m] = py, oo[m] = io[k];
       lx = std::min(lx, px), hx = std::max(hx, px);
@@ -718,12 +735,9 @@ RATCHET_AVX2 inline void hand_back(const Lanes4& p, ClipPoly* cur) {
       set_normal(out, fallback_normal(-f.dr_world));
       return Taken::kDone;
     }
-    const unsigned after = ((om >> 1) | (om << (n - 1))) & all;  // bit i: vertex i+1 outside
-    const unsigned enters = om & ~after, leaves = ~om & after & all;
-    if ((enters & (enters - 1)) != 0) break;  // more than one outside run
-    const int e = __builtin_ctz(enters), l = __builtin_ctz(leaves);
-    int run = l - e;
-    run += run <= 0 ? n : 0;  // inside vertices e+1 … l
+    const InsideRun r = inside_run(om, n);
+    if (!r.single) break;  // more than one outside run
+    const int e = r.enter, l = r.leave, run = r.run;
     if (run + 2 > 4) break;
     todo &= todo - 1;
     // Lane 0 the entering crossing (edge e), lanes 1 … run the inside vertices, lane run + 1 the
@@ -823,13 +837,9 @@ RATCHET_AVX2 inline void hand_back(const Lanes4& p, ClipPoly* cur) {
   const int n = cur->n;
   const unsigned all = (1u << n) - 1u;
   if ((todo & 1) == 0 || om == 0 || om == all) return Taken::kNone;
-  const unsigned after = ((om >> 1) | (om << (n - 1))) & all;  // bit i: vertex i+1 outside
-  const unsigned enters = om & ~after, leaves = ~om & after & all;
-  if ((enters & (enters - 1)) != 0) return Taken::kNone;
-  const int e = __builtin_ctz(enters), l = __builtin_ctz(leaves);
-  int run = l - e;
-  run += run <= 0 ? n : 0;  // inside vertices e+1 … l
-  if (run > 2) return Taken::kNone;
+  const InsideRun r = inside_run(om, n);
+  const int e = r.enter, l = r.leave, run = r.run;
+  if (!r.single || run > 2) return Taken::kNone;
   todo &= todo - 1;
   const double* x = cur->x;
   const double* y = cur->y;
