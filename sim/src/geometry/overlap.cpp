@@ -707,9 +707,8 @@ RATCHET_AVX2 inline void hand_back(const Lanes4& p, ClipPoly* cur) {
   const int na = a.size();
   const Vec2* an = a.normals().data();
   const double* ad = a.offsets().data();
-  // How far outside a line a vertex must be for the scalar box test to fail for certain (the
-  // AVX-512 path's bound, from the rounding of the box test and of the distances).
-  const double sure = 64.0 * (std::numeric_limits<double>::epsilon() / 2) * 2.0 * (f.ra + f.rb);
+  // How far outside a line a vertex must be for the scalar box test to fail for certain.
+  const double sure = overlap_detail::sure_outside(f.ra, f.rb);
   const V4 zero = _mm256_setzero_pd(), vsure = _mm256_set1_pd(sure);
   alignas(32) double xs[4], ys[4];
   while (todo != 0) {

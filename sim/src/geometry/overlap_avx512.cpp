@@ -178,7 +178,7 @@ RATCHET_AVX512 inline V distance(V x, V y, const Line& l) {
 //
 // The scalar code skips a line, once something has been cut, when the box of what is left lies
 // inside it. Where no vertex is outside, skipping and clipping agree. Where one is outside by more
-// than `sure`, the box cannot be inside either (see overlap_avx512), so the scalar code clips too.
+// than `sure`, the box cannot be inside either (see sure_outside), so the scalar code clips too.
 // Only a vertex outside by less than that — within rounding of the line — is left to the scalar
 // code.
 // Lanes of a clipped polygon: the old lanes rotated by idx, lane 0 from the crossings' lane ie, and
@@ -296,14 +296,8 @@ RATCHET_AVX512 bool overlap_avx512(const ConvexPolygon& a, const Pose& pa, const
   std::uint64_t todo =
       facing == 0 ? reach_mask : ((reach_mask >> facing) | (reach_mask << (na - facing))) & all_lines;
 
-  // How far outside a line a vertex must be for the scalar box test to fail for certain. The box
-  // test computes B = nx·cx + ny·cy + |nx|·ex + |ny|·ey from the box's centre and half extents;
-  // B ≤ c with the exact support S of the box ≥ n·v for every vertex v. With M a bound on |c| and
-  // on every coordinate (b lies within |dr| + r_b ≤ r_a + 2 r_b of a's centroid, |c| ≤ r_a),
-  // |B − S| ≤ 19 u M and the computed distance of a vertex is within 8 u M of n·v − c (u the unit
-  // roundoff). So a box inside the line bounds every computed distance by 27 u M; `sure` is more
-  // than twice that.
-  const double sure = 64.0 * (std::numeric_limits<double>::epsilon() / 2) * 2.0 * (ra + rb);
+  // How far outside a line a vertex must be for the scalar box test to fail for certain.
+  const double sure = sure_outside(ra, rb);
   const Vec2* an = a.normals().data();
   const double* ad = a.offsets().data();
   bool cut = false;

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <algorithm>
+#include <limits>
 
 #include "ratchet/sim/geometry/overlap.h"
 
@@ -76,6 +77,18 @@ inline void finish_normal_and_kind(Overlap& out, int count, const Vec2& sum, con
   } else {
     out.kind = count == 1 ? OverlapKind::kContact : OverlapKind::kMultiCrossing;
   }
+}
+
+/// How far outside a line of a (in a's frame) a vertex of b must be for the scalar clipper's box
+/// test to fail for certain, so that the vector paths may clip where it would: ra and rb are the
+/// bounding radii. The box test computes B = nx·cx + ny·cy + |nx|·ex + |ny|·ey from the box's
+/// centre and half extents; B ≤ c with the exact support S of the box ≥ n·v for every vertex v.
+/// With M a bound on |c| and on every coordinate (b lies within |dr| + r_b ≤ r_a + 2 r_b of a's
+/// centroid, |c| ≤ r_a), |B − S| ≤ 19 u M and the computed distance of a vertex is within 8 u M of
+/// n·v − c (u the unit roundoff). So a box inside the line bounds every computed distance by
+/// 27 u M; this is more than twice that.
+inline double sure_outside(double ra, double rb) {
+  return 64.0 * (std::numeric_limits<double>::epsilon() / 2) * 2.0 * (ra + rb);
 }
 
 /// Chains (in a's body frame, relative to its centroid), normal, tangent and kind of an overlap
