@@ -81,8 +81,9 @@ struct Reader {
 };
 
 // The records of many contacts are written per snapshot: each is gathered into one small buffer
-// and appended at once (with a bounds check per value, the snapshots took most of bench step's
-// integrate phase). The bytes are those of the values put() one after the other.
+// and appended at once, not value by value through a bounds check each (with the health check's
+// message built only on failure, bench step's integrate phase went 6.3–7.1 → 4.2–5.4 us a step).
+// The bytes are those of the values put() one after the other.
 template <class... T>
 void put_packed(Writer& w, const T&... v) {
   std::uint8_t buf[(sizeof(T) + ...)];
