@@ -777,13 +777,9 @@ RATCHET_AVX2 inline void hand_back(const Lanes4& p, ClipPoly* cur) {
   _mm256_store_pd(sums, acc);
   const double a2 = sums[0], cx = sums[1], cy = sums[2];
   // One chain: the owner changes exactly twice, from the clipper to b at `start`, back at `end`.
-  const unsigned all = (1u << n) - 1u, ob = p.owner;
-  const unsigned prev = ((ob << 1) | (ob >> (n - 1))) & all;  // bit k: the owner of edge k − 1
-  const unsigned changed = prev ^ ob, ms = prev & ~ob & all, me = ~prev & ob & all;
-  const unsigned rest = changed & (changed - 1);
-  const bool two = changed != 0 && rest != 0 && (rest & (rest - 1)) == 0;
+  int start, end;
+  const bool two = overlap_detail::one_chain(p.owner, n, start, end);
   _mm256_store_pd(xs, p.x), _mm256_store_pd(ys, p.y);
-  const int start = 31 - __builtin_clz(ms | 1u), end = 31 - __builtin_clz(me | 1u);
   const double chx = xs[end] - xs[start], chy = ys[end] - ys[start];
   const double tol = f.tol;
   if (!two || !(chx * chx + chy * chy > 16.0 * tol * tol) || !(a2 > 1e-290)) {
@@ -932,7 +928,7 @@ RATCHET_AVX2 void overlap_avx2(const ConvexPolygon& a, const Pose& pa, const Con
     const V4 out0 = _mm256_cmp_pd(d0, zero, _CMP_GT_OQ), out1 = _mm256_cmp_pd(d1, zero, _CMP_GT_OQ);
     facing_mask = bits(out0, out1) & ((1u << nb) - 1u);
     // The crossing on every edge i → i+1 of b with the facing line, as the lane clips compute
-    // them (clips_in_lanes): the first clip then only picks two, and its divisions run beside the
+    // them (lanes_rest): the first clip then only picks two, and its divisions run beside the
     // bit work that finds them. Lane i+1 of vertex i is the next lane, and vertex 0 for i = nb−1.
     V4 xn0, yn0, dn0, xn1 = x1, yn1 = y1, dn1 = d1;
     if (nb <= 4) {

@@ -346,11 +346,8 @@ RATCHET_AVX512 bool overlap_avx512(const ConvexPolygon& a, const Pose& pa, const
   const Vec2 centroid(x0 + cx / (3.0 * a2), y0 + cy / (3.0 * a2));
 
   // One chain when the owner changes exactly twice: from the clipper to b at `start`, back at `end`.
-  const unsigned all = low(n), ob = p.owner;
-  const unsigned prev = ((ob << 1) | (ob >> (n - 1))) & all;  // bit k: owner of edge k−1
-  const unsigned ms = prev & ~ob & all, me = ~prev & ob & all;
-  if (__builtin_popcount((prev ^ ob) & all) != 2) return false;
-  const int start = 31 - __builtin_clz(ms | 1u), end = 31 - __builtin_clz(me | 1u);
+  int start, end;
+  if (!one_chain(p.owner, n, start, end)) return false;
   const double sx = lane(p.x, start), sy = lane(p.y, start), ex = lane(p.x, end), ey = lane(p.y, end);
   const double chx = ex - sx, chy = ey - sy;
   if (!(chx * chx + chy * chy > 16.0 * tol * tol)) return false;

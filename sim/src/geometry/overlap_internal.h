@@ -79,6 +79,18 @@ inline void finish_normal_and_kind(Overlap& out, int count, const Vec2& sum, con
   }
 }
 
+/// The vector paths' one-chain case, from the owner bits of an n-gon (bit k: the owner of edge
+/// k → k+1, 1 for a clipping line): true when the owner changes exactly twice, from the clipper
+/// to b at vertex `start` and back at vertex `end` (the vertices area_centroid would name).
+inline bool one_chain(unsigned owner, int n, int& start, int& end) {
+  const unsigned all = (1u << n) - 1u;
+  const unsigned prev = ((owner << 1) | (owner >> (n - 1))) & all;  // bit k: the owner of edge k − 1
+  const unsigned changed = prev ^ (owner & all), ms = prev & ~owner & all, me = ~prev & owner & all;
+  const unsigned rest = changed & (changed - 1);  // (no popcount: the AVX2 path has no POPCNT target)
+  start = 31 - __builtin_clz(ms | 1u), end = 31 - __builtin_clz(me | 1u);
+  return changed != 0 && rest != 0 && (rest & (rest - 1)) == 0;
+}
+
 /// How far outside a line of a (in a's frame) a vertex of b must be for the scalar clipper's box
 /// test to fail for certain, so that the vector paths may clip where it would: ra and rb are the
 /// bounding radii. The box test computes B = nx·cx + ny·cy + |nx|·ex + |ny|·ey from the box's
