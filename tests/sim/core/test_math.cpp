@@ -1,0 +1,90 @@
+// cos_sin (sim/core/math.h): the project's own cosine and sine, against long double references.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "ratchet/sim/core/math.h"
+
+namespace ratchet {
+namespace {
+
+// |v − ref| in units of the last place of ref rounded to double.
+double ulps(double v, long double ref) {
+  const double r = std::abs(static_cast<double>(ref));
+  const double ulp = std::nextafter(r, std::numeric_limits<double>::infinity()) - r;
+  return static_cast<double>(std::fabs(static_cast<long double>(v) - ref)) / ulp;
+}
+
+struct Worst {
+  double rel = 0.0;  // in ulps, where |value| ≥ 1e-3
+  double abs = 0.0;
+  void check(double theta) {
+    const CosSin cs = cos_sin(theta);
+    const long double x = theta, rc = cosl(x), rs = sinl(x);
+    if (std::fabs(rc) >= 1e-3L) rel = std::max(rel, ulps(cs.c, rc));
+    if (std::fabs(rs) >= 1e-3L) rel = std::max(rel, ulps(cs.s, rs));
+    abs =
+        std::max({abs, static_cast<double>(std::fabs(cs.c - rc)), static_cast<double>(std::fabs(cs.s - rs))});
+  }
+};
+
+}  // namespace
+
+// long double (x87, 64-bit significand) sinl and cosl are 2¹¹ times finer than double: a
+// reference whose own error is far below the tolerances. The tolerances are the method's (see
+// math.h): the reduction r = θ − kπ/2 rounds once (½ ulp of r), the series adds about ½ ulp,
+// and the quadrant fold none; 1.5 ulp is what grains' angles (|θ| ≤ 4) reach, 2.5 the largest
+// angles before the fallback. Absolute errors stay within 2⁻⁵² + 2⁻⁵⁴ (a unit in the last place
+// of 1, and a rounding).
+TEST_CASE("cos_sin: within 1.5 ulp for grain angles and 2.5 ulp up to 8e5 rad", "[math]") {
+  std::mt19937_64 rng(11);
+  Worst small, large;
+  std::uniform_real_distribution<double> grain(-4.0, 4.0), wide(-8e5, 8e5);
+  for (int i = 0; i < 400000; ++i) small.check(grain(rng));
+  for (int i = 0; i < 400000; ++i) large.check(wide(rng));
+  INFO("grain angles: " << small.rel << " ulp, " << small.abs << " abs; up to 8e5: " << large.rel << " ulp");
+  CHECK(small.rel <= 1.5);
+  CHECK(large.rel <= 2.5);
+  CHECK(std::max(small.abs, large.abs) <= 0x1.4p-52);
+}
+
+TEST_CASE("cos_sin: near the multiples of pi/2 a passing-through-zero value is off by at most 2^-60",
+          "[math]") {
+  // Where cos or sin passes through zero the reduction cancels: the absolute error is what counts
+  // for a rotation (its entries are added to numbers of size 1).
+  double worst = 0.0;
+  for (int k = -20000; k <= 20000; ++k) {
+    const double x = k * 1.5707963267948966;
+    for (double theta : {x, std::nextafter(x, 1e9), std::nextafter(x, -1e9), x + 1e-9, x - 1e-12}) {
+      const CosSin cs = cos_sin(theta);
+      const long double rc = cosl(static_cast<long double>(theta)),
+                        rs = sinl(static_cast<long double>(theta));
+      const long double small = std::fabs(rc) < std::fabs(rs) ? std::fabs(cs.c - rc) : std::fabs(cs.s - rs);
+      worst = std::max(worst, static_cast<double>(small));
+    }
+  }
+  CHECK(worst <= 0x1p-60);
+}
+
+TEST_CASE("cos_sin: exact values, symmetry and the fallback beyond 8e5 rad", "[math]") {
+  CHECK(cos_sin(0.0).c == 1.0);
+  CHECK(cos_sin(0.0).s == 0.0);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-100.0, 100.0);
+  for (int i = 0; i < 10000; ++i) {
+    const double t = u(rng);
+    const CosSin p = cos_sin(t), m = cos_sin(-t);
+    REQUIRE(p.c == m.c);   // cos is even
+    REQUIRE(p.s == -m.s);  // sin is odd
+    REQUIRE(std::abs(p.c * p.c + p.s * p.s - 1.0) <= 4e-16);
+  }
+  for (double big : {8.5e5, -3e7, 1e300}) {
+    CHECK(cos_sin(big).c == std::cos(big));
+    CHECK(cos_sin(big).s == std::sin(big));
+  }
+  CHECK(std::isnan(cos_sin(std::numeric_limits<double>::quiet_NaN()).c));
+  CHECK(std::isnan(cos_sin(std::numeric_limits<double>::infinity()).s));
+}
+
+}  // namespace ratchet
