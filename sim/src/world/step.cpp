@@ -374,10 +374,17 @@ void World::Impl::evaluate_forces(double dt_memory) {
         else
           f += po.force, tau += po.torque_i;
       }
-      for (int k = 0; k < kWallCount; ++k) {
-        const WallOut& wo = wall_out[static_cast<std::size_t>(i) * kWallCount + k];
-        f += wo.force;
-        tau += wo.torque;
+      // The wall slots of a grain touching no wall hold +0 (wall_hit): adding four of them is
+      // adding one, which is not reading them.
+      if (wall_hit[i] == 0) {
+        f += Vec2(0.0, 0.0);
+        tau += 0.0;
+      } else {
+        for (int k = 0; k < kWallCount; ++k) {
+          const WallOut& wo = wall_out[static_cast<std::size_t>(i) * kWallCount + k];
+          f += wo.force;
+          tau += wo.torque;
+        }
       }
       acc_new[i] = f * inv_mass[i];
       if (has_gravity) acc_new[i] += g_acc;
