@@ -34,7 +34,7 @@ std::uint64_t fnv1a(const std::uint8_t* p, std::size_t n) {
 // resize per value, bench step's integrate phase took 8.5 instead of 7.8 us a step), and whole
 // arrays are copied at once (a
 // std::vector<Vec2> is its doubles in order, the bytes put() of each element would write).
-// finish() trims the buffer to what was written.
+// finish() trims the buffer to what was written (a health check's snapshot skips that, see save_into).
 struct Writer {
   std::vector<std::uint8_t>& out;
   std::size_t at = 0;
@@ -142,16 +142,25 @@ void seal_checkpoint(std::vector<std::uint8_t>& bytes) {
   std::memcpy(bytes.data() + bytes.size() - 8, &sum, 8);
 }
 
+std::vector<std::uint8_t> World::Impl::sealed_last_good() const {
+  std::vector<std::uint8_t> bytes(last_good.begin(),
+                                  last_good.begin() + static_cast<std::ptrdiff_t>(last_good_size));
+  if (!bytes.empty()) seal_checkpoint(bytes);
+  return bytes;
+}
+
 std::vector<std::uint8_t> World::Impl::save(bool seal) const {
   std::vector<std::uint8_t> bytes;
   save_into(bytes, seal);
   return bytes;
 }
 
-void World::Impl::save_into(std::vector<std::uint8_t>& bytes, bool seal) const {
+std::size_t World::Impl::save_into(std::vector<std::uint8_t>& bytes, bool seal, bool trim) const {
   // An upper bound of the size (per grain 176 bytes of state and pose, per memory 25, per pair
-  // and wall contact 96 and 72, a few hundred fixed): the reused buffer of a health check's
-  // snapshot only grows (zero-filled) by what the last one did not have.
+  // and wall contact 96 and 72, a few hundred fixed). A health check's snapshot (trim false)
+  // keeps the buffer at that size and returns the length written: trimmed, the next resize
+  // zero-filled the bound's excess every time (most of it: callgrind counted 275 000
+  // instructions of memset a snapshot of the paper sample).
   Writer w{bytes};
   bytes.resize(1024 + static_cast<std::size_t>(n) * 360 + (memory.size() + wall_memory.size()) * 33 +
                pair_out.size() * 96 + wall_out.size() * 72);
@@ -195,8 +204,11 @@ void World::Impl::save_into(std::vector<std::uint8_t>& bytes, bool seal) const {
   for (const double f : wall_contact_force) w.put(f);
 
   w.put(std::uint64_t{0});
+  const std::size_t written = w.at;
+  if (!trim) return written;
   w.finish();
   if (seal) seal_checkpoint(w.out);
+  return written;
 }
 
 Result<bool> World::Impl::restore(std::span<const std::uint8_t> bytes) {
@@ -301,6 +313,7 @@ Result<bool> World::Impl::restore(std::span<const std::uint8_t> bytes) {
   s.profile = profile;
   s.failure.reset();
   s.last_good.assign(bytes.begin(), bytes.end());
+  s.last_good_size = bytes.size();
   *this = std::move(s);
   return true;
 }

@@ -549,7 +549,7 @@ bool World::Impl::check_health() {
           << scene.health.max_kinetic_energy << "), fastest grain " << fastest << "; " << cause_time_step();
     });
   }
-  save_into(last_good, false);  // sealed when used
+  last_good_size = save_into(last_good, false, false);  // sealed when used
   return true;
 }
 

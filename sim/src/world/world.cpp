@@ -199,8 +199,7 @@ bool World::step() {
   w.profile.integrate += seconds_since(t0);
   if (!healthy) {
     Failure f = *w.failure;
-    seal_checkpoint(w.last_good);
-    w.restore(w.last_good);  // back to the last state that passed a check
+    w.restore(w.sealed_last_good());  // back to the last state that passed a check
     w.failure = std::move(f);
     return false;
   }
@@ -398,9 +397,7 @@ std::vector<std::uint8_t> World::save_state() const {
   return impl_->save();
 }
 std::vector<std::uint8_t> World::save_last_good_state() const {
-  std::vector<std::uint8_t> bytes = impl_->last_good;
-  if (!bytes.empty()) seal_checkpoint(bytes);
-  return bytes;
+  return impl_->sealed_last_good();
 }
 Result<bool> World::restore_state(std::span<const std::uint8_t> bytes) {
   Result<bool> r = impl_->restore(bytes);

@@ -151,9 +151,13 @@ struct World::Impl {
   std::vector<ThreadTally> tally;
 
   std::optional<Failure> failure;
-  /// save(false) at the last passed health check: the checksum is left out (it costs more than the
-  /// rest of the snapshot) until the bytes are used, by seal_checkpoint().
+  /// save_into(last_good, false, false) at the last passed health check: its first last_good_size
+  /// bytes. The checksum is left out (it costs more than the rest of the snapshot) until the bytes
+  /// are used, by sealed_last_good().
   std::vector<std::uint8_t> last_good;
+  std::size_t last_good_size = 0;
+  /// The last good state as checkpoint bytes (empty before the first health check).
+  std::vector<std::uint8_t> sealed_last_good() const;
   StepProfile profile;
 
   const ConvexPolygon& shape_of(std::uint32_t i) const { return scene.grains[i].shape; }
@@ -172,7 +176,9 @@ struct World::Impl {
   // Checkpoint helpers (checkpoint.cpp).
   /// The whole state as checkpoint bytes; without `seal` the trailing checksum is zero.
   std::vector<std::uint8_t> save(bool seal = true) const;
-  void save_into(std::vector<std::uint8_t>& bytes, bool seal) const;
+  /// Writes the state into `bytes`; with `trim` false the buffer may hold more than the length
+  /// returned (and `seal` is ignored).
+  std::size_t save_into(std::vector<std::uint8_t>& bytes, bool seal, bool trim = true) const;
   Result<bool> restore(std::span<const std::uint8_t> bytes);
   std::uint64_t hash() const;
 
