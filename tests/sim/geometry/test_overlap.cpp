@@ -520,6 +520,32 @@ TEST_CASE("overlap: a vertex within rounding of a later line is left to the scal
   CHECK(compared == 3 * 3 * 13 * 3 * 2);
 }
 
+TEST_CASE("overlap: two bars crossing, a four-vertex overlap with two chains", "[geometry][overlap][simd]") {
+  // A thin tapered bar b across a bar a: the overlap is a quadrilateral whose edges are a's, b's,
+  // a's and b's in turn, so four crossings in two chains. It stays within the vector paths' four
+  // lanes through both clips, and their one-chain test must turn it down (a test that accepted
+  // four owner changes as one chain would report a contact with two crossings). Against the exact
+  // kernel and bitwise against the scalar path, in both orders.
+  const ConvexPolygon a = box(4.0, 0.4);
+  const Pose pa{Vec2(0.0, 0.0), Rot::from_angle(0.0)};
+  Vec2 c;
+  const std::vector<Vec2> bar = {{-0.25, -2.0}, {0.25, -2.0}, {0.15, 2.0}, {-0.15, 2.0}};
+  auto made = ConvexPolygon::from_vertices(bar, &c);
+  REQUIRE(made.ok());
+  const ConvexPolygon b = std::move(made).value();
+  int cases = 0;
+  for (double turn : {0.0, 0.3, -0.7, 1.2, 2.5}) {
+    for (const Vec2& shift : {Vec2(0.0, 0.0), Vec2(0.3, 0.05), Vec2(-0.6, -0.08)}) {
+      const Pose pb{shift, Rot::from_angle(turn)};
+      check_case("turn " + std::to_string(turn) + " shift " + std::to_string(shift.x()), a, pa, b, pb,
+                 {{K::kMultiCrossing}});
+      CHECK(overlap(a, pa, b, pb).crossings == 4);
+      ++cases;
+    }
+  }
+  CHECK(cases == 15);
+}
+
 TEST_CASE("overlap: the AVX-512 path is bitwise the scalar path, and takes the common pairs",
           "[geometry][overlap][simd]") {
   // overlap() takes a vectorised path on processors with AVX-512 and falls back to the scalar code
