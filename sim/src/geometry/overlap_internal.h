@@ -126,6 +126,10 @@ inline void finish_overlap_one(Overlap& out, const Vec2& start, const Vec2& end,
   finish_normal_and_kind(out, 1, Vec2(end - start), a, pa, b, dr_world, s, tol);
 }
 
+/// The grain–wall overlap by the general clip alone, for every case: the reference that
+/// overlap(a, pa, wall)'s common-case path is tested against, bit for bit.
+Overlap overlap_wall_general(const ConvexPolygon& a, const Pose& pa, const HalfPlane& wall);
+
 /// True when this processor runs the AVX-512 path and RATCHET_SIMD is not "off".
 bool avx512_enabled();
 /// True when this processor has AVX2, BMI1 and BMI2 and RATCHET_SIMD is not "off".

@@ -371,6 +371,56 @@ TEST_CASE("overlap: a grain against a wall", "[geometry][overlap][wall]") {
   CHECK(overlap(s, Pose::from(Vec2(3.0, 1.5), 0.0), floor).kind == K::kSeparate);
 }
 
+TEST_CASE("overlap: grains against walls, the common-case path against the general clip and the exact kernel",
+          "[geometry][overlap][wall]") {
+  // overlap(grain, wall) takes a path of its own for a polygon cut by the wall line into one run
+  // of vertices in the solid, and the general clip otherwise. Voronoi grains at random angles
+  // against the four walls, from clear of the wall to wholly inside it: every result bitwise the
+  // general clip's; the area within 1e-14 and the centroid within 1e-12 of the exact overlap with
+  // the solid (a box of side 40 whose edge is the wall line); a partial overlap has one chain of
+  // two crossings, whose end minus start turned by −90° is the wall normal.
+  const auto sample = make_voronoi_sample({6, 6, 1.0, 9}).value();
+  const double side = 40.0;
+  const ConvexPolygon solid = box(side, side);
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> turn(-3.2, 3.2), depth(-0.2, 1.3), along(-2.0, 2.0);
+  int compared = 0, partial = 0, inside = 0;
+  for (int w = 0; w < 4; ++w) {
+    const Vec2 normal = w == 0   ? Vec2(0.0, 1.0)
+                        : w == 1 ? Vec2(0.0, -1.0)
+                        : w == 2 ? Vec2(1.0, 0.0)
+                                 : Vec2(-1.0, 0.0);
+    const double offset = w % 2 == 0 ? 0.5 : -0.5;  // the solid {normal·x ≤ offset}
+    const HalfPlane wall{normal, offset};
+    // The solid as a polygon: its edge facing the box on the wall line.
+    const Pose solid_pose{normal * (offset - 0.5 * side), Rot::from_angle(0.0)};
+    for (const ConvexPolygon& g : sample.grains) {
+      for (int k = 0; k < 12; ++k) {
+        const double r = g.bounding_radius();
+        const Vec2 at = normal * (offset + r - depth(rng) * 2.0 * r) + perp(normal) * along(rng);
+        const Pose pg = Pose::from(at, turn(rng));
+        const Overlap o = trapped([&] { return overlap(g, pg, wall); });
+        INFO("wall " << w << " grain of " << g.size() << " vertices, kind " << to_string(o.kind));
+        REQUIRE(bitwise_same(o, overlap_detail::overlap_wall_general(g, pg, wall)));
+        const auto ex = exact_overlap(g, pg, solid, solid_pose);
+        CHECK(std::abs(o.area - ex.area) <= 1e-14);
+        if (ex.area > 1e-12) CHECK((o.centroid - ex.centroid).norm() <= 1e-12);
+        CHECK(o.normal == normal);
+        if (o.kind == K::kContact) {
+          ++partial;
+          CHECK(o.crossings == 2);
+          CHECK((perp_cw(o.chains[0].end - o.chains[0].start).normalized() - normal).norm() <= 1e-9);
+        }
+        inside += o.kind == K::kContainment;
+        ++compared;
+      }
+    }
+  }
+  CHECK(compared == 4 * 36 * 12);
+  CHECK(partial > compared / 3);
+  CHECK(inside > 0);
+}
+
 TEST_CASE("overlap: the same input gives bitwise the same result", "[geometry][overlap]") {
   auto sample = make_voronoi_sample({20, 20, 1.0, 2}).value();
   PairSetDef def;
