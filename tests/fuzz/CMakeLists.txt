@@ -19,4 +19,5 @@ target_link_libraries(exact_reference PUBLIC ratchet_sim PRIVATE CGAL::CGAL)
 
 add_executable(fuzz_overlap fuzz_overlap.cpp)
 target_link_libraries(fuzz_overlap PRIVATE ratchet_sim exact_reference)
+target_include_directories(fuzz_overlap PRIVATE ${RATCHET_ROOT}/sim/src)  # overlap_wall_general
 target_link_options(fuzz_overlap PRIVATE -fsanitize=fuzzer)

@@ -3,12 +3,16 @@
 // their poses, placed so that their bounding circles meet. Any NaN, an area off by more than
 // 1e-12 s² (s the larger bounding radius), a reliable normal with the wrong crossing count, or a
 // result of overlap() that is not bitwise the scalar path's aborts.
+// The same bytes then pick a wall through a's bounding circle (from clear of a to beyond it):
+// overlap(a, wall) must be bitwise the general clip's (overlap_wall_general), finite, and within
+// 1e-12 s² of the exact overlap with the solid (a box of side 40 s, one edge on the wall line).
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <vector>
 
+#include "geometry/overlap_internal.h"
 #include "ratchet/sim/geometry/overlap.h"
 #include "support/exact_overlap.h"
 #include "support/same_overlap.h"
@@ -86,5 +90,34 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   // The AVX-512 path (where the processor has it) against the scalar path: bit for bit.
   FUZZ_CHECK(testing::bitwise_same(o, overlap_scalar(a, pa, b, pb)), "the vector and scalar paths differ");
 #undef FUZZ_CHECK
+
+  // A wall: the solid {n·x ≤ offset}, its line at signed distance h0 from a's centroid, in
+  // ±1.2 bounding radii. (Past the end of the input the bytes read as zeros: shifted so that zeros
+  // give a wall at a slant that cuts a.)
+  const double u_phi = in.unit(), u_h = in.unit();
+  const double phi = 2.0 * M_PI * std::fmod(u_phi + 0.1, 1.0);
+  const double h0 = (1.2 - 2.4 * std::fmod(u_h + 0.6, 1.0)) * a.bounding_radius();
+  const Vec2 n(std::cos(phi), std::sin(phi));
+  // a near the origin: far from it, the wall's offset alone rounds by more than the tolerance
+  // (1e6 · 2⁻⁵³ ≈ 1e-10), and there is no exact solid to compare with.
+  const Pose pw{ra - Vec2(far, -far), pa.q};
+  const HalfPlane wall{n, n.dot(pw.r) + h0};
+  const Overlap w = overlap(a, pw, wall);
+  const double side = 40.0 * s;
+  const ConvexPolygon solid = ConvexPolygon::from_vertices(std::vector<Vec2>{{-0.5 * side, -0.5 * side},
+                                                                             {0.5 * side, -0.5 * side},
+                                                                             {0.5 * side, 0.5 * side},
+                                                                             {-0.5 * side, 0.5 * side}})
+                                  .value();
+  // Body +y along n: the box's top edge on the wall line.
+  const Pose ps{pw.r + (h0 - 0.5 * side) * n, Rot{n.y(), -n.x()}};
+  const auto ew = testing::exact_overlap(a, pw, solid, ps);
+#define WALL_CHECK(cond, what) \
+  if (!(cond)) fail(what, w, ew, a, pw, solid, ps)
+  WALL_CHECK(std::isfinite(w.area) && w.centroid.allFinite() && w.normal.allFinite(), "wall: non-finite");
+  WALL_CHECK(std::abs(w.area - ew.area) <= 1e-12 * s * s, "wall: area");
+  WALL_CHECK(testing::bitwise_same(w, overlap_detail::overlap_wall_general(a, pw, wall)),
+             "wall: the common-case path and the general clip differ");
+#undef WALL_CHECK
   return 0;
 }
