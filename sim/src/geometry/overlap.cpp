@@ -1099,47 +1099,29 @@ Overlap overlap(const ConvexPolygon& a, const Pose& pa, const HalfPlane& wall) {
   const std::uint64_t all = na == 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << na) - 1;
   if (out_mask == all) return out;  // the grain is clear of the solid
   const InsideRun r = out_mask == 0 ? InsideRun{0, 0, 0, false} : inside_run(out_mask, na);
-  if (!r.single || r.run + 2 > 8) {
+  if (!r.single) {
     overlap_wall_general(a, pa, n, h, ra, out);
     return out;
   }
-  // The overlap's points: the entering crossing, vertices enter+1 … leave, the leaving crossing.
-  double px[8], py[8];
+  // The overlap's points: the entering crossing, vertices enter+1 … leave, the leaving crossing
+  // (clip_known's fast path, value for value), then area_centroid as on the general path.
+  ClipPoly poly;
   const int e = r.enter, e1 = e + 1 == na ? 0 : e + 1, l = r.leave, l1 = l + 1 == na ? 0 : l + 1;
   const double ti = d[e] / (d[e] - d[e1]);
-  px[0] = v[e].x() + ti * (v[e1].x() - v[e].x()), py[0] = v[e].y() + ti * (v[e1].y() - v[e].y());
-  int m = 1;
+  poly.push(v[e].x() + ti * (v[e1].x() - v[e].x()), v[e].y() + ti * (v[e1].y() - v[e].y()), kSubject);
   for (int k = e1, c = 0; c < r.run; ++c, k = k + 1 == na ? 0 : k + 1)
-    px[m] = v[k].x(), py[m] = v[k].y(), ++m;
+    poly.push(v[k].x(), v[k].y(), kSubject);
   const double to = d[l] / (d[l] - d[l1]);
-  px[m] = v[l].x() + to * (v[l1].x() - v[l].x()), py[m] = v[l].y() + to * (v[l1].y() - v[l].y());
-  ++m;
-  // area_centroid's fan around point 0, in its order.
-  const double ox = px[0], oy = py[0];
-  double a2 = 0.0, cx = 0.0, cy = 0.0;
-  for (int k = 0; k < m; ++k) {
-    const int k1 = k + 1 == m ? 0 : k + 1;
-    const double qx0 = px[k] - ox, qy0 = py[k] - oy, qx1 = px[k1] - ox, qy1 = py[k1] - oy;
-    const double w = qx0 * qy1 - qy0 * qx1;
-    a2 += w;
-    cx += w * (qx0 + qx1);
-    cy += w * (qy0 + qy1);
-  }
-  Vec2 centroid;
-  if (a2 > 1e-290) {
-    centroid = Vec2(ox + cx / (3.0 * a2), oy + cy / (3.0 * a2));
-  } else {
-    double mx = 0.0, my = 0.0;
-    for (int k = 0; k < m; ++k) mx += px[k] - ox, my += py[k] - oy;
-    centroid = Vec2(ox + mx / m, oy + my / m);
-  }
-  out.centroid = pa.q.apply(centroid);
-  const double area = 0.5 * a2;
-  if (!(area > 0.0)) return out;
-  out.area = area;
-  // The chain: the wall's edge, from the leaving crossing to the entering one.
+  poly.push(v[l].x() + to * (v[l1].x() - v[l].x()), v[l].y() + to * (v[l1].y() - v[l].y()), kClipper);
+  poly.close();
   const double tol = OverlapTolerance::kLength * ra;
-  const Vec2 p(px[m - 1], py[m - 1]), q(px[0], py[0]);
+  const Shape shape = area_centroid(poly, tol);
+  out.centroid = pa.q.apply(shape.centroid);
+  if (!(shape.area > 0.0)) return out;
+  out.area = shape.area;
+  // The chain: the wall's edge, the last one, from the leaving crossing to the entering one.
+  const int m = poly.n;
+  const Vec2 p(poly.x[m - 1], poly.y[m - 1]), q(poly.x[0], poly.y[0]);
   if ((q - p).squaredNorm() > tol * tol) {
     out.chains[0] = {pa.q.apply(p), pa.q.apply(q)};
     out.chain_count = 1;
