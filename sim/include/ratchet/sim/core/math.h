@@ -26,15 +26,17 @@ inline Vec2 perp_cw(const Vec2& a) {
 }
 
 /// cos θ and sin θ together, in the project's own arithmetic: every grain's pose comes from here,
-/// once per grain and step (with the C library's sin and cos this was ~8 % of a step), and its bits
-/// do not depend on which libm a machine has.
+/// once per grain and step, and its bits do not depend on which libm a machine has. (With the C
+/// library's sincos that call was 3.7 % of bench step's perf samples; in bench step's phase times
+/// the change was within the machine's noise.)
 ///
 /// Method: θ = k π/2 + r with k the nearest integer to θ·2/π and r = θ − k π/2 from π/2 in three
 /// parts (the first two of 33 bits, so that k times them is exact for |k| < 2²⁰), |r| ≲ π/4; then
 /// the Taylor series of sin r to r¹⁷ and of cos r to r¹⁸ (their first omitted terms are below
 /// 1e-19 on |r| ≤ π/4), and the quadrant k mod 4 swaps and negates. Error (tested against long
-/// double): within 1 ulp, and within 2⁻⁶⁰ absolute where a value passes through zero. Beyond
-/// |θ| = 8e5 (and for NaN and ±∞) it returns std::cos and std::sin.
+/// double): within 1.5 ulp for |θ| ≤ 4 and 2.5 ulp up to 8e5, and within 2⁻⁶⁰ absolute where a
+/// value passes through zero. Beyond |θ| = 8e5 (and for NaN and ±∞) it returns std::cos and
+/// std::sin.
 struct CosSin {
   double c, s;
 };
