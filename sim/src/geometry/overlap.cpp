@@ -1016,13 +1016,45 @@ double separation_bound(const ConvexPolygon& a, const Pose& pa, const ConvexPoly
 
 namespace {
 
-void wall_kind(const ConvexPolygon& a, double ra, Overlap& out);
+// The solid {x : n·x ≤ h} in a's body frame, and a's bounding radius. Sets out's normal (the wall
+// normal); false when a's bounding circle is clear of the wall.
+struct WallFrame {
+  Vec2 n;
+  double h, ra;
+};
+bool wall_frame(const ConvexPolygon& a, const Pose& pa, const HalfPlane& wall, WallFrame& f, Overlap& out) {
+  set_normal(out, wall.normal);
+  f.n = pa.q.apply_inv(wall.normal);
+  f.h = wall.offset - wall.normal.dot(pa.r);
+  f.ra = a.bounding_radius();
+  return !(f.h <= -f.ra);
+}
 
-// Every case of the grain–wall overlap, by the general clip: b's polygon copied into a clip buffer,
-// clip_line, area_centroid and a walk for the wall's edge. `out` holds the wall normal; n and h
-// are the solid {x : n·x ≤ h} in a's body frame. The kind is set where the overlap has an area.
-void overlap_wall_general(const ConvexPolygon& a, const Pose& pa, const Vec2& n, double h, double ra,
-                          Overlap& out) {
+// The chain, the wall line inside the grain, from p to q (a's frame): counter-clockwise around the
+// overlap, so that R₋₉₀(end − start) is the wall normal, as for grain pairs. Set when longer than
+// the debris length tol.
+void wall_chain(Overlap& out, const Pose& pa, const Vec2& p, const Vec2& q, double tol) {
+  if (!((q - p).squaredNorm() > tol * tol)) return;
+  out.chains[0] = {pa.q.apply(p), pa.q.apply(q)};
+  out.chain_count = 1;
+  out.crossings = 2;
+}
+
+void wall_kind(const ConvexPolygon& a, double ra, Overlap& out) {
+  if (out.area <= OverlapTolerance::kArea * ra * ra)
+    out.kind = OverlapKind::kTouching;
+  else if (out.chain_count == 0 || out.area >= OverlapTolerance::kContainment * a.area())
+    out.kind = OverlapKind::kContainment;
+  else
+    out.kind = OverlapKind::kContact;
+}
+
+// Every case of the grain–wall overlap, by the general clip: a's polygon copied into a clip buffer,
+// clip_line, area_centroid and a walk for the wall's edge. The kind is set where the overlap has
+// an area.
+void overlap_wall_general(const ConvexPolygon& a, const Pose& pa, const WallFrame& f, Overlap& out) {
+  const Vec2& n = f.n;
+  const double h = f.h, ra = f.ra;
   ClipPoly bufs[2];
   ClipPoly* cur = &bufs[0];
   ClipPoly* tmp = &bufs[1];
@@ -1037,50 +1069,29 @@ void overlap_wall_general(const ConvexPolygon& a, const Pose& pa, const Vec2& n,
   if (!(shape.area > 0.0)) return;
   out.area = shape.area;
 
-  // The chain is the wall line inside the grain: the clipper-owned edge, counter-clockwise around
-  // the overlap, so that R₋₉₀(end − start) is the wall normal, as for grain pairs.
+  // The chain: the clipper-owned edge.
   const double tol = OverlapTolerance::kLength * ra;
-  for (int i = 0; i < cur->n; ++i) {
-    const Vec2 p(cur->x[i], cur->y[i]), q(cur->x[i + 1], cur->y[i + 1]);
-    if (cur->owner[i] == kClipper && (q - p).squaredNorm() > tol * tol) {
-      out.chains[0] = {pa.q.apply(p), pa.q.apply(q)};
-      out.chain_count = 1;
-      out.crossings = 2;
-    }
-  }
+  for (int i = 0; i < cur->n; ++i)
+    if (cur->owner[i] == kClipper)
+      wall_chain(out, pa, Vec2(cur->x[i], cur->y[i]), Vec2(cur->x[i + 1], cur->y[i + 1]), tol);
   wall_kind(a, ra, out);
-}
-
-void wall_kind(const ConvexPolygon& a, double ra, Overlap& out) {
-  if (out.area <= OverlapTolerance::kArea * ra * ra)
-    out.kind = OverlapKind::kTouching;
-  else if (out.chain_count == 0 || out.area >= OverlapTolerance::kContainment * a.area())
-    out.kind = OverlapKind::kContainment;
-  else
-    out.kind = OverlapKind::kContact;
 }
 
 }  // namespace
 
 Overlap overlap_detail::overlap_wall_general(const ConvexPolygon& a, const Pose& pa, const HalfPlane& wall) {
   Overlap out;
-  set_normal(out, wall.normal);
-  const Vec2 n = pa.q.apply_inv(wall.normal);
-  const double h = wall.offset - wall.normal.dot(pa.r);
-  const double ra = a.bounding_radius();
-  if (h <= -ra) return out;
-  ratchet::overlap_wall_general(a, pa, n, h, ra, out);
+  WallFrame f;
+  if (wall_frame(a, pa, wall, f, out)) ratchet::overlap_wall_general(a, pa, f, out);
   return out;
 }
 
 Overlap overlap(const ConvexPolygon& a, const Pose& pa, const HalfPlane& wall) {
   Overlap out;
-  set_normal(out, wall.normal);
-  // The solid in a's body frame: {x : n·x ≤ h}.
-  const Vec2 n = pa.q.apply_inv(wall.normal);
-  const double h = wall.offset - wall.normal.dot(pa.r);
-  const double ra = a.bounding_radius();
-  if (h <= -ra) return out;  // the grain's bounding circle is clear of the wall
+  WallFrame f;
+  if (!wall_frame(a, pa, wall, f, out)) return out;  // the grain's bounding circle is clear of the wall
+  const Vec2& n = f.n;
+  const double h = f.h, ra = f.ra;
 
   // The common case, the grain's polygon cut by the wall line into one run of vertices in the
   // solid: the general path's operations on just the overlap's points (the crossing on the
@@ -1100,7 +1111,7 @@ Overlap overlap(const ConvexPolygon& a, const Pose& pa, const HalfPlane& wall) {
   if (out_mask == all) return out;  // the grain is clear of the solid
   const InsideRun r = out_mask == 0 ? InsideRun{0, 0, 0, false} : inside_run(out_mask, na);
   if (!r.single) {
-    overlap_wall_general(a, pa, n, h, ra, out);
+    overlap_wall_general(a, pa, f, out);
     return out;
   }
   // The overlap's points: the entering crossing, vertices enter+1 … leave, the leaving crossing
@@ -1121,12 +1132,7 @@ Overlap overlap(const ConvexPolygon& a, const Pose& pa, const HalfPlane& wall) {
   out.area = shape.area;
   // The chain: the wall's edge, the last one, from the leaving crossing to the entering one.
   const int m = poly.n;
-  const Vec2 p(poly.x[m - 1], poly.y[m - 1]), q(poly.x[0], poly.y[0]);
-  if ((q - p).squaredNorm() > tol * tol) {
-    out.chains[0] = {pa.q.apply(p), pa.q.apply(q)};
-    out.chain_count = 1;
-    out.crossings = 2;
-  }
+  wall_chain(out, pa, Vec2(poly.x[m - 1], poly.y[m - 1]), Vec2(poly.x[0], poly.y[0]), tol);
   wall_kind(a, ra, out);
   return out;
 }
