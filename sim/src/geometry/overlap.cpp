@@ -437,11 +437,8 @@ template <class Hooks>
   const int na = a.size();
   const Vec2* an = a.normals().data();
   const double* ad = a.offsets().data();
-  // The reaching lines in the order facing, facing + 1, …: the mask rotated so that bit 0 is the
-  // facing line.
-  const std::uint64_t all_lines = na == 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << na) - 1;
-  std::uint64_t todo =
-      facing == 0 ? reach_mask : ((reach_mask >> facing) | (reach_mask << (na - facing))) & all_lines;
+  // The reaching lines in the order facing, facing + 1, …
+  std::uint64_t todo = overlap_detail::rotate_lines(reach_mask, facing, na);
   // After the first cut, the box of what is left (a sliver for a shallow contact) says that a
   // reaching line cannot cut far more often than b's circle.
   bool cut = false;

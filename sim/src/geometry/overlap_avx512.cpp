@@ -292,9 +292,7 @@ RATCHET_AVX512 bool overlap_avx512(const ConvexPolygon& a, const Pose& pa, const
     if (facing >= na) return false;
     reach_mask = _mm512_mask_cmp_pd_mask(valid, _mm512_sub_pd(v, off), _mm512_set1_pd(-rb), _CMP_GT_OQ);
   }
-  const std::uint64_t all_lines = low(na);
-  std::uint64_t todo =
-      facing == 0 ? reach_mask : ((reach_mask >> facing) | (reach_mask << (na - facing))) & all_lines;
+  std::uint64_t todo = rotate_lines(reach_mask, facing, na);
 
   // How far outside a line a vertex must be for the scalar box test to fail for certain.
   const double sure = sure_outside(ra, rb);
