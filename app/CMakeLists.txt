@@ -26,6 +26,7 @@ add_executable(ratchet
 target_include_directories(ratchet PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ratchet PRIVATE ratchet_scene ratchet_sim ratchet_sim_voronoi CLI11::CLI11)
 target_link_libraries(ratchet PRIVATE ratchet_render)  # `ratchet bench render`
+target_link_libraries(ratchet PRIVATE OpenMP::OpenMP_CXX)  # `ratchet bench step`'s capacity probe
 target_compile_definitions(ratchet PRIVATE RATCHET_VERSION="${PROJECT_VERSION}")
 if(box2d_FOUND)
   target_link_libraries(ratchet PRIVATE box2d::box2d)

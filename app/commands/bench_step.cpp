@@ -3,10 +3,20 @@
 // full model and for variants without friction and without viscosity, with 1 and 2 threads, all
 // in one run, in rounds that take turns, so that ratios are measured under the same machine load.
 //
+// Beside them, in every round, it measures what the machine offers two threads at that moment: its
+// compute capacity (the contact kernel, overlap() over a fixed set of realistic pairs, on one
+// thread and then the same work on each of two threads at once, nothing shared), and the time a
+// cache line takes from one core to the other (an atomic flag passed back and forth). A step on two
+// threads moves data between the cores at every phase; on a VM whose vCPUs the host places far
+// apart, that transfer is several times a core's own cache latency and bounds the speed-up.
+//
 // The compressed state is prepared once by running the scene with its walls loaded (gravity on)
 // and cached as a checkpoint beside the other outputs (out/bench/); later runs reuse it when the
 // scene has not changed.
+#include <omp.h>
+
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -18,6 +28,8 @@
 #include "commands/prepared_state.h"
 #include "io/atomic_file.h"
 #include "ratchet/sim/geometry/overlap.h"
+#include "ratchet/sim/geometry/pair_set.h"
+#include "ratchet/sim/geometry/voronoi.h"
 #include "ratchet/sim/protocol/protocol.h"
 #include "ratchet/sim/world/world.h"
 #include "scene/scene_file.h"
@@ -57,15 +69,77 @@ double median(std::vector<double> v) {
   return v.empty() ? 0.0 : v[v.size() / 2];
 }
 
+// The capacity probe: realistic pairs (as `bench contacts` makes them) and a fixed amount of work on
+// them per thread.
+struct Probe {
+  VoronoiSample sample;
+  std::vector<GrainPair> pairs;
+
+  static Probe make() {
+    Result<VoronoiSample> made = make_voronoi_sample({20, 20, 1.0, 1});
+    if (!made) throw std::runtime_error("bench step: " + made.error());
+    Probe p{std::move(made).value(), {}};
+    PairSetDef def;
+    def.count = 1000;
+    p.pairs = make_pair_set(p.sample, def);
+    return p;
+  }
+  // Seconds for `reps` passes over the pairs on each of `threads` threads at once.
+  double seconds(int threads, int reps) const {
+    const auto t0 = std::chrono::steady_clock::now();
+    double sink = 0.0;
+#pragma omp parallel num_threads(threads) reduction(+ : sink)
+    for (int r = 0; r < reps; ++r)
+      for (const GrainPair& q : pairs)
+        sink += overlap(sample.grains[q.a], q.pa, sample.grains[q.b], q.pb).area;
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!(sink > 0.0)) throw std::runtime_error("bench step: the capacity probe found no overlap");
+    return s;
+  }
+  // Two threads' work over one thread's in the same time: 2 t(1 thread) / t(2 threads, each the same).
+  double capacity(int reps) const {
+    return 2.0 * seconds(1, reps) / seconds(2, reps);
+  }
+};
+
+// Nanoseconds for a cache line to go from one core to the other: half the round trip of a flag that
+// two threads hand back and forth `trips` times. 0 when the region got only one thread.
+double core_to_core_ns(int trips) {
+  alignas(64) std::atomic<int> flag{0};
+  double ns = 0.0;
+#pragma omp parallel num_threads(2)
+  {
+    if (omp_get_num_threads() == 2) {
+      const int me = omp_get_thread_num();
+#pragma omp barrier
+      const auto t0 = std::chrono::steady_clock::now();
+      for (int i = 0; i < trips; ++i) {
+        while (flag.load(std::memory_order_acquire) != me) {
+        }
+        flag.store(1 - me, std::memory_order_release);
+      }
+      if (me == 0)
+        ns = std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count() / trips /
+             2.0;
+    }
+  }
+  return ns;
+}
+
 // The measured steps of every configuration in `rounds` parts, the configurations taking turns
 // round by round: a slow moment of a shared machine then falls on all of them alike, and each
 // ratio is taken between rounds run next to each other.
-void measure(std::vector<Config>& configs, std::int64_t steps, int rounds) {
+// Each round also probes the machine's two cores, into `capacity` and `transfer_ns`.
+void measure(std::vector<Config>& configs, std::int64_t steps, int rounds, const Probe& probe,
+             std::vector<double>& capacity, std::vector<double>& transfer_ns) {
   const std::int64_t per = std::max<std::int64_t>(1, steps / rounds);
   for (Config& c : configs)  // warm-up: caches, the neighbour list, the pairs proven apart
     if (!c.world.advance(std::max<std::int64_t>(1, steps / 10)))
       throw std::runtime_error("bench step: " + c.world.failure()->message);
+  probe.capacity(2);  // warm-up: the second thread started, its caches filled
   for (int r = 0; r < rounds; ++r) {
+    capacity.push_back(probe.capacity(8));         // about 1 ms a thread count
+    transfer_ns.push_back(core_to_core_ns(2000));  // about 1 ms
     for (Config& c : configs) {
       c.world.reset_profile();
       const auto t0 = std::chrono::steady_clock::now();
@@ -105,7 +179,9 @@ int run_step_bench(const StepBenchOptions& o) {
       configs.push_back({v.name, threads, create_or_throw(v.scene), {}, {}});
       configs.back().world.set_threads(threads);
     }
-  measure(configs, o.steps, o.rounds);
+  const Probe probe = Probe::make();
+  std::vector<double> capacity, transfer_ns;
+  measure(configs, o.steps, o.rounds, probe, capacity, transfer_ns);
 
   std::printf("\n%-13s %7s %9s %11s %11s %8s   %s\n", "variant", "threads", "us/step", "updates/s",
               "checks/s", "speedup", "phases (us/step): predict neighbours contacts walls integrate");
@@ -137,6 +213,13 @@ int run_step_bench(const StepBenchOptions& o) {
       "\nmedians of %d rounds of %lld steps each; the configurations take turns round by round, and the\n"
       "speed-up is the median of the ratios within a round\n",
       o.rounds, static_cast<long long>(std::max<std::int64_t>(1, o.steps / o.rounds)));
+  const auto [cap_lo, cap_hi] = std::minmax_element(capacity.begin(), capacity.end());
+  const auto [ns_lo, ns_hi] = std::minmax_element(transfer_ns.begin(), transfer_ns.end());
+  std::printf(
+      "\nthe two cores during the run (median of the rounds, and range):\n"
+      "  compute capacity  %.2fx (%.2f-%.2fx): the contact kernel on two threads at once, against one\n"
+      "  cache-line transfer between the cores  %.0f ns (%.0f-%.0f ns): a flag passed back and forth\n",
+      median(capacity), *cap_lo, *cap_hi, median(transfer_ns), *ns_lo, *ns_hi);
   const double steps = static_cast<double>(std::max<std::int64_t>(full_one.steps, 1));
   std::printf(
       "\nfull model, per step: %.0f candidate pairs, %.0f of them skipped as proven apart (no overlap "

@@ -43,10 +43,9 @@ int thread_index() {
 /// |Δr|₁ + R (|Δcos θ| + |Δsin θ|) ≥ |Δr| + R |Δq| ≥ the displacement of any point within the
 /// bounding radius R (rotation moves a point at distance ρ ≤ R by ρ |Δq|). After a neighbour-list
 /// build the odometers start again from these poses.
-void poses_and_travel(World::Impl& w) {
+void poses_and_travel(World::Impl& w, World::Impl::Range grains) {
   const bool reset = w.travel_reset;
-#pragma omp for schedule(static)
-  for (int i = 0; i < w.n; ++i) {
+  for (auto i = grains.begin; i < grains.end; ++i) {
     const Pose now = Pose::from(w.g.x[i], w.g.th[i]);
     w.pose[i] = now;
     Pose& seen = w.travel_pose[i];
@@ -60,22 +59,18 @@ void poses_and_travel(World::Impl& w) {
 /// Grain–grain contacts. Per overlapping pair (FLOPS: the overlap, ~1500 instructions, dominates;
 /// the law adds ~40).
 template <bool kFriction, bool kViscous>
-void contact_loop(World::Impl& w, double dt_memory, ThreadTally& tally) {
+void contact_loop(World::Impl& w, double dt_memory, World::Impl::Range pairs, ThreadTally& tally) {
   const ContactLaw<kFriction, kViscous> law{w.params};
   const auto& keys = w.nl.keys;
-  const auto np = static_cast<std::int64_t>(keys.size());
   const double max_fraction = w.scene.health.max_overlap_fraction;
   const bool cache = w.apart_cache;
   const std::int64_t step = w.step;
   std::int64_t active = 0, skipped = 0;
   std::int64_t bad = std::numeric_limits<std::int64_t>::max();
   {
-    // Chunks of 16 pairs handed out as the threads ask: the pairs skipped as apart are not spread
-    // evenly over the list (a static split left one thread 55 us and the other 84 us a step). Each
-    // pair's slots are its own and the tallies do not depend on order, so the split changes no
-    // result.
-#pragma omp for schedule(dynamic, 16)
-    for (std::int64_t p = 0; p < np; ++p) {
+    // The thread's own block of pairs (World::Impl::pair_split). Each pair's slots are its own and
+    // the tallies do not depend on order, so the split changes no result.
+    for (std::int64_t p = pairs.begin; p < pairs.end; ++p) {
       const std::uint32_t i = detail::key_first(keys[p]), j = detail::key_second(keys[p]);
       World::Impl::Apart& apart = w.apart[p];
       const double travelled = w.travel[i] + w.travel[j];
@@ -139,18 +134,18 @@ void contact_loop(World::Impl& w, double dt_memory, ThreadTally& tally) {
   }
   tally.active += active;
   tally.skipped += skipped;
+  tally.computed += (pairs.end - pairs.begin) - skipped;
   tally.bad_pair = std::min(tally.bad_pair, bad);
 }
 
 /// Grain–wall contacts: each grain against each wall it can reach. One slot per grain and wall.
 template <bool kWallFriction, bool kViscous>
-void wall_loop(World::Impl& w, double dt_memory, ThreadTally& tally) {
+void wall_loop(World::Impl& w, double dt_memory, World::Impl::Range grains, ThreadTally& tally) {
   const double max_fraction = w.scene.health.max_overlap_fraction;
   std::int64_t bad = std::numeric_limits<std::int64_t>::max();
   const double wall_travel = w.wall_travel;  // advanced by evaluate_forces before the loops
   const bool cache = w.apart_cache;
-#pragma omp for schedule(static)
-  for (int i = 0; i < w.n; ++i) {
+  for (int i = static_cast<int>(grains.begin); i < grains.end; ++i) {
     // A grain proven clear of every wall until it and the walls have moved its clearance: its
     // slots are clear already (as for pairs proven apart, nothing is computed or written).
     const double travelled = w.travel[i] + wall_travel;
@@ -337,6 +332,49 @@ void World::Impl::neighbours() {
   if (nl.skin <= 0.0 || nl.stale(g.x)) rebuild_neighbours();  // g.x: the predicted centroids
 }
 
+void World::Impl::split_work() {
+  const auto blocks = static_cast<std::size_t>(std::max(1, std::min(threads, n)));
+  if (grain_split.size() != blocks + 1) {
+    grain_split.resize(blocks + 1);
+    for (std::size_t b = 0; b <= blocks; ++b)
+      grain_split[b] = static_cast<std::int64_t>(b) * n / static_cast<std::int64_t>(blocks);
+  }
+  // From the keys every step (a binary search a block): the list may have been rebuilt or restored.
+  pair_split.resize(blocks + 1);
+  for (std::size_t b = 0; b <= blocks; ++b) pair_first(b);
+}
+
+void World::Impl::pair_first(std::size_t b) {
+  const auto first = static_cast<std::uint32_t>(grain_split[b]);
+  pair_split[b] =
+      b + 1 == pair_split.size()
+          ? static_cast<std::int64_t>(nl.keys.size())
+          : std::lower_bound(nl.keys.begin(), nl.keys.end(), detail::pair_key(first, 0)) - nl.keys.begin();
+}
+
+void World::Impl::balance_work() {
+  // The work of a block, in units of an overlapping pair: a pair whose overlap was computed but
+  // found none costs about a third of one, a grain's share of the grain loops about half.
+  const std::size_t blocks = grain_split.size() - 1;
+  if (blocks < 2 || team_size != static_cast<int>(blocks)) return;  // a thread a block
+  auto work = [&](std::size_t b) {
+    const ThreadTally& m = tally[b];
+    return static_cast<double>(m.active) + 0.3 * static_cast<double>(m.computed - m.active) +
+           0.45 * static_cast<double>(grain_split[b + 1] - grain_split[b]);
+  };
+  for (std::size_t b = 1; b < blocks; ++b) {
+    const double before = work(b - 1), after = work(b);
+    const double slack = 0.01 * (before + after) + 1.0;  // no moving back and forth over a grain
+    if (before > after + slack && grain_split[b] - 1 > grain_split[b - 1])
+      --grain_split[b];
+    else if (after > before + slack && grain_split[b] + 1 < grain_split[b + 1])
+      ++grain_split[b];
+    else
+      continue;
+    pair_first(b);
+  }
+}
+
 void World::Impl::evaluate_forces(double dt_memory) {
   // The walls' odometer: how far the wall lines have moved, all together, since the neighbour list
   // was built (a bound on any one wall's move). The grains' odometers are the force loops'.
@@ -347,50 +385,67 @@ void World::Impl::evaluate_forces(double dt_memory) {
   tally.assign(static_cast<std::size_t>(threads), ThreadTally{});
   const Vec2 g_acc = gravity.value_or(Vec2::Zero());
   const bool has_gravity = gravity.has_value();
-  // One parallel region for all the per-step loops, each ending at a barrier: a region costs a
-  // fork and a join (several us on a shared machine), and the poses, contacts, walls and sums
-  // used to take four. Thread 0 takes the phase times at the barriers.
+  // One parallel region for all the per-step loops: a region costs a fork and a join (several us
+  // on a shared machine), and the poses, contacts, walls and sums used to take four. Each thread
+  // works on its own block (split_work); with a team smaller than asked for, it takes every
+  // team-th block. Barriers after the poses (the contacts read both grains' poses) and before the
+  // sums (they read every pair's and wall's forces); the walls need only the poses. Thread 0 takes
+  // the phase times, of its own work.
+  split_work();
+  const auto blocks = static_cast<int>(grain_split.size()) - 1;
   const auto t0 = Clock::now();
   auto t_poses = t0, t_contacts = t0;
 #pragma omp parallel num_threads(threads)
   {
     const int t = thread_index();
+#ifdef _OPENMP
+    const int team = omp_get_num_threads();
+#else
+    const int team = 1;
+#endif
     ThreadTally& mine = tally[static_cast<std::size_t>(t)];
-    poses_and_travel(*this);
+    if (t == 0) team_size = team;
+    for (int b = t; b < blocks; b += team) poses_and_travel(*this, {grain_split[b], grain_split[b + 1]});
+#pragma omp barrier
     if (t == 0) t_poses = Clock::now();
-    contact_kernel(*this, dt_memory, mine);
+    for (int b = t; b < blocks; b += team)
+      contact_kernel(*this, dt_memory, {pair_split[b], pair_split[b + 1]}, mine);
     if (t == 0) t_contacts = Clock::now();
-    wall_kernel(*this, dt_memory, mine);
+    for (int b = t; b < blocks; b += team)
+      wall_kernel(*this, dt_memory, {grain_split[b], grain_split[b + 1]}, mine);
+#pragma omp barrier
     // Per grain: forces in key order (the incidence list), then the wall slots, then gravity.
-#pragma omp for schedule(static)
-    for (int i = 0; i < n; ++i) {
-      Vec2 f = Vec2::Zero();
-      double tau = 0.0;
-      for (std::uint32_t e = nl.offset[i]; e < nl.offset[i + 1]; ++e) {
-        const std::uint32_t code = nl.incidence[e];
-        const PairOut& po = pair_out[code >> 1];
-        if (code & 1u)
-          f -= po.force, tau += po.torque_j;
-        else
-          f += po.force, tau += po.torque_i;
-      }
-      // The wall slots of a grain touching no wall hold +0 (wall_hit): adding four of them is
-      // adding one, which is not reading them.
-      if (wall_hit[i] == 0) {
-        f += Vec2(0.0, 0.0);
-        tau += 0.0;
-      } else {
-        for (int k = 0; k < kWallCount; ++k) {
-          const WallOut& wo = wall_out[static_cast<std::size_t>(i) * kWallCount + k];
-          f += wo.force;
-          tau += wo.torque;
+    for (int b = t; b < blocks; b += team) {
+      for (auto i = grain_split[b]; i < grain_split[b + 1]; ++i) {
+        Vec2 f = Vec2::Zero();
+        double tau = 0.0;
+        for (std::uint32_t e = nl.offset[i]; e < nl.offset[i + 1]; ++e) {
+          const std::uint32_t code = nl.incidence[e];
+          const PairOut& po = pair_out[code >> 1];
+          if (code & 1u)
+            f -= po.force, tau += po.torque_j;
+          else
+            f += po.force, tau += po.torque_i;
         }
+        // The wall slots of a grain touching no wall hold +0 (wall_hit): adding four of them is
+        // adding one, which is not reading them.
+        if (wall_hit[i] == 0) {
+          f += Vec2(0.0, 0.0);
+          tau += 0.0;
+        } else {
+          for (int k = 0; k < kWallCount; ++k) {
+            const WallOut& wo = wall_out[static_cast<std::size_t>(i) * kWallCount + k];
+            f += wo.force;
+            tau += wo.torque;
+          }
+        }
+        acc_new[i] = f * inv_mass[i];
+        if (has_gravity) acc_new[i] += g_acc;
+        alpha_new[i] = tau * inv_inertia[i];
       }
-      acc_new[i] = f * inv_mass[i];
-      if (has_gravity) acc_new[i] += g_acc;
-      alpha_new[i] = tau * inv_inertia[i];
     }
   }
+  balance_work();
   travel_reset = false;
   ThreadTally sum;
   for (const ThreadTally& m : tally) {

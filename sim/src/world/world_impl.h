@@ -63,6 +63,7 @@ struct WallOut {
 /// and minima of integers: the same for any split of the work).
 struct alignas(64) ThreadTally {
   std::int64_t active = 0, skipped = 0;
+  std::int64_t computed = 0;  ///< pairs of the thread's block not skipped as apart
   std::int64_t bad_pair = std::numeric_limits<std::int64_t>::max();
   std::int64_t bad_wall = std::numeric_limits<std::int64_t>::max();
 };
@@ -146,9 +147,27 @@ struct World::Impl {
   std::array<ContactParams, kWallCount> wall_params;
   /// The force loops, one instantiation per set of effects. Each is an orphaned worksharing loop:
   /// every thread of evaluate_forces' parallel region calls it, with its own tally.
-  void (*contact_kernel)(Impl&, double dt_memory, ThreadTally&) = nullptr;
-  void (*wall_kernel)(Impl&, double dt_memory, ThreadTally&) = nullptr;
+  /// A pair range [begin, end) of the neighbour list, or a grain range.
+  struct Range {
+    std::int64_t begin, end;
+  };
+  void (*contact_kernel)(Impl&, double dt_memory, Range pairs, ThreadTally&) = nullptr;
+  void (*wall_kernel)(Impl&, double dt_memory, Range grains, ThreadTally&) = nullptr;
   std::vector<ThreadTally> tally;
+
+  /// The force loops' work, one block per thread (owner computes): block t is the grains
+  /// [grain_split[t], grain_split[t+1]) and the candidate pairs whose first grain is one of them,
+  /// [pair_split[t], pair_split[t+1]) (the keys are sorted). A thread writes the same grains' and
+  /// pairs' data step after step, so that they stay in its core's cache; only pairs across a block
+  /// boundary read the other core's. On a VM whose two vCPUs sit far apart a cache line takes
+  /// 70–250 ns between them (`bench step`), and work handed out as the threads asked moved most
+  /// of the pair data every step. The boundaries move a grain a step towards equal work. No result
+  /// depends on the split.
+  std::vector<std::int64_t> grain_split, pair_split;
+  int team_size = 1;    ///< threads the last force loops ran on
+  void split_work();    ///< even blocks for `threads`, when their count changed; pair_split from the keys
+  void balance_work();  ///< one grain a step across each boundary, from the tallies
+  void pair_first(std::size_t b);  ///< pair_split[b] from grain_split[b]
 
   std::optional<Failure> failure;
   /// save_into(last_good, false, false) at the last passed health check: its first last_good_size

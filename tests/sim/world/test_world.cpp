@@ -29,6 +29,10 @@ TEST_CASE("determinism: the same scene gives bitwise the same state with 1 and 2
   const SceneDef s = voronoi_box(8, 8, 3);
   const auto h1 = run_hash(s, 1, 1500, 0.1);
   CHECK(run_hash(s, 2, 1500, 0.1) == h1);
+  // More blocks than cores: the force loops' split into a block a thread, and the moves of its
+  // boundaries towards equal work, change no result either.
+  CHECK(run_hash(s, 3, 1500, 0.1) == h1);
+  CHECK(run_hash(s, 5, 1500, 0.1) == h1);
   CHECK(run_hash(s, 1, 1500, 0.1) == h1);  // and run to run
   SceneDef other = s;
   other.grains[5].velocity.x() += 1e-12;  // the hash does see a change
