@@ -353,21 +353,20 @@ void World::Impl::pair_first(std::size_t b) {
 }
 
 void World::Impl::balance_work() {
-  // The work of a block, in units of an overlapping pair: a pair whose overlap was computed but
-  // found none costs about a third of one, a grain's share of the grain loops about half.
+  // Each boundary moves a grain towards the block whose thread was less busy, by a running mean of
+  // the busy times (a tenth of each step's), when they differ by more than 3 %: the threads then
+  // reach the sums' barrier together, whatever a block's pairs cost and however fast each core
+  // runs at the moment. The timings move only the split, never a result.
   const std::size_t blocks = grain_split.size() - 1;
   if (blocks < 2 || team_size != static_cast<int>(blocks)) return;  // a thread a block
-  auto work = [&](std::size_t b) {
-    const ThreadTally& m = tally[b];
-    return static_cast<double>(m.active) + 0.3 * static_cast<double>(m.computed - m.active) +
-           0.45 * static_cast<double>(grain_split[b + 1] - grain_split[b]);
-  };
+  if (busy.size() != blocks) busy.assign(blocks, 0.0);
+  for (std::size_t b = 0; b < blocks; ++b)
+    busy[b] = busy[b] == 0.0 ? tally[b].busy : 0.9 * busy[b] + 0.1 * tally[b].busy;
   for (std::size_t b = 1; b < blocks; ++b) {
-    const double before = work(b - 1), after = work(b);
-    const double slack = 0.01 * (before + after) + 1.0;  // no moving back and forth over a grain
-    if (before > after + slack && grain_split[b] - 1 > grain_split[b - 1])
+    const double before = busy[b - 1], after = busy[b];
+    if (before > 1.03 * after && grain_split[b] - 1 > grain_split[b - 1])
       --grain_split[b];
-    else if (after > before + slack && grain_split[b] + 1 < grain_split[b + 1])
+    else if (after > 1.03 * before && grain_split[b] + 1 < grain_split[b + 1])
       ++grain_split[b];
     else
       continue;
@@ -407,12 +406,14 @@ void World::Impl::evaluate_forces(double dt_memory) {
     if (t == 0) team_size = team;
     for (int b = t; b < blocks; b += team) poses_and_travel(*this, {grain_split[b], grain_split[b + 1]});
 #pragma omp barrier
-    if (t == 0) t_poses = Clock::now();
+    const auto t_mine = Clock::now();
+    if (t == 0) t_poses = t_mine;
     for (int b = t; b < blocks; b += team)
       contact_kernel(*this, dt_memory, {pair_split[b], pair_split[b + 1]}, mine);
     if (t == 0) t_contacts = Clock::now();
     for (int b = t; b < blocks; b += team)
       wall_kernel(*this, dt_memory, {grain_split[b], grain_split[b + 1]}, mine);
+    mine.busy = seconds_since(t_mine);
 #pragma omp barrier
     // Per grain: forces in key order (the incidence list), then the wall slots, then gravity.
     for (int b = t; b < blocks; b += team) {

@@ -64,6 +64,7 @@ struct WallOut {
 struct alignas(64) ThreadTally {
   std::int64_t active = 0, skipped = 0;
   std::int64_t computed = 0;  ///< pairs of the thread's block not skipped as apart
+  double busy = 0.0;          ///< seconds the thread spent on its contacts and walls
   std::int64_t bad_pair = std::numeric_limits<std::int64_t>::max();
   std::int64_t bad_wall = std::numeric_limits<std::int64_t>::max();
 };
@@ -161,12 +162,14 @@ struct World::Impl {
   /// pairs' data step after step, so that they stay in its core's cache; only pairs across a block
   /// boundary read the other core's. On a VM whose two vCPUs sit far apart a cache line takes
   /// 70–250 ns between them (`bench step`), and work handed out as the threads asked moved most
-  /// of the pair data every step. The boundaries move a grain a step towards equal work. No result
+  /// of the pair data every step. The boundaries move a grain a step towards equal busy times
+  /// (measured: a vCPU the host slows gets less). No result
   /// depends on the split.
   std::vector<std::int64_t> grain_split, pair_split;
-  int team_size = 1;    ///< threads the last force loops ran on
+  int team_size = 1;         ///< threads the last force loops ran on
+  std::vector<double> busy;  ///< per block, a running mean of its thread's busy time (s)
   void split_work();    ///< even blocks for `threads`, when their count changed; pair_split from the keys
-  void balance_work();  ///< one grain a step across each boundary, from the tallies
+  void balance_work();  ///< one grain a step across each boundary, from the threads' busy times
   void pair_first(std::size_t b);  ///< pair_split[b] from grain_split[b]
 
   std::optional<Failure> failure;
