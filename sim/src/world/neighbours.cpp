@@ -73,18 +73,29 @@ void NeighbourList::build(const std::vector<Vec2>& centroid, const std::vector<d
   }
 }
 
+void NeighbourList::Farthest::add(double d) {
+  if (d > d1)
+    d2 = d1, d1 = d;
+  else if (d > d2)
+    d2 = d;
+}
+
+void NeighbourList::farthest(const std::vector<Vec2>& centroid, std::size_t begin, std::size_t end,
+                             Farthest& f) const {
+  if (built_at.size() != centroid.size()) return;  // stale_after says so
+  for (std::size_t i = begin; i < end; ++i) f.add((centroid[i] - built_at[i]).squaredNorm());
+}
+
+bool NeighbourList::stale_after(const std::vector<Vec2>& centroid, const Farthest& f) const {
+  if (skin <= 0.0 || built_at.size() != centroid.size()) return true;
+  if (!(f.d1 < 1e300)) return true;  // non-finite: let the health check report it after a rebuild
+  return std::sqrt(f.d1) + std::sqrt(f.d2) >= skin;
+}
+
 bool NeighbourList::stale(const std::vector<Vec2>& centroid) const {
-  if (built_at.size() != centroid.size()) return true;
-  double d1 = 0.0, d2 = 0.0;  // the two largest squared displacements
-  for (std::size_t i = 0; i < centroid.size(); ++i) {
-    const double d = (centroid[i] - built_at[i]).squaredNorm();
-    if (d > d1)
-      d2 = d1, d1 = d;
-    else if (d > d2)
-      d2 = d;
-  }
-  if (!(d1 < 1e300)) return true;  // non-finite: let the health check report it after a rebuild
-  return std::sqrt(d1) + std::sqrt(d2) >= skin;
+  Farthest f;
+  farthest(centroid, 0, centroid.size(), f);
+  return stale_after(centroid, f);
 }
 
 }  // namespace ratchet::detail

@@ -258,20 +258,26 @@ void gear_correct_all(double* __restrict x, double* __restrict v, double* __rest
 
 }  // namespace
 
-void World::Impl::predict() {
+void World::Impl::predict_grains(std::size_t lo, std::size_t m) {
   const double h = scene.dt;
-  const auto un = static_cast<std::size_t>(n);
   if (gear) {
-    gear_predict_all(flat(g.x), flat(g.v), flat(g.a), flat(g.b), flat(g.c), flat(g.d), 2 * un, h);
-    gear_predict_all(g.th.data(), g.w.data(), g.al.data(), g.tb.data(), g.tc.data(), g.td.data(), un, h);
-    std::copy(g.v.begin(), g.v.end(), vel.begin());
-    std::copy(g.w.begin(), g.w.end(), omega.begin());
+    gear_predict_all(flat(g.x) + 2 * lo, flat(g.v) + 2 * lo, flat(g.a) + 2 * lo, flat(g.b) + 2 * lo,
+                     flat(g.c) + 2 * lo, flat(g.d) + 2 * lo, 2 * m, h);
+    gear_predict_all(g.th.data() + lo, g.w.data() + lo, g.al.data() + lo, g.tb.data() + lo, g.tc.data() + lo,
+                     g.td.data() + lo, m, h);
+    const auto l = static_cast<std::ptrdiff_t>(lo), c = static_cast<std::ptrdiff_t>(m);
+    std::copy_n(g.v.begin() + l, c, vel.begin() + l);
+    std::copy_n(g.w.begin() + l, c, omega.begin() + l);
   } else {
-    for (int i = 0; i < n; ++i) {
+    for (std::size_t i = lo; i < lo + m; ++i) {
       vel[i] = verlet::predict(g.x[i], g.v[i], g.a[i], h);
       omega[i] = verlet::predict(g.th[i], g.w[i], g.al[i], h);
     }
   }
+}
+
+void World::Impl::predict_walls() {
+  const double h = scene.dt;
   // (The poses are computed from g.x and g.th by the force loops, on all threads.)
   const double t_next = static_cast<double>(step + 1) * h;
   for (int k = 0; k < kWallCount; ++k) {
@@ -328,10 +334,6 @@ void World::Impl::rebuild_neighbours() {
   ++profile.rebuilds;
 }
 
-void World::Impl::neighbours() {
-  if (nl.skin <= 0.0 || nl.stale(g.x)) rebuild_neighbours();  // g.x: the predicted centroids
-}
-
 void World::Impl::split_work() {
   const auto blocks = static_cast<std::size_t>(std::max(1, std::min(threads, n)));
   if (grain_split.size() != blocks + 1) {
@@ -374,7 +376,7 @@ void World::Impl::balance_work() {
   }
 }
 
-void World::Impl::evaluate_forces(double dt_memory) {
+void World::Impl::evaluate_forces(double dt_memory, bool advance) {
   // The walls' odometer: how far the wall lines have moved, all together, since the neighbour list
   // was built (a bound on any one wall's move). The grains' odometers are the force loops'.
   for (int k = 0; k < kWallCount; ++k) {
@@ -390,10 +392,17 @@ void World::Impl::evaluate_forces(double dt_memory) {
   // team-th block. Barriers after the poses (the contacts read both grains' poses) and before the
   // sums (they read every pair's and wall's forces); the walls need only the poses. Thread 0 takes
   // the phase times, of its own work.
+  //
+  // When the region advances a step, each thread first predicts its own grains and measures how far
+  // they moved since the neighbour list was built; after the poses' barrier every thread reads the
+  // same maxima and so takes the same decision, and a stale list is rebuilt by one thread while
+  // the others wait (the poses already computed stay right; the odometers start again as after a
+  // rebuild before them). After the sums each thread corrects its grains.
   split_work();
   const auto blocks = static_cast<int>(grain_split.size()) - 1;
   const auto t0 = Clock::now();
-  auto t_poses = t0, t_contacts = t0;
+  auto t_poses = t0, t_contacts = t0, t_correct = t0, t_end = t0;
+  double rebuild_seconds = 0.0;
 #pragma omp parallel num_threads(threads)
   {
     const int t = thread_index();
@@ -404,8 +413,33 @@ void World::Impl::evaluate_forces(double dt_memory) {
 #endif
     ThreadTally& mine = tally[static_cast<std::size_t>(t)];
     if (t == 0) team_size = team;
-    for (int b = t; b < blocks; b += team) poses_and_travel(*this, {grain_split[b], grain_split[b + 1]});
+    for (int b = t; b < blocks; b += team) {
+      const auto lo = static_cast<std::size_t>(grain_split[b]),
+                 hi = static_cast<std::size_t>(grain_split[b + 1]);
+      if (advance) {
+        predict_grains(lo, hi - lo);
+        nl.farthest(g.x, lo, hi, mine.moved);
+      }
+      poses_and_travel(*this, {grain_split[b], grain_split[b + 1]});
+    }
 #pragma omp barrier
+    if (advance) {
+      detail::NeighbourList::Farthest moved;
+      for (int u = 0; u < team; ++u) {
+        moved.add(tally[static_cast<std::size_t>(u)].moved.d1);
+        moved.add(tally[static_cast<std::size_t>(u)].moved.d2);
+      }
+      if (nl.stale_after(g.x, moved)) {
+#pragma omp single
+        {
+          const auto tr = Clock::now();
+          rebuild_neighbours();  // g.x: the predicted centroids
+          travel_reset = false;  // the poses loop has run: travel_pose holds this step's poses
+          split_work();
+          rebuild_seconds = seconds_since(tr);
+        }
+      }
+    }
     const auto t_mine = Clock::now();
     if (t == 0) t_poses = t_mine;
     for (int b = t; b < blocks; b += team)
@@ -445,6 +479,12 @@ void World::Impl::evaluate_forces(double dt_memory) {
         alpha_new[i] = tau * inv_inertia[i];
       }
     }
+    if (t == 0) t_correct = Clock::now();
+    if (advance)
+      for (int b = t; b < blocks; b += team)
+        correct_grains(static_cast<std::size_t>(grain_split[b]),
+                       static_cast<std::size_t>(grain_split[b + 1] - grain_split[b]));
+    if (t == 0) t_end = Clock::now();
   }
   balance_work();
   travel_reset = false;
@@ -458,7 +498,9 @@ void World::Impl::evaluate_forces(double dt_memory) {
   apart_skips = sum.skipped;
   bad_pair = sum.bad_pair == kNone ? -1 : sum.bad_pair;
   bad_wall = sum.bad_wall == kNone ? -1 : sum.bad_wall;
-  profile.predict += std::chrono::duration<double>(t_poses - t0).count();
+  profile.predict += std::chrono::duration<double>(t_poses - t0).count() - rebuild_seconds;
+  profile.neighbours += rebuild_seconds;
+  profile.integrate += std::chrono::duration<double>(t_end - t_correct).count();
   profile.contacts += std::chrono::duration<double>(t_contacts - t_poses).count();
   profile.pair_checks += static_cast<std::int64_t>(nl.keys.size());
   profile.contact_updates += active_pairs;
@@ -493,24 +535,28 @@ void World::Impl::evaluate_forces(double dt_memory) {
     wall_acc_new[k] = force / scene.walls[k]->mass;
   }
   profile.wall_contacts += wall_contacts;
-  profile.walls += seconds_since(t_contacts);
+  profile.walls += seconds_since(t_contacts) - std::chrono::duration<double>(t_end - t_correct).count();
 }
 
-void World::Impl::correct() {
+void World::Impl::correct_grains(std::size_t lo, std::size_t m) {
   const double h = scene.dt;
-  const gear5::Corrector cor(h);
   if (gear) {
-    const auto un = static_cast<std::size_t>(n);
-    gear_correct_all(flat(g.x), flat(g.v), flat(g.a), flat(g.b), flat(g.c), flat(g.d), flat(acc_new), 2 * un,
-                     cor);
-    gear_correct_all(g.th.data(), g.w.data(), g.al.data(), g.tb.data(), g.tc.data(), g.td.data(),
-                     alpha_new.data(), un, cor);
+    const gear5::Corrector cor(h);
+    gear_correct_all(flat(g.x) + 2 * lo, flat(g.v) + 2 * lo, flat(g.a) + 2 * lo, flat(g.b) + 2 * lo,
+                     flat(g.c) + 2 * lo, flat(g.d) + 2 * lo, flat(acc_new) + 2 * lo, 2 * m, cor);
+    gear_correct_all(g.th.data() + lo, g.w.data() + lo, g.al.data() + lo, g.tb.data() + lo, g.tc.data() + lo,
+                     g.td.data() + lo, alpha_new.data() + lo, m, cor);
   } else {
-    for (int i = 0; i < n; ++i) {
+    for (std::size_t i = lo; i < lo + m; ++i) {
       verlet::correct(g.v[i], g.a[i], acc_new[i], h);
       verlet::correct(g.w[i], g.al[i], alpha_new[i], h);
     }
   }
+}
+
+void World::Impl::correct_walls() {
+  const double h = scene.dt;
+  const gear5::Corrector cor(h);
   for (int k = 0; k < kWallCount; ++k) {
     if (!is_stress_wall(k)) continue;
     WallDof& d = wall[k];

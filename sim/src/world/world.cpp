@@ -182,17 +182,15 @@ bool World::step() {
   Impl& w = *impl_;
   if (w.failure) return false;
   auto t0 = Clock::now();
-  w.predict();
+  w.predict_walls();
   w.profile.predict += seconds_since(t0);
 
-  t0 = Clock::now();
-  w.neighbours();
-  w.profile.neighbours += seconds_since(t0);
-
-  w.evaluate_forces(w.scene.dt);  // times contacts and walls itself
+  // The grains' prediction, the neighbour list, the forces and the grains' correction, each
+  // thread on its own grains (it times every phase itself).
+  w.evaluate_forces(w.scene.dt, true);
 
   t0 = Clock::now();
-  w.correct();
+  w.correct_walls();
   ++w.step;
   ++w.profile.steps;
   const bool healthy = w.check_health();

@@ -63,8 +63,9 @@ struct WallOut {
 /// and minima of integers: the same for any split of the work).
 struct alignas(64) ThreadTally {
   std::int64_t active = 0, skipped = 0;
-  std::int64_t computed = 0;  ///< pairs of the thread's block not skipped as apart
-  double busy = 0.0;          ///< seconds the thread spent on its contacts and walls
+  std::int64_t computed = 0;              ///< pairs of the thread's block not skipped as apart
+  double busy = 0.0;                      ///< seconds the thread spent on its contacts and walls
+  detail::NeighbourList::Farthest moved;  ///< its grains' farthest moves since the list was built
   std::int64_t bad_pair = std::numeric_limits<std::int64_t>::max();
   std::int64_t bad_wall = std::numeric_limits<std::int64_t>::max();
 };
@@ -186,10 +187,15 @@ struct World::Impl {
   bool is_stress_wall(int k) const { return has_wall[k] && scene.walls[k]->mode == WallMode::kStress; }
 
   // The pipeline (step.cpp).
-  void predict();
-  void neighbours();
-  void evaluate_forces(double dt_memory);  ///< contacts + walls + loads → acc_new
-  void correct();
+  /// One step is predict_walls(), then evaluate_forces(dt, true), then correct_walls(). With
+  /// `advance` set, evaluate_forces also predicts each thread's grains first (and checks the
+  /// neighbour list, rebuilding it when stale) and corrects them after their forces, in its one
+  /// parallel region: each thread's grains are its own from one step to the next.
+  void predict_walls();
+  void predict_grains(std::size_t first, std::size_t count);
+  void evaluate_forces(double dt_memory, bool advance = false);  ///< contacts + walls + loads → acc_new
+  void correct_grains(std::size_t first, std::size_t count);
+  void correct_walls();
   bool check_health();
   void update_planes();
   void rebuild_neighbours();  ///< rebuild and carry memory over by key
