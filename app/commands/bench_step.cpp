@@ -186,6 +186,7 @@ int run_step_bench(const StepBenchOptions& o) {
   std::printf("\n%-13s %7s %9s %11s %11s %8s   %s\n", "variant", "threads", "us/step", "updates/s",
               "checks/s", "speedup", "phases (us/step): predict neighbours contacts walls integrate");
   StepProfile full_one;  // the full model on one thread, all rounds, for the pair counts below
+  double full_updates_one = 0.0, full_speedup = 0.0;  // for the targets' verdict
   for (std::size_t k = 0; k < configs.size(); ++k) {
     const Config& c = configs[k];
     const Config& one = configs[k - k % 2];  // the same variant on one thread
@@ -201,10 +202,12 @@ int run_step_bench(const StepBenchOptions& o) {
       for (int q = 0; q < 5; ++q) phase[q].push_back(ph[q] * per);
     }
     if (k == 0) full_one = sum;
+    if (k == 1) full_speedup = median(ratio);
     const double us = median(c.us);
     const double steps = static_cast<double>(std::max<std::int64_t>(sum.steps, 1));
     const double updates = static_cast<double>(sum.contact_updates) / steps / (us * 1e-6);
     const double checks = static_cast<double>(sum.pair_checks) / steps / (us * 1e-6);
+    if (k == 0) full_updates_one = updates;
     std::printf("%-13s %7d %9.1f %10.2fM %10.2fM %7.2fx   %.1f %.1f %.1f %.1f %.1f\n", c.name, c.threads, us,
                 updates / 1e6, checks / 1e6, median(ratio), median(phase[0]), median(phase[1]),
                 median(phase[2]), median(phase[3]), median(phase[4]));
@@ -230,8 +233,12 @@ int run_step_bench(const StepBenchOptions& o) {
   std::printf(
       "\nupdates/s: overlapping grain-grain pairs whose force and memory were updated; checks/s: candidate "
       "pairs\n"
-      "of the neighbour list tested. Targets (issue 3): >= 8 M updates/s on one core, >= 1.7x with two "
-      "threads.\n");
+      "of the neighbour list tested.\n");
+  std::printf(
+      "\ntargets (issue 3), full model: one core >= 8 M updates/s: %s (%.2f M); two threads >= 1.7x: %s "
+      "(%.2fx)\n",
+      full_updates_one >= 8e6 ? "met" : "NOT met", full_updates_one / 1e6,
+      full_speedup >= 1.7 ? "met" : "NOT met", full_speedup);
   return 0;
 }
 

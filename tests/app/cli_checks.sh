@@ -72,6 +72,10 @@ case $check in
       [ "$(grep -c "^$v " "$work/out.txt")" -eq 2 ] || fail "rows for '$v' missing"
     done
     grep -q "phases (us/step): predict neighbours contacts walls integrate" "$work/out.txt" || fail "phase header missing"
+    # The machine's two cores, probed in every round, and the verdict on the targets.
+    grep -Eq "^  compute capacity  [0-9]+\.[0-9]{2}x \([0-9.]+-[0-9.]+x\)" "$work/out.txt" || fail "capacity line missing"
+    grep -Eq "^  cache-line transfer between the cores  [0-9]+ ns \([0-9]+-[0-9]+ ns\)" "$work/out.txt" || fail "transfer line missing"
+    grep -Eq "^targets \(issue 3\), full model: one core >= 8 M updates/s: (met|NOT met) \([0-9.]+ M\); two threads >= 1\.7x: (met|NOT met)" "$work/out.txt" || fail "targets line missing"
     [ -s "$work/cache/prepared-200-steps.bin" ] || fail "compressed state not cached"
     "$ratchet" bench step --scene "$scenes/lattice.toml" --prepare-steps 200 --steps 50 --cache "$work/cache" >"$work/out2.txt" || fail "second bench step exited $?"
     grep -q "preparing" "$work/out2.txt" && fail "cached state not reused"
