@@ -40,13 +40,19 @@ inline Vec2 perp_cw(const Vec2& a) {
 struct CosSin {
   double c, s;
 };
+/// The libm fallback (|θ| > 8e5, NaN, ±∞), out of line and cold: no grain's angle takes it in
+/// practice, and the common path below keeps its registers.
+[[gnu::noinline, gnu::cold]] inline CosSin cos_sin_libm(double theta) {
+  return {std::cos(theta), std::sin(theta)};
+}
 inline CosSin cos_sin(double theta) {
   constexpr double kTwoOverPi = 0.63661977236758134308;
   constexpr double kP1 = 0x1.921fb544p0;  // π/2 = kP1 + kP2 + kP3 (+ O(2⁻¹²⁰))
   constexpr double kP2 = 0x1.0b4611a6p-34;
   constexpr double kP3 = 0x1.3198a2e037073p-69;
   constexpr double kShift = 0x1.8p52;  // adding it rounds to an integer, held in the low bits
-  if (!(std::abs(theta) <= 8e5)) return {std::cos(theta), std::sin(theta)};
+  if (!(std::abs(theta) <= 8e5)) [[unlikely]]
+    return cos_sin_libm(theta);
   const double t = theta * kTwoOverPi + kShift;
   const double k = t - kShift;
   const auto quadrant = static_cast<unsigned>(std::bit_cast<std::uint64_t>(t) & 3u);
