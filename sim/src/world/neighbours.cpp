@@ -92,10 +92,4 @@ bool NeighbourList::stale_after(const std::vector<Vec2>& centroid, const Farthes
   return std::sqrt(f.d1) + std::sqrt(f.d2) >= skin;
 }
 
-bool NeighbourList::stale(const std::vector<Vec2>& centroid) const {
-  Farthest f;
-  farthest(centroid, 0, centroid.size(), f);
-  return stale_after(centroid, f);
-}
-
 }  // namespace ratchet::detail

@@ -39,13 +39,10 @@ struct NeighbourList {
 
   /// Rebuilds from the current centroids and bounding radii.
   void build(const std::vector<Vec2>& centroid, const std::vector<double>& radius);
-  /// True when some pair could have come closer than the list knows (or the skin is 0: a rebuild
-  /// every step).
-  bool stale(const std::vector<Vec2>& centroid) const;
-
-  /// The same in parts, for threads that each see their own grains: the two largest squared
-  /// displacements since the build (NaN never counts), gathered with farthest() over ranges of
-  /// grains and merged with add(); stale_after() then decides as stale() does.
+  /// Whether some pair could have come closer than the list knows, in parts for threads that each
+  /// see their own grains: the two largest squared displacements since the build (NaN never
+  /// counts), gathered with farthest() over ranges of grains and merged with add(); stale_after()
+  /// then says whether the list is stale (or the skin is 0: a rebuild every step).
   struct Farthest {
     double d1 = 0.0, d2 = 0.0;
     void add(double d);

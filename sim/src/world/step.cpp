@@ -134,7 +134,6 @@ void contact_loop(World::Impl& w, double dt_memory, World::Impl::Range pairs, Th
   }
   tally.active += active;
   tally.skipped += skipped;
-  tally.computed += (pairs.end - pairs.begin) - skipped;
   tally.bad_pair = std::min(tally.bad_pair, bad);
 }
 
@@ -498,9 +497,10 @@ void World::Impl::evaluate_forces(double dt_memory, bool advance) {
   apart_skips = sum.skipped;
   bad_pair = sum.bad_pair == kNone ? -1 : sum.bad_pair;
   bad_wall = sum.bad_wall == kNone ? -1 : sum.bad_wall;
+  const double correct_seconds = std::chrono::duration<double>(t_end - t_correct).count();
   profile.predict += std::chrono::duration<double>(t_poses - t0).count() - rebuild_seconds;
   profile.neighbours += rebuild_seconds;
-  profile.integrate += std::chrono::duration<double>(t_end - t_correct).count();
+  profile.integrate += correct_seconds;
   profile.contacts += std::chrono::duration<double>(t_contacts - t_poses).count();
   profile.pair_checks += static_cast<std::int64_t>(nl.keys.size());
   profile.contact_updates += active_pairs;
@@ -535,7 +535,7 @@ void World::Impl::evaluate_forces(double dt_memory, bool advance) {
     wall_acc_new[k] = force / scene.walls[k]->mass;
   }
   profile.wall_contacts += wall_contacts;
-  profile.walls += seconds_since(t_contacts) - std::chrono::duration<double>(t_end - t_correct).count();
+  profile.walls += seconds_since(t_contacts) - correct_seconds;
 }
 
 void World::Impl::correct_grains(std::size_t lo, std::size_t m) {

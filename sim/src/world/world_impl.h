@@ -59,11 +59,11 @@ struct WallOut {
   double torque = 0.0, fn = 0.0, ft = 0.0, area = 0.0;
 };
 
-/// What one thread of the force loops counts, in its own cache line; summed after the loops (sums
-/// and minima of integers: the same for any split of the work).
+/// What one thread of the force loops counts, in its own cache line; merged after the loops (sums
+/// and minima of integers, and maxima: the same for any split of the work). `busy` is a timing, read
+/// only to move the split.
 struct alignas(64) ThreadTally {
   std::int64_t active = 0, skipped = 0;
-  std::int64_t computed = 0;              ///< pairs of the thread's block not skipped as apart
   double busy = 0.0;                      ///< seconds the thread spent on its contacts and walls
   detail::NeighbourList::Farthest moved;  ///< its grains' farthest moves since the list was built
   std::int64_t bad_pair = std::numeric_limits<std::int64_t>::max();
