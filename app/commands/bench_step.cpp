@@ -138,8 +138,8 @@ void measure(std::vector<Config>& configs, std::int64_t steps, int rounds, const
       throw std::runtime_error("bench step: " + c.world.failure()->message);
   probe.capacity(2);  // warm-up: the second thread started, its caches filled
   for (int r = 0; r < rounds; ++r) {
-    capacity.push_back(probe.capacity(8));         // about 1 ms a thread count
-    transfer_ns.push_back(core_to_core_ns(2000));  // about 1 ms
+    capacity.push_back(probe.capacity(8));         // about 1 ms for each thread count
+    transfer_ns.push_back(core_to_core_ns(2000));  // 0.1-1 ms
     for (Config& c : configs) {
       c.world.reset_profile();
       const auto t0 = std::chrono::steady_clock::now();
