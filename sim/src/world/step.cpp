@@ -412,15 +412,18 @@ void World::Impl::evaluate_forces(double dt_memory, bool advance) {
 #endif
     ThreadTally& mine = tally[static_cast<std::size_t>(t)];
     if (t == 0) team_size = team;
-    for (int b = t; b < blocks; b += team) {
-      const auto lo = static_cast<std::size_t>(grain_split[b]),
-                 hi = static_cast<std::size_t>(grain_split[b + 1]);
+    // This thread's blocks: every team-th from its own (one, when the team is as asked).
+    auto each_block = [&](auto&& f) {
+      for (int b = t; b < blocks; b += team) f(Range{grain_split[b], grain_split[b + 1]}, b);
+    };
+    each_block([&](Range grains, int) {
+      const auto lo = static_cast<std::size_t>(grains.begin), hi = static_cast<std::size_t>(grains.end);
       if (advance) {
         predict_grains(lo, hi - lo);
         nl.farthest(g.x, lo, hi, mine.moved);
       }
-      poses_and_travel(*this, {grain_split[b], grain_split[b + 1]});
-    }
+      poses_and_travel(*this, grains);
+    });
 #pragma omp barrier
     if (advance) {
       detail::NeighbourList::Farthest moved;
@@ -441,16 +444,16 @@ void World::Impl::evaluate_forces(double dt_memory, bool advance) {
     }
     const auto t_mine = Clock::now();
     if (t == 0) t_poses = t_mine;
-    for (int b = t; b < blocks; b += team)
+    each_block([&](Range, int b) {
       contact_kernel(*this, dt_memory, {pair_split[b], pair_split[b + 1]}, mine);
+    });
     if (t == 0) t_contacts = Clock::now();
-    for (int b = t; b < blocks; b += team)
-      wall_kernel(*this, dt_memory, {grain_split[b], grain_split[b + 1]}, mine);
+    each_block([&](Range grains, int) { wall_kernel(*this, dt_memory, grains, mine); });
     mine.busy = seconds_since(t_mine);
 #pragma omp barrier
     // Per grain: forces in key order (the incidence list), then the wall slots, then gravity.
-    for (int b = t; b < blocks; b += team) {
-      for (auto i = grain_split[b]; i < grain_split[b + 1]; ++i) {
+    each_block([&](Range grains, int) {
+      for (auto i = grains.begin; i < grains.end; ++i) {
         Vec2 f = Vec2::Zero();
         double tau = 0.0;
         for (std::uint32_t e = nl.offset[i]; e < nl.offset[i + 1]; ++e) {
@@ -477,12 +480,13 @@ void World::Impl::evaluate_forces(double dt_memory, bool advance) {
         if (has_gravity) acc_new[i] += g_acc;
         alpha_new[i] = tau * inv_inertia[i];
       }
-    }
+    });
     if (t == 0) t_correct = Clock::now();
     if (advance)
-      for (int b = t; b < blocks; b += team)
-        correct_grains(static_cast<std::size_t>(grain_split[b]),
-                       static_cast<std::size_t>(grain_split[b + 1] - grain_split[b]));
+      each_block([&](Range grains, int) {
+        correct_grains(static_cast<std::size_t>(grains.begin),
+                       static_cast<std::size_t>(grains.end - grains.begin));
+      });
     if (t == 0) t_end = Clock::now();
   }
   balance_work();

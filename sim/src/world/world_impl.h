@@ -147,8 +147,8 @@ struct World::Impl {
   double nu = 0.0;
   ContactParams params;
   std::array<ContactParams, kWallCount> wall_params;
-  /// The force loops, one instantiation per set of effects. Each is an orphaned worksharing loop:
-  /// every thread of evaluate_forces' parallel region calls it, with its own tally.
+  /// The force loops, one instantiation per set of effects. Every thread of evaluate_forces'
+  /// parallel region calls them on its own block, with its own tally.
   /// A pair range [begin, end) of the neighbour list, or a grain range.
   struct Range {
     std::int64_t begin, end;
@@ -164,8 +164,7 @@ struct World::Impl {
   /// boundary read the other core's. On a VM whose two vCPUs sit far apart a cache line takes
   /// 70–250 ns between them (`bench step`), and work handed out as the threads asked moved most
   /// of the pair data every step. The boundaries move a grain a step towards equal busy times
-  /// (measured: a vCPU the host slows gets less). No result
-  /// depends on the split.
+  /// (measured: a vCPU the host slows gets less). No result depends on the split.
   std::vector<std::int64_t> grain_split, pair_split;
   int team_size = 1;         ///< threads the last force loops ran on
   std::vector<double> busy;  ///< per block, a running mean of its thread's busy time (s)
