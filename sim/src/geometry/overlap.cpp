@@ -580,33 +580,16 @@ namespace {
 
 using V4 = __m256d;
 
-// Points 0–3 and 4–7 of up to 8 consecutive Vec2, deinterleaved into x and y lanes (lanes ≥ n are
-// 0). The masked loads read nothing beyond the n points.
-// Lane j set when base + j < n.
-RATCHET_AVX2 inline __m256i lanes_below(int n, long long base) {
-  return _mm256_cmpgt_epi64(_mm256_set1_epi64x(n), _mm256_setr_epi64x(base, base + 1, base + 2, base + 3));
+// Lane j of the result set when j < n − base, for −4 ≤ n − base ≤ 8: a window on a row of eight
+// set lanes and eight clear ones.
+alignas(64) constexpr std::int64_t kLaneWindow[16] = {-1, -1, -1, -1, -1, -1, -1, -1, 0, 0, 0, 0, 0, 0, 0, 0};
+RATCHET_AVX2 inline __m256i lanes_below(int n, int base) {
+  return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(kLaneWindow + 8 - (n - base)));
 }
 
 // Bit j of the result: the sign of lane j of m0, bit 4 + j that of m1.
 RATCHET_AVX2 inline unsigned bits(V4 m0, V4 m1) {
   return static_cast<unsigned>(_mm256_movemask_pd(m0)) | static_cast<unsigned>(_mm256_movemask_pd(m1)) << 4;
-}
-
-RATCHET_AVX2 inline void load_xy8(const Vec2* p, int n, V4& x0, V4& y0, V4& x1, V4& y1) {
-  const double* d = p->data();
-  // q0 = (x0 y0 x1 y1), q1 = (x2 y2 x3 y3); unpack gives (x0 x2 x1 x3), the permute (x0 x1 x2 x3).
-  const V4 q0 = _mm256_maskload_pd(d, lanes_below(2 * n, 0)),
-           q1 = _mm256_maskload_pd(d + 4, lanes_below(2 * n, 4));
-  x0 = _mm256_permute4x64_pd(_mm256_unpacklo_pd(q0, q1), 0xD8);
-  y0 = _mm256_permute4x64_pd(_mm256_unpackhi_pd(q0, q1), 0xD8);
-  if (n > 4) {
-    const V4 q2 = _mm256_maskload_pd(d + 8, lanes_below(2 * n, 8));
-    const V4 q3 = _mm256_maskload_pd(d + 12, lanes_below(2 * n, 12));
-    x1 = _mm256_permute4x64_pd(_mm256_unpacklo_pd(q2, q3), 0xD8);
-    y1 = _mm256_permute4x64_pd(_mm256_unpackhi_pd(q2, q3), 0xD8);
-  } else {
-    x1 = y1 = _mm256_setzero_pd();
-  }
 }
 
 // Four points (bx, by) rotated by (rc, rs) and moved by (drx, dry): the scalar transform's
@@ -872,11 +855,11 @@ RATCHET_AVX2 void overlap_avx2(const ConvexPolygon& a, const Pose& pa, const Con
   int facing;
   std::uint64_t reach_mask;
   {
-    V4 nx0, ny0, nx1, ny1;
-    load_xy8(a.normals().data(), na, nx0, ny0, nx1, ny1);
-    const double* ad = a.offsets().data();
+    const ConvexPolygon::Lanes& al = a.lanes();
+    const V4 nx0 = _mm256_load_pd(al.nx), ny0 = _mm256_load_pd(al.ny);
+    const V4 nx1 = _mm256_load_pd(al.nx + 4), ny1 = _mm256_load_pd(al.ny + 4);
+    const V4 off0 = _mm256_load_pd(al.off), off1 = _mm256_load_pd(al.off + 4);
     const __m256i valid0 = lanes_below(na, 0), valid1 = lanes_below(na, 4);
-    const V4 off0 = _mm256_maskload_pd(ad, valid0), off1 = _mm256_maskload_pd(ad + 4, valid1);
     const V4 drx = _mm256_set1_pd(f.drx), dry = _mm256_set1_pd(f.dry);
     const V4 v0 = _mm256_add_pd(_mm256_mul_pd(nx0, drx), _mm256_mul_pd(ny0, dry));
     const V4 v1 = _mm256_add_pd(_mm256_mul_pd(nx1, drx), _mm256_mul_pd(ny1, dry));
@@ -906,8 +889,9 @@ RATCHET_AVX2 void overlap_avx2(const ConvexPolygon& a, const Pose& pa, const Con
   std::uint64_t facing_mask;
   alignas(32) double fxc[8], fyc[8];  // the crossings with the facing line, edge by edge
   {
-    V4 bx0, by0, bx1, by1;
-    load_xy8(b.vertices().data(), nb, bx0, by0, bx1, by1);
+    const ConvexPolygon::Lanes& bl = b.lanes();
+    const V4 bx0 = _mm256_load_pd(bl.vx), by0 = _mm256_load_pd(bl.vy);
+    const V4 bx1 = _mm256_load_pd(bl.vx + 4), by1 = _mm256_load_pd(bl.vy + 4);
     const V4 rc = _mm256_set1_pd(f.rel.c), rs = _mm256_set1_pd(f.rel.s);
     const V4 drx = _mm256_set1_pd(f.drx), dry = _mm256_set1_pd(f.dry);
     const V4 x0 = to_frame_x(rc, rs, drx, bx0, by0), y0 = to_frame_y(rc, rs, dry, bx0, by0);

@@ -31,7 +31,7 @@ class ConvexPolygon {
   /// The empty polygon (no vertices): a placeholder that every consumer rejects (size() < 3).
   ConvexPolygon() = default;
 
-  int size() const { return static_cast<int>(vertices_.size()); }
+  int size() const { return size_; }
   const std::vector<Vec2>& vertices() const { return vertices_; }
   const Vec2& vertex(int k) const { return vertices_[k]; }
   /// Outward unit normal of edge k (vertex k → vertex k+1).
@@ -50,6 +50,17 @@ class ConvexPolygon {
   /// sqrt(area/π): the radius of the disc of equal area, used in the characteristic length.
   double equivalent_radius() const;
 
+  /// Polygons of at most this many vertices also keep their vertices, normals and offsets in lanes.
+  static constexpr int kLaneCount = 8;
+  /// The vertices, normals and offsets deinterleaved (x of vertex k at vx[k], …), lanes from
+  /// size() on 0: what the vector overlap paths load as whole registers, where a load from the
+  /// interleaved arrays needed masks and shuffles. All 0 for a polygon of more than kLaneCount.
+  struct Lanes {
+    alignas(32) double vx[kLaneCount], vy[kLaneCount];
+    alignas(32) double nx[kLaneCount], ny[kLaneCount], off[kLaneCount];
+  };
+  const Lanes& lanes() const { return lanes_; }
+
  private:
   std::vector<Vec2> vertices_;
   std::vector<Vec2> normals_;
@@ -57,6 +68,8 @@ class ConvexPolygon {
   double area_ = 0.0;
   double polar_moment_ = 0.0;
   double bounding_radius_ = 0.0;
+  int size_ = 0;  // vertices_.size(), kept apart: read by every overlap query
+  Lanes lanes_{};
 };
 
 /// The characteristic length of a contact, L_c = 4 R_i R_j / (R_i + R_j), with R the equivalent
