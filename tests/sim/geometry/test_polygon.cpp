@@ -104,3 +104,30 @@ TEST_CASE("polygon: near-degenerate but valid grains are accepted", "[geometry][
   CHECK(
       ConvexPolygon::from_vertices(std::vector<Vec2>{{0, 0}, {1, 0}, {1, 1}, {0.5, 1 + rise}, {0, 1}}).ok());
 }
+
+TEST_CASE("polygon: the lanes hold the vertices, normals and offsets, zero beyond the last",
+          "[geometry][polygon]") {
+  // The vector overlap paths load whole registers from the lanes and rely on the padding being 0.
+  for (int n : {3, 4, 5, 8, 9}) {
+    std::vector<Vec2> v;
+    for (int k = 0; k < n; ++k) {
+      const double t = 2.0 * std::numbers::pi * (k + 0.3) / n;
+      v.emplace_back(0.6 * std::cos(t) + 2.0, 0.45 * std::sin(t) - 1.0);
+    }
+    auto p = ConvexPolygon::from_vertices(v);
+    REQUIRE(p.ok());
+    const ConvexPolygon& g = p.value();
+    CHECK(g.size() == n);
+    const ConvexPolygon::Lanes& l = g.lanes();
+    const bool held = n <= ConvexPolygon::kLaneCount;
+    for (int k = 0; k < ConvexPolygon::kLaneCount; ++k) {
+      INFO("n = " << n << ", lane " << k);
+      const bool in = held && k < n;
+      CHECK(l.vx[k] == (in ? g.vertex(k).x() : 0.0));
+      CHECK(l.vy[k] == (in ? g.vertex(k).y() : 0.0));
+      CHECK(l.nx[k] == (in ? g.normal(k).x() : 0.0));
+      CHECK(l.ny[k] == (in ? g.normal(k).y() : 0.0));
+      CHECK(l.off[k] == (in ? g.offset(k) : 0.0));
+    }
+  }
+}
