@@ -57,6 +57,8 @@ namespace {
 using overlap_detail::Chains;
 using overlap_detail::fallback_normal;
 using overlap_detail::finish_overlap;
+using overlap_detail::inside_run;
+using overlap_detail::InsideRun;
 using overlap_detail::set_normal;
 
 // [SECTION] Clip buffer and one clip
@@ -138,29 +140,6 @@ struct Box {
     return nx * cx + ny * cy + std::abs(nx) * ex + std::abs(ny) * ey <= c;
   }
 };
-
-// The run of inside vertices of an n-gon (n ≤ 64) cut by a line, from the bits of its vertices
-// outside the line (neither none nor all): the entering edge e (vertex e outside, e + 1 not), the
-// leaving edge l, and the inside vertices e + 1 … l, `run` of them, cyclically. The edges are
-// where the bit changes, found with a rotate, an and and a count of trailing zeros. `single` is
-// false when rounding made more than one outside run (then e and l are the first of each).
-struct InsideRun {
-  int enter, leave, run;
-  bool single;
-};
-
-[[gnu::always_inline]] inline InsideRun inside_run(std::uint64_t out_mask, int n) {
-  const std::uint64_t all = n == 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << n) - 1;
-  const std::uint64_t next = ((out_mask >> 1) | (out_mask << (n - 1))) & all;  // bit i: vertex i+1 outside
-  const std::uint64_t enters = out_mask & ~next, leaves = ~out_mask & next & all;
-  InsideRun r;
-  r.enter = __builtin_ctzll(enters);
-  r.leave = __builtin_ctzll(leaves);
-  r.single = (enters & (enters - 1)) == 0;
-  r.run = r.leave - r.enter;
-  r.run += r.run <= 0 ? n : 0;
-  return r;
-}
 
 enum class Clip { kUncut, kCut, kEmpty };
 
@@ -714,7 +693,7 @@ RATCHET_AVX2 inline void hand_back(const Lanes4& p, ClipPoly* cur) {
       set_normal(out, fallback_normal(-f.dr_world));
       return Taken::kDone;
     }
-    const InsideRun r = inside_run(om, n);
+    const InsideRun r = overlap_detail::inside_run_small(om, n);
     if (!r.single) break;  // more than one outside run
     const int e = r.enter, l = r.leave, run = r.run;
     if (run + 2 > 4) break;
@@ -758,7 +737,7 @@ RATCHET_AVX2 inline void hand_back(const Lanes4& p, ClipPoly* cur) {
   const double a2 = sums[0], cx = sums[1], cy = sums[2];
   // One chain: the owner changes exactly twice, from the clipper to b at `start`, back at `end`.
   int start, end;
-  const bool two = overlap_detail::one_chain(p.owner, n, start, end);
+  const bool two = overlap_detail::one_chain_small(p.owner, n, start, end);
   _mm256_store_pd(xs, p.x), _mm256_store_pd(ys, p.y);
   const double chx = xs[end] - xs[start], chy = ys[end] - ys[start];
   const double tol = f.tol;
@@ -812,7 +791,7 @@ RATCHET_AVX2 inline void hand_back(const Lanes4& p, ClipPoly* cur) {
   const int n = cur->n;
   const unsigned all = (1u << n) - 1u;
   if ((todo & 1) == 0 || om == 0 || om == all) return Taken::kNone;
-  const InsideRun r = inside_run(om, n);
+  const InsideRun r = overlap_detail::inside_run_small(om, n);
   const int e = r.enter, l = r.leave, run = r.run;
   if (!r.single || run > 2) return Taken::kNone;
   todo &= todo - 1;

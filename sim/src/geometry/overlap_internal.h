@@ -5,6 +5,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cstdint>
 #include <limits>
 
 #include "ratchet/sim/geometry/overlap.h"
@@ -82,13 +83,74 @@ inline void finish_normal_and_kind(Overlap& out, int count, const Vec2& sum, con
 /// The vector paths' one-chain case, from the owner bits of an n-gon (bit k: the owner of edge
 /// k → k+1, 1 for a clipping line): true when the owner changes exactly twice, from the clipper
 /// to b at vertex `start` and back at vertex `end` (the vertices area_centroid would name).
-inline bool one_chain(unsigned owner, int n, int& start, int& end) {
+constexpr bool one_chain(unsigned owner, int n, int& start, int& end) {
   const unsigned all = (1u << n) - 1u;
   const unsigned prev = ((owner << 1) | (owner >> (n - 1))) & all;  // bit k: the owner of edge k − 1
   const unsigned changed = prev ^ (owner & all), ms = prev & ~owner & all, me = ~prev & owner & all;
   const unsigned rest = changed & (changed - 1);  // (no popcount: the AVX2 path has no POPCNT target)
   start = 31 - __builtin_clz(ms | 1u), end = 31 - __builtin_clz(me | 1u);
   return changed != 0 && rest != 0 && (rest & (rest - 1)) == 0;
+}
+
+// The run of inside vertices of an n-gon (n ≤ 64) cut by a line, from the bits of its vertices
+// outside the line (neither none nor all): the entering edge e (vertex e outside, e + 1 not), the
+// leaving edge l, and the inside vertices e + 1 … l, `run` of them, cyclically. The edges are
+// where the bit changes, found with a rotate, an and and a count of trailing zeros. `single` is
+// false when rounding made more than one outside run (then e and l are the first of each).
+struct InsideRun {
+  int enter, leave, run;
+  bool single;
+};
+
+[[gnu::always_inline]] constexpr InsideRun inside_run(std::uint64_t out_mask, int n) {
+  const std::uint64_t all = n == 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << n) - 1;
+  const std::uint64_t next = ((out_mask >> 1) | (out_mask << (n - 1))) & all;  // bit i: vertex i+1 outside
+  const std::uint64_t enters = out_mask & ~next, leaves = ~out_mask & next & all;
+  InsideRun r{};
+  r.enter = __builtin_ctzll(enters);
+  r.leave = __builtin_ctzll(leaves);
+  r.single = (enters & (enters - 1)) == 0;
+  r.run = r.leave - r.enter;
+  r.run += r.run <= 0 ? n : 0;
+  return r;
+}
+
+/// inside_run and one_chain for 3 ≤ n ≤ 8, read from tables that they built: the vector paths'
+/// bit work on a clip's outside mask or a polygon's owner bits is then one load (about 20
+/// instructions fewer each, callgrind).
+struct SmallPolygonTables {
+  // [n − 3][mask]: enter | leave << 4 | run << 8 | single << 12; 0 for an empty or full mask.
+  std::uint16_t runs[6][256];
+  // [n − 3][owner]: start | end << 4 | (one chain) << 8.
+  std::uint16_t chains[6][256];
+  constexpr SmallPolygonTables() : runs{}, chains{} {
+    for (int n = 3; n <= 8; ++n)
+      for (unsigned m = 0; m < (1u << n); ++m) {
+        if (m != 0 && m + 1 != (1u << n)) {
+          const InsideRun r = inside_run(m, n);
+          runs[n - 3][m] =
+              static_cast<std::uint16_t>(r.enter | r.leave << 4 | r.run << 8 | (r.single ? 1 << 12 : 0));
+        }
+        int start = 0, end = 0;
+        const bool one = one_chain(m, n, start, end);
+        chains[n - 3][m] = static_cast<std::uint16_t>(start | end << 4 | (one ? 1 << 8 : 0));
+      }
+  }
+};
+inline constexpr SmallPolygonTables kSmallPolygon{};
+
+/// inside_run(out_mask, n) for 3 ≤ n ≤ 8 and out_mask < 2ⁿ, neither 0 nor 2ⁿ − 1.
+inline InsideRun inside_run_small(unsigned out_mask, int n) {
+  const unsigned v = kSmallPolygon.runs[n - 3][out_mask];
+  return {static_cast<int>(v & 15u), static_cast<int>(v >> 4 & 15u), static_cast<int>(v >> 8 & 15u),
+          (v >> 12) != 0};
+}
+
+/// one_chain(owner, n, start, end) for 3 ≤ n ≤ 8 and owner < 2ⁿ.
+inline bool one_chain_small(unsigned owner, int n, int& start, int& end) {
+  const unsigned v = kSmallPolygon.chains[n - 3][owner];
+  start = static_cast<int>(v & 15u), end = static_cast<int>(v >> 4 & 15u);
+  return (v >> 8) != 0;
 }
 
 /// Bits of a's lines (bit k: line k, 0 ≤ k < na ≤ 64) rotated so that bit 0 is line `first`: the

@@ -493,6 +493,38 @@ void for_each_varied_pair(std::initializer_list<std::uint64_t> seeds, int varian
 
 }  // namespace
 
+TEST_CASE("overlap: the small-polygon tables give inside_run and one_chain for every mask",
+          "[geometry][overlap][simd]") {
+  // The vector paths read a clip's inside run and a polygon's one chain from tables for 3 to 8
+  // vertices; every mask they may look up must give what the bit work gives.
+  long checked = 0;
+  for (int n = 3; n <= 8; ++n)
+    for (unsigned m = 0; m < (1u << n); ++m) {
+      INFO("n = " << n << ", mask " << m);
+      if (m != 0 && m + 1 != (1u << n)) {
+        const overlap_detail::InsideRun r = overlap_detail::inside_run(m, n),
+                                        t = overlap_detail::inside_run_small(m, n);
+        CHECK(t.single == r.single);
+        CHECK(t.enter == r.enter);
+        CHECK(t.leave == r.leave);
+        CHECK(t.run == r.run);
+        ++checked;
+      }
+      int s0 = -1, e0 = -1, s1 = -2, e1 = -2;
+      const bool one = overlap_detail::one_chain(m, n, s0, e0);
+      CHECK(overlap_detail::one_chain_small(m, n, s1, e1) == one);
+      CHECK(s1 == s0);
+      CHECK(e1 == e0);
+    }
+  CHECK(checked == 6 + 14 + 30 + 62 + 126 + 254);
+  // A single run is read as one: vertices 1 and 2 of a pentagon outside.
+  const overlap_detail::InsideRun r = overlap_detail::inside_run_small(0b00110u, 5);
+  CHECK(r.single);
+  CHECK(r.enter == 2);
+  CHECK(r.leave == 0);
+  CHECK(r.run == 3);
+}
+
 TEST_CASE("overlap: the AVX2 path is bitwise the scalar path", "[geometry][overlap][simd]") {
   // On processors with AVX2, pairs of at most 8 vertices each go through the scalar clipper with
   // its prologue (b into a's frame, a's facing and reaching lines) in vector registers. Every field
