@@ -390,27 +390,13 @@ Overlap overlap_scalar(const ConvexPolygon& a, const Pose& pa, const ConvexPolyg
 
 namespace {
 
-// What both the scalar path and the AVX2 one do once b is in a's frame (in *cur) and a's facing
-// line and the lines b's bounding circle reaches are known: clip by those lines, then area,
-// centroid, chains, normal and kind. Forced inline, so that each path keeps its clip loop.
-//
-// `hooks.after_first(cur, todo, out)` runs after the facing line has cut, with the lines left to do. It
-// may take over the rest of the pair (kDone: `out` is the result), or go some way and hand the
-// polygon back in *cur with the lines not yet done in todo (kHandedBack), or do nothing (kNone).
-// `before_first` is the same, run before the facing line: it may also take that line (clearing
-// bit 0 of todo) and hand back what it left.
-enum class Taken { kNone, kDone, kHandedBack };
-struct NoHook {
-  Taken before_first(ClipPoly*, std::uint64_t&, Overlap&) const { return Taken::kNone; }
-  Taken after_first(ClipPoly*, std::uint64_t&, Overlap&) const { return Taken::kNone; }
-};
-
-template <class Hooks>
+// The scalar path once b is in a's frame (in *cur) and a's facing line and the lines b's bounding
+// circle reaches are known: clip by those lines, then area, centroid, chains, normal and kind.
 [[gnu::always_inline]] inline void clip_and_finish(const ConvexPolygon& a, const Pose& pa,
                                                    const ConvexPolygon& b, const overlap_detail::PairFrame& f,
                                                    ClipPoly* cur, ClipPoly* tmp, int facing,
                                                    std::uint64_t reach_mask, Overlap& out, double* facing_d,
-                                                   std::uint64_t facing_mask, Hooks&& hooks) {
+                                                   std::uint64_t facing_mask) {
   const Vec2& dr_world = f.dr_world;
   const double s = f.s, tol = f.tol;
   const int na = a.size();
@@ -422,12 +408,7 @@ template <class Hooks>
   // reaching line cannot cut far more often than b's circle.
   bool cut = false;
   Box box{};
-  const Taken early = hooks.before_first(cur, todo, out);
-  if (early == Taken::kDone) return;
-  if (early == Taken::kHandedBack) {
-    cut = true;
-    box = Box::of(*cur);
-  } else if ((todo & 1) != 0) {
+  if ((todo & 1) != 0) {
     // The facing line first, with the distances the caller computed (facing_d, facing_mask): no
     // line has cut yet, so there is no box to test.
     todo &= todo - 1;
@@ -437,12 +418,6 @@ template <class Hooks>
       return;
     }
     cut = r == Clip::kCut;
-    if (cut) {
-      const Taken t = hooks.after_first(cur, todo, out);
-      if (t == Taken::kDone) return;
-      // The box of what the last cut left, as that clip computed it (minima are exact).
-      if (t == Taken::kHandedBack) box = Box::of(*cur);
-    }
   }
   while (todo != 0) {
     int k = facing + __builtin_ctzll(todo);
@@ -534,20 +509,20 @@ void overlap_scalar_into(const ConvexPolygon& a, const Pose& pa, const ConvexPol
   }
   cur->n = nb;
   cur->close();
-  clip_and_finish(a, pa, b, f, cur, tmp, facing, reach_mask, out, facing_d, facing_mask, NoHook{});
+  clip_and_finish(a, pa, b, f, cur, tmp, facing, reach_mask, out, facing_d, facing_mask);
 }
 
 }  // namespace
 
 // [SECTION] AVX2 prologue
 //
-// The scalar path's steps before clipping in 256-bit registers, for polygons of at most 8
-// vertices: b's vertices into a's frame, the facing line and reaching lines of a, the distances of
-// b's vertices from the facing line and the crossings on all of b's edges. Then the clips, in
-// registers while the polygon has at most 4 vertices (next section), else in the scalar code.
-// Each lane does the scalar code's operations in its order (no FMA), maxima are exact in any
-// order, and the facing line is the first largest as in the scalar loop: bitwise the scalar
-// result, for every pair.
+// The scalar path's common path in 256-bit registers, for polygons of at most 8 vertices: b's
+// vertices into a's frame, the facing line and reaching lines of a, the distances of b's vertices
+// from the facing line and the crossings on all of b's edges, then the clips in registers (next
+// section). Each lane does the scalar code's operations in its order (no FMA), maxima are exact in
+// any order, and the facing line is the first largest as in the scalar loop: bitwise the scalar
+// result, for every pair. A pair off that path (13 of the 1914 of `ratchet bench contacts`) is
+// run through the scalar code from the start, so that no scalar clip state is kept on the way.
 
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 
@@ -587,12 +562,14 @@ RATCHET_AVX2 inline V4 to_frame_y(V4 rc, V4 rs, V4 dry, V4 bx, V4 by) {
 // and each later clip is a few vector operations — the distances, a movemask for the outside
 // vertices, the crossings on every edge (computed before the clip knows which two it needs, so
 // that the divisions run beside the bit work that finds them), and the new polygon by one
-// table-indexed permutation and two blends. Every value is the scalar clip's, by the same
-// operations in the same order. The scalar code's box test (skip a line when the box of
-// what is left lies inside it) is replaced by a bound that says when skipping and clipping agree,
-// as in the AVX-512 path; anything else — a vertex within rounding of a line, more than one
-// outside run, a result of more than 4 vertices, an area too small to divide by, more than one
-// chain — hands the polygon back to the scalar code at that point.
+// table-indexed permutation and two blends. A clip that leaves 5 vertices (three of a
+// quadrilateral inside the line: 8 pairs in 100) goes on in two registers per coordinate
+// (lanes8_rest). Every value is the scalar clip's, by the same operations in the same order. The
+// scalar code's box test (skip a line when the box of what is left lies inside it) is replaced by
+// a bound that says when skipping and clipping agree, as in the AVX-512 path; anything else — a
+// facing line that leaves more than 4 vertices or does not cut, a vertex within rounding of a
+// line, more than one outside run, more than 8 vertices, an area too small to divide by, more than
+// one chain — sends the pair to the scalar code.
 
 // Lane permutations of 4 doubles as vpermps indices: row [n][e] sends lane j to vertex (e + j) mod n.
 struct Rot4Table {
@@ -647,25 +624,110 @@ struct Lanes4 {
   unsigned owner;  // bit i: the owner of edge i → i+1
 };
 
-// The polygon back into *cur, for the scalar code to go on from.
-RATCHET_AVX2 inline void hand_back(const Lanes4& p, ClipPoly* cur) {
-  _mm256_storeu_pd(cur->x, p.x);
-  _mm256_storeu_pd(cur->y, p.y);
-  for (int i = 0; i < p.n; ++i) cur->owner[i] = static_cast<std::uint8_t>(p.owner >> i & 1u);
-  cur->n = p.n;
-  cur->close();
+// What the vector clips end with: the result is in `out` (kDone), the scalar code must run the pair
+// from the start (kScalar: `out` untouched), or a clip left more than 4 vertices and lanes8_rest
+// goes on from the state in Wide (kWide).
+enum class Lanes { kDone, kScalar, kWide };
+
+// A clip of a quadrilateral that leaves 5 vertices, for lanes8_rest to take: the polygon before
+// it, the crossings on its edges, the entering and leaving edges, and what the clips left need.
+struct Wide {
+  V4 x, y;
+  alignas(32) double xs[4], ys[4];
+  unsigned owner;
+  int e, l, facing;
+  std::uint64_t todo;
+  overlap_detail::PairFrame f;
+};
+
+// A polygon of 5–8 vertices in two registers per coordinate: vertex i in lane i of (lo, hi). The
+// lanes from n on hold finite values (earlier vertices and crossings) that nothing reads as a
+// vertex; a crossing computed there divides by a nonzero difference or by 1, so no lane raises a
+// floating-point exception.
+struct Lanes8 {
+  V4 x0, x1, y0, y1;
+  int n;           // 5 … 8
+  unsigned owner;  // bit i: the owner of edge i → i+1
+};
+
+// Lane permutations of 8 doubles in two registers, for n = 5 … 8 and e < n: lane j of the result
+// holds vertex (e + j) mod n. Per half of the result: the vpermps indices into either source half,
+// and which half each lane takes (all bits set: the high one).
+struct Rot8Table {
+  alignas(32) std::int32_t idx[9][8][2][8];
+  alignas(32) std::int64_t high[9][8][2][4];
+  constexpr Rot8Table() : idx{}, high{} {
+    for (int n = 5; n <= 8; ++n)
+      for (int e = 0; e < n; ++e)
+        for (int j = 0; j < 8; ++j) {
+          const int src = (e + j) % n, half = j / 4, lane = j % 4;
+          idx[n][e][half][2 * lane] = 2 * (src % 4);
+          idx[n][e][half][2 * lane + 1] = 2 * (src % 4) + 1;
+          high[n][e][half][lane] = src >= 4 ? -1 : 0;
+        }
+  }
+};
+constexpr Rot8Table kRot8{};
+
+// Half `half` of an 8-lane polygon of n vertices (lo, hi) rotated so that lane j holds vertex
+// (e + j) mod n.
+RATCHET_AVX2 inline V4 rotate8(V4 lo, V4 hi, int n, int e, int half) {
+  const __m256i idx = _mm256_load_si256(reinterpret_cast<const __m256i*>(kRot8.idx[n][e][half]));
+  const V4 sel =
+      _mm256_castsi256_pd(_mm256_load_si256(reinterpret_cast<const __m256i*>(kRot8.high[n][e][half])));
+  return _mm256_blendv_pd(_mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(lo), idx)),
+                          _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(hi), idx)), sel);
 }
 
-// The clips after the first and the finish, from the polygon in lanes. `moved`: p is not what
-// *cur holds.
-[[gnu::always_inline]] RATCHET_AVX2 inline Taken lanes_rest(Lanes4 p, bool moved, const ConvexPolygon& a,
-                                                            const Pose& pa, const ConvexPolygon& b,
+// The fan columns (w, w (px + qx), w (py + qy)) of the four lanes of one half, transposed: column j
+// in lanes 0–2 of c[j] (area_centroid's terms).
+RATCHET_AVX2 inline void fan_columns(V4 px, V4 py, V4 qx, V4 qy, V4 c[4]) {
+  const V4 zero = _mm256_setzero_pd();
+  const V4 w = _mm256_sub_pd(_mm256_mul_pd(px, qy), _mm256_mul_pd(py, qx));
+  const V4 wx = _mm256_mul_pd(w, _mm256_add_pd(px, qx)), wy = _mm256_mul_pd(w, _mm256_add_pd(py, qy));
+  const V4 t0 = _mm256_unpacklo_pd(w, wx),
+           t1 = _mm256_unpackhi_pd(w, wx);  // (w0 wx0 w2 wx2), (w1 wx1 w3 wx3)
+  const V4 t2 = _mm256_unpacklo_pd(wy, zero), t3 = _mm256_unpackhi_pd(wy, zero);
+  c[0] = _mm256_permute2f128_pd(t0, t2, 0x20);
+  c[1] = _mm256_permute2f128_pd(t1, t3, 0x20);
+  c[2] = _mm256_permute2f128_pd(t0, t2, 0x31);
+  c[3] = _mm256_permute2f128_pd(t1, t3, 0x31);
+}
+
+// Area, centroid and, for one chain, normal, tangent and kind, from the fan sums (a2, cx, cy) of the
+// polygon whose vertices are xs, ys and owner bits `owner`; kScalar (with `out` untouched) when the
+// scalar finish must decide: not one chain, a chord within the debris length, an area too small to
+// divide by.
+[[gnu::always_inline]] RATCHET_AVX2 inline Lanes finish_lanes(
+    const double* sums, const double* xs, const double* ys, unsigned owner, int n, const ConvexPolygon& a,
+    const Pose& pa, const ConvexPolygon& b, const overlap_detail::PairFrame& f, Overlap& out) {
+  const double a2 = sums[0], cx = sums[1], cy = sums[2];
+  // One chain: the owner changes exactly twice, from the clipper to b at `start`, back at `end`.
+  int start, end;
+  const bool two = overlap_detail::one_chain_small(owner, n, start, end);
+  const double chx = xs[end] - xs[start], chy = ys[end] - ys[start];
+  const double tol = f.tol;
+  if (!two || !(chx * chx + chy * chy > 16.0 * tol * tol) || !(a2 > 1e-290)) return Lanes::kScalar;
+  const double area = 0.5 * a2;
+  out.area = std::max(area, 0.0);
+  out.centroid = pa.q.apply(Vec2(xs[0] + cx / (3.0 * a2), ys[0] + cy / (3.0 * a2)));
+  if (!(area > 0.0)) {
+    out.area = 0.0;
+    set_normal(out, fallback_normal(-f.dr_world));
+    return Lanes::kDone;
+  }
+  overlap_detail::finish_overlap_one(out, Vec2(xs[start], ys[start]), Vec2(xs[end], ys[end]), a, pa, b,
+                                     f.dr_world, f.s, tol);
+  return Lanes::kDone;
+}
+
+// The clips after the facing line and the finish, for a polygon of at most 4 vertices in lanes.
+[[gnu::always_inline]] RATCHET_AVX2 inline Lanes lanes_rest(Lanes4 p, const ConvexPolygon& a, const Pose& pa,
+                                                            const ConvexPolygon& b,
                                                             const overlap_detail::PairFrame& f, int facing,
-                                                            ClipPoly* cur, std::uint64_t& todo,
-                                                            Overlap& out) {
+                                                            std::uint64_t todo, Wide& wide, Overlap& out) {
   const int na = a.size();
-  const Vec2* an = a.normals().data();
-  const double* ad = a.offsets().data();
+  const ConvexPolygon::Lanes& al = a.lanes();
   // How far outside a line a vertex must be for the scalar box test to fail for certain.
   const double sure = overlap_detail::sure_outside(f.ra, f.rb);
   const V4 zero = _mm256_setzero_pd(), vsure = _mm256_set1_pd(sure);
@@ -675,9 +737,9 @@ RATCHET_AVX2 inline void hand_back(const Lanes4& p, ClipPoly* cur) {
     k -= (k >= na) ? na : 0;
     const int n = p.n;
     const unsigned all = (1u << n) - 1u;
-    const V4 d = _mm256_sub_pd(_mm256_add_pd(_mm256_mul_pd(_mm256_set1_pd(an[k].x()), p.x),
-                                             _mm256_mul_pd(_mm256_set1_pd(an[k].y()), p.y)),
-                               _mm256_set1_pd(ad[k]));
+    const V4 d = _mm256_sub_pd(_mm256_add_pd(_mm256_mul_pd(_mm256_set1_pd(al.nx[k]), p.x),
+                                             _mm256_mul_pd(_mm256_set1_pd(al.ny[k]), p.y)),
+                               _mm256_set1_pd(al.off[k]));
     const V4 outside = _mm256_cmp_pd(d, zero, _CMP_GT_OQ);
     const unsigned om = static_cast<unsigned>(_mm256_movemask_pd(outside)) & all;
     if (om == 0) {  // nothing outside: skipped or uncut, the same
@@ -688,16 +750,20 @@ RATCHET_AVX2 inline void hand_back(const Lanes4& p, ClipPoly* cur) {
     // divisions run beside the bit work that finds them.
     crossings_into(p.x, p.y, d, outside, permute4(p.x, n, 1), permute4(p.y, n, 1), permute4(d, n, 1), xs, ys);
     const unsigned far = static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(d, vsure, _CMP_GT_OQ))) & all;
-    if (far == 0) break;  // within rounding of the line: the scalar box test decides
+    if (far == 0) return Lanes::kScalar;  // within rounding of the line: the scalar box test decides
     if (om == all) {
       set_normal(out, fallback_normal(-f.dr_world));
-      return Taken::kDone;
+      return Lanes::kDone;
     }
     const InsideRun r = overlap_detail::inside_run_small(om, n);
-    if (!r.single) break;  // more than one outside run
+    if (!r.single) return Lanes::kScalar;  // more than one outside run
     const int e = r.enter, l = r.leave, run = r.run;
-    if (run + 2 > 4) break;
     todo &= todo - 1;
+    if (run + 2 > 4) {  // three vertices of a quadrilateral inside: 5 after the clip
+      wide.x = p.x, wide.y = p.y, wide.owner = p.owner, wide.e = e, wide.l = l, wide.todo = todo;
+      std::memcpy(wide.xs, xs, sizeof xs), std::memcpy(wide.ys, ys, sizeof ys);
+      return Lanes::kWide;
+    }
     // Lane 0 the entering crossing (edge e), lanes 1 … run the inside vertices, lane run + 1 the
     // leaving crossing (edge l).
     const V4 first = lane_mask(1u), last = lane_mask(1u << (run + 1));
@@ -708,133 +774,134 @@ RATCHET_AVX2 inline void hand_back(const Lanes4& p, ClipPoly* cur) {
     const unsigned rot = ((p.owner >> e) | (p.owner << (n - e))) & all;
     p.owner = (rot & ((1u << (run + 1)) - 1u)) | (1u << (run + 1));
     p.n = run + 2;
-    moved = true;
-  }
-  if (todo != 0) {
-    if (!moved) return Taken::kNone;
-    hand_back(p, cur);
-    return Taken::kHandedBack;
   }
 
   // Area and centroid by the fan around vertex 0 (area_centroid), the sums in lane order: the
-  // columns (w, w (px + qx), w (py + qy)) of lanes 0 … n−1 added one after the other.
+  // columns of lanes 0 … n−1 added one after the other.
   const int n = p.n;
-  const double ox = _mm256_cvtsd_f64(p.x), oy = _mm256_cvtsd_f64(p.y);
-  const V4 vox = _mm256_set1_pd(ox), voy = _mm256_set1_pd(oy);
-  const V4 px = _mm256_sub_pd(p.x, vox), py = _mm256_sub_pd(p.y, voy);
-  const V4 qx = _mm256_sub_pd(permute4(p.x, n, 1), vox), qy = _mm256_sub_pd(permute4(p.y, n, 1), voy);
-  const V4 w = _mm256_sub_pd(_mm256_mul_pd(px, qy), _mm256_mul_pd(py, qx));
-  const V4 wx = _mm256_mul_pd(w, _mm256_add_pd(px, qx)), wy = _mm256_mul_pd(w, _mm256_add_pd(py, qy));
-  const V4 t0 = _mm256_unpacklo_pd(w, wx),
-           t1 = _mm256_unpackhi_pd(w, wx);  // (w0 wx0 w2 wx2), (w1 wx1 w3 wx3)
-  const V4 t2 = _mm256_unpacklo_pd(wy, zero), t3 = _mm256_unpackhi_pd(wy, zero);
-  V4 acc = _mm256_add_pd(zero, _mm256_permute2f128_pd(t0, t2, 0x20));  // column 0
-  acc = _mm256_add_pd(acc, _mm256_permute2f128_pd(t1, t3, 0x20));      // column 1
-  acc = _mm256_add_pd(acc, _mm256_permute2f128_pd(t0, t2, 0x31));      // column 2
-  if (n == 4) acc = _mm256_add_pd(acc, _mm256_permute2f128_pd(t1, t3, 0x31));
+  const V4 vox = _mm256_set1_pd(_mm256_cvtsd_f64(p.x)), voy = _mm256_set1_pd(_mm256_cvtsd_f64(p.y));
+  V4 col[4];
+  fan_columns(_mm256_sub_pd(p.x, vox), _mm256_sub_pd(p.y, voy), _mm256_sub_pd(permute4(p.x, n, 1), vox),
+              _mm256_sub_pd(permute4(p.y, n, 1), voy), col);
+  V4 acc = _mm256_add_pd(zero, col[0]);
+  acc = _mm256_add_pd(acc, col[1]);
+  acc = _mm256_add_pd(acc, col[2]);
+  if (n == 4) acc = _mm256_add_pd(acc, col[3]);
   alignas(32) double sums[4];
   _mm256_store_pd(sums, acc);
-  const double a2 = sums[0], cx = sums[1], cy = sums[2];
-  // One chain: the owner changes exactly twice, from the clipper to b at `start`, back at `end`.
-  int start, end;
-  const bool two = overlap_detail::one_chain_small(p.owner, n, start, end);
   _mm256_store_pd(xs, p.x), _mm256_store_pd(ys, p.y);
-  const double chx = xs[end] - xs[start], chy = ys[end] - ys[start];
-  const double tol = f.tol;
-  if (!two || !(chx * chx + chy * chy > 16.0 * tol * tol) || !(a2 > 1e-290)) {
-    hand_back(p, cur);  // the scalar code's finish: find_chains, or the vertex mean
-    return Taken::kHandedBack;
-  }
-  const double area = 0.5 * a2;
-  out.area = std::max(area, 0.0);
-  out.centroid = pa.q.apply(Vec2(ox + cx / (3.0 * a2), oy + cy / (3.0 * a2)));
-  if (!(area > 0.0)) {
-    out.area = 0.0;
-    set_normal(out, fallback_normal(-f.dr_world));
-    return Taken::kDone;
-  }
-  overlap_detail::finish_overlap_one(out, Vec2(xs[start], ys[start]), Vec2(xs[end], ys[end]), a, pa, b,
-                                     f.dr_world, f.s, tol);
-  return Taken::kDone;
+  return finish_lanes(sums, xs, ys, p.owner, n, a, pa, b, f, out);
 }
 
-// After the facing line has cut (hooks.after_first): the polygon from *cur into lanes.
-[[gnu::always_inline]] RATCHET_AVX2 inline Taken clips_in_lanes(const ConvexPolygon& a, const Pose& pa,
-                                                                const ConvexPolygon& b,
-                                                                const overlap_detail::PairFrame& f,
-                                                                int facing, ClipPoly* cur,
-                                                                std::uint64_t& todo, Overlap& out) {
-  const int n0 = cur->n;
-  if (n0 > 4) return Taken::kNone;
-  Lanes4 p;
-  const double* x = cur->x;
-  const double* y = cur->y;
-  const int i3 = n0 == 4 ? 3 : 0;
-  p.x = _mm256_setr_pd(x[0], x[1], x[2], x[i3]);
-  p.y = _mm256_setr_pd(y[0], y[1], y[2], y[i3]);
-  p.n = n0;
-  std::uint32_t bytes;  // owner bytes 0–3 (0 or 1 each; byte 3 masked off for a triangle)
-  std::memcpy(&bytes, cur->owner, 4);
-  p.owner = _pext_u32(bytes, 0x01010101u) & ((1u << n0) - 1u);
-  return lanes_rest(p, false, a, pa, b, f, facing, cur, todo, out);
-}
-
-// Before the facing line (hooks.before_first): that clip of b (in *cur, all edges b's) from the
-// outside bits and the crossings on every edge (xc, yc) that the prologue computed, when it leaves
-// at most 4 vertices. The new polygon is clip_known's fast path, value for value.
-[[gnu::always_inline]] RATCHET_AVX2 inline Taken first_in_lanes(const ConvexPolygon& a, const Pose& pa,
-                                                                const ConvexPolygon& b,
-                                                                const overlap_detail::PairFrame& f,
-                                                                int facing, ClipPoly* cur, const double* xc,
-                                                                const double* yc, unsigned om,
-                                                                std::uint64_t& todo, Overlap& out) {
-  const int n = cur->n;
-  const unsigned all = (1u << n) - 1u;
-  if ((todo & 1) == 0 || om == 0 || om == all) return Taken::kNone;
-  const InsideRun r = overlap_detail::inside_run_small(om, n);
-  const int e = r.enter, l = r.leave, run = r.run;
-  if (!r.single || run > 2) return Taken::kNone;
-  todo &= todo - 1;
-  const double* x = cur->x;
-  const double* y = cur->y;
-  const int e1 = e + 1 == n ? 0 : e + 1;
-  const double xi = xc[e], yi = yc[e], xo = xc[l], yo = yc[l];
-  Lanes4 p;
-  if (run == 1) {  // e+1 = l
-    p.x = _mm256_setr_pd(xi, x[e1], xo, xi);
-    p.y = _mm256_setr_pd(yi, y[e1], yo, yi);
-  } else {
-    const int e2 = e1 + 1 == n ? 0 : e1 + 1;  // = l
-    p.x = _mm256_setr_pd(xi, x[e1], x[e2], xo);
-    p.y = _mm256_setr_pd(yi, y[e1], y[e2], yo);
+// The clips left and the finish after a clip of a quadrilateral that left 5 vertices (lanes_rest's,
+// on two registers per coordinate). Called once lanes_rest has returned, so that its registers are
+// not spilled around a call on the common path. False, with `out` untouched, when the scalar code
+// must decide.
+[[gnu::noinline]] RATCHET_AVX2 bool lanes8_rest(const Wide& w, const ConvexPolygon& a, const Pose& pa,
+                                                const ConvexPolygon& b, Overlap& out) {
+  const overlap_detail::PairFrame& f = w.f;
+  // The clip that left three vertices (run = 3): lane 0 the entering crossing, lanes 1–3 the inside
+  // vertices, lane 4 the leaving crossing.
+  Lanes8 p;
+  {
+    const int e = w.e, l = w.l;
+    const V4 first = lane_mask(1u);
+    p.x0 = _mm256_blendv_pd(permute4(w.x, 4, e), _mm256_broadcast_sd(&w.xs[e]), first);
+    p.y0 = _mm256_blendv_pd(permute4(w.y, 4, e), _mm256_broadcast_sd(&w.ys[e]), first);
+    p.x1 = _mm256_broadcast_sd(&w.xs[l]), p.y1 = _mm256_broadcast_sd(&w.ys[l]);
+    p.owner = (((w.owner >> e) | (w.owner << (4 - e))) & 15u) | 16u;
+    p.n = 5;
   }
-  p.n = run + 2;
-  p.owner = 1u << (run + 1);  // b's edges, then the clipper's from the leaving crossing
-  return lanes_rest(p, true, a, pa, b, f, facing, cur, todo, out);
+  std::uint64_t todo = w.todo;
+  const int na = a.size();
+  const ConvexPolygon::Lanes& al = a.lanes();
+  const double sure = overlap_detail::sure_outside(f.ra, f.rb);
+  const V4 zero = _mm256_setzero_pd(), vsure = _mm256_set1_pd(sure);
+  alignas(32) double xs[8], ys[8];
+  while (todo != 0) {
+    int k = w.facing + __builtin_ctzll(todo);
+    k -= (k >= na) ? na : 0;
+    const int n = p.n;
+    const unsigned all = (1u << n) - 1u;
+    const V4 nx = _mm256_set1_pd(al.nx[k]), ny = _mm256_set1_pd(al.ny[k]), c = _mm256_set1_pd(al.off[k]);
+    const V4 d0 = _mm256_sub_pd(_mm256_add_pd(_mm256_mul_pd(nx, p.x0), _mm256_mul_pd(ny, p.y0)), c);
+    const V4 d1 = _mm256_sub_pd(_mm256_add_pd(_mm256_mul_pd(nx, p.x1), _mm256_mul_pd(ny, p.y1)), c);
+    const V4 out0 = _mm256_cmp_pd(d0, zero, _CMP_GT_OQ), out1 = _mm256_cmp_pd(d1, zero, _CMP_GT_OQ);
+    const unsigned om = bits(out0, out1) & all;
+    if (om == 0) {
+      todo &= todo - 1;
+      continue;
+    }
+    const V4 wrap = lane_mask(1u << (n - 5));
+    crossings_into(p.x0, p.y0, d0, out0, next_low(p.x0, p.x1), next_low(p.y0, p.y1), next_low(d0, d1), xs,
+                   ys);
+    crossings_into(p.x1, p.y1, d1, out1, next_high(p.x0, p.x1, n, wrap), next_high(p.y0, p.y1, n, wrap),
+                   next_high(d0, d1, n, wrap), xs + 4, ys + 4);
+    const unsigned far =
+        bits(_mm256_cmp_pd(d0, vsure, _CMP_GT_OQ), _mm256_cmp_pd(d1, vsure, _CMP_GT_OQ)) & all;
+    if (far == 0) return false;
+    if (om == all) {
+      set_normal(out, fallback_normal(-f.dr_world));
+      return true;
+    }
+    const InsideRun r = overlap_detail::inside_run_small(om, n);
+    if (!r.single) return false;
+    const int e = r.enter, l = r.leave, run = r.run;
+    if (run + 2 > 8 || run + 2 < 5) return false;  // more than 8, or back to at most 4 vertices
+    todo &= todo - 1;
+    const int li = run + 1;  // the lane of the leaving crossing
+    const V4 first = lane_mask(1u);
+    const V4 last0 = lane_mask(li < 4 ? 1u << li : 0u), last1 = lane_mask(li >= 4 ? 1u << (li - 4) : 0u);
+    const V4 xe = _mm256_broadcast_sd(&xs[e]), ye = _mm256_broadcast_sd(&ys[e]);
+    const V4 xl = _mm256_broadcast_sd(&xs[l]), yl = _mm256_broadcast_sd(&ys[l]);
+    const V4 x0 = rotate8(p.x0, p.x1, n, e, 0), x1 = rotate8(p.x0, p.x1, n, e, 1);
+    const V4 y0 = rotate8(p.y0, p.y1, n, e, 0), y1 = rotate8(p.y0, p.y1, n, e, 1);
+    p.x0 = _mm256_blendv_pd(_mm256_blendv_pd(x0, xe, first), xl, last0);
+    p.y0 = _mm256_blendv_pd(_mm256_blendv_pd(y0, ye, first), yl, last0);
+    p.x1 = _mm256_blendv_pd(x1, xl, last1);
+    p.y1 = _mm256_blendv_pd(y1, yl, last1);
+    const unsigned rot = ((p.owner >> e) | (p.owner << (n - e))) & all;
+    p.owner = (rot & ((1u << li) - 1u)) | (1u << li);
+    p.n = run + 2;
+  }
+
+  // Area and centroid by the fan around vertex 0, the columns of lanes 0 … n−1 in order.
+  const int n = p.n;
+  const V4 vox = _mm256_set1_pd(_mm256_cvtsd_f64(p.x0)), voy = _mm256_set1_pd(_mm256_cvtsd_f64(p.y0));
+  const V4 wrap = lane_mask(1u << (n - 5));
+  V4 lo[4], hi[4];
+  fan_columns(_mm256_sub_pd(p.x0, vox), _mm256_sub_pd(p.y0, voy), _mm256_sub_pd(next_low(p.x0, p.x1), vox),
+              _mm256_sub_pd(next_low(p.y0, p.y1), voy), lo);
+  fan_columns(_mm256_sub_pd(p.x1, vox), _mm256_sub_pd(p.y1, voy),
+              _mm256_sub_pd(next_high(p.x0, p.x1, n, wrap), vox),
+              _mm256_sub_pd(next_high(p.y0, p.y1, n, wrap), voy), hi);
+  V4 acc = _mm256_add_pd(zero, lo[0]);
+  for (int j = 1; j < 4; ++j) acc = _mm256_add_pd(acc, lo[j]);
+  for (int j = 0; j < n - 4; ++j) acc = _mm256_add_pd(acc, hi[j]);
+  alignas(32) double sums[4];
+  _mm256_store_pd(sums, acc);
+  _mm256_store_pd(xs, p.x0), _mm256_store_pd(xs + 4, p.x1);
+  _mm256_store_pd(ys, p.y0), _mm256_store_pd(ys + 4, p.y1);
+  return finish_lanes(sums, xs, ys, p.owner, n, a, pa, b, f, out) == Lanes::kDone;
 }
 
-}  // namespace
-
-namespace overlap_detail {
-
-RATCHET_AVX2 void overlap_avx2(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb,
-                               Overlap& out) {
+// The whole pair in registers, on the scalar code's common path.
+[[gnu::always_inline]] RATCHET_AVX2 inline Lanes lanes_pair(const ConvexPolygon& a, const Pose& pa,
+                                                            const ConvexPolygon& b, const Pose& pb,
+                                                            Wide& wide, Overlap& out) {
+  using overlap_detail::PairFrame;
   const int na = a.size(), nb = b.size();
-  if (na > 8 || nb > 8) {
-    overlap_scalar_into(a, pa, b, pb, out);
-    return;
-  }
   PairFrame f;
-  if (!frame_pair(a, pa, b, pb, f)) {
+  if (!overlap_detail::frame_pair(a, pa, b, pb, f)) {
     set_normal(out, fallback_normal(-f.dr_world));
-    return;
+    return Lanes::kDone;
   }
 
   // The facing line (the first largest n_k·dr) and the lines b's bounding circle reaches.
+  const ConvexPolygon::Lanes& al = a.lanes();
   int facing;
   std::uint64_t reach_mask;
   {
-    const ConvexPolygon::Lanes& al = a.lanes();
     const V4 nx0 = _mm256_load_pd(al.nx), ny0 = _mm256_load_pd(al.ny);
     const V4 nx1 = _mm256_load_pd(al.nx + 4), ny1 = _mm256_load_pd(al.ny + 4);
     const V4 off0 = _mm256_load_pd(al.off), off1 = _mm256_load_pd(al.off + 4);
@@ -843,10 +910,8 @@ RATCHET_AVX2 void overlap_avx2(const ConvexPolygon& a, const Pose& pa, const Con
     const V4 v0 = _mm256_add_pd(_mm256_mul_pd(nx0, drx), _mm256_mul_pd(ny0, dry));
     const V4 v1 = _mm256_add_pd(_mm256_mul_pd(nx1, drx), _mm256_mul_pd(ny1, dry));
     const unsigned valid = (1u << na) - 1u;
-    if ((bits(_mm256_cmp_pd(v0, v0, _CMP_UNORD_Q), _mm256_cmp_pd(v1, v1, _CMP_UNORD_Q)) & valid) != 0) {
-      overlap_scalar_into(a, pa, b, pb, out);  // a NaN: the scalar loop's order decides
-      return;
-    }
+    if ((bits(_mm256_cmp_pd(v0, v0, _CMP_UNORD_Q), _mm256_cmp_pd(v1, v1, _CMP_UNORD_Q)) & valid) != 0)
+      return Lanes::kScalar;  // a NaN: the scalar loop's order decides
     const V4 lowest = _mm256_set1_pd(-std::numeric_limits<double>::infinity());
     const V4 w0 = _mm256_blendv_pd(lowest, v0, _mm256_castsi256_pd(valid0));
     const V4 w1 = _mm256_blendv_pd(lowest, v1, _mm256_castsi256_pd(valid1));
@@ -859,14 +924,15 @@ RATCHET_AVX2 void overlap_avx2(const ConvexPolygon& a, const Pose& pa, const Con
                       _mm256_cmp_pd(_mm256_sub_pd(v1, off1), minus_rb, _CMP_GT_OQ)) &
                  valid;
   }
+  // The reaching lines in the order facing, facing + 1, …; the facing line must cut first.
+  std::uint64_t todo = overlap_detail::rotate_lines(reach_mask, facing, na);
+  if ((todo & 1) == 0) return Lanes::kScalar;
 
-  // b in a's body frame.
-  ClipPoly bufs[2];
-  ClipPoly* cur = &bufs[0];
-  ClipPoly* tmp = &bufs[1];
-  double facing_d[kCapacity + 1];
-  std::uint64_t facing_mask;
-  alignas(32) double fxc[8], fyc[8];  // the crossings with the facing line, edge by edge
+  // b in a's body frame, its distances from the facing line (clip_line's) and the crossing on every
+  // edge i → i+1 with it (lanes_rest's), so that the first clip only picks two and its divisions
+  // run beside the bit work that finds them.
+  alignas(32) double bx[8], by[8], fxc[8], fyc[8];
+  unsigned om;
   {
     const ConvexPolygon::Lanes& bl = b.lanes();
     const V4 bx0 = _mm256_load_pd(bl.vx), by0 = _mm256_load_pd(bl.vy);
@@ -875,21 +941,16 @@ RATCHET_AVX2 void overlap_avx2(const ConvexPolygon& a, const Pose& pa, const Con
     const V4 drx = _mm256_set1_pd(f.drx), dry = _mm256_set1_pd(f.dry);
     const V4 x0 = to_frame_x(rc, rs, drx, bx0, by0), y0 = to_frame_y(rc, rs, dry, bx0, by0);
     const V4 x1 = to_frame_x(rc, rs, drx, bx1, by1), y1 = to_frame_y(rc, rs, dry, bx1, by1);
-    _mm256_storeu_pd(cur->x, x0), _mm256_storeu_pd(cur->y, y0);
-    if (nb > 4) _mm256_storeu_pd(cur->x + 4, x1), _mm256_storeu_pd(cur->y + 4, y1);
-    std::memset(cur->owner, kSubject, 8);
-    // The facing line's distances, as clip_line computes them, from the vertices in registers.
-    const V4 nx = _mm256_set1_pd(a.normals()[facing].x()), ny = _mm256_set1_pd(a.normals()[facing].y());
-    const V4 c = _mm256_set1_pd(a.offsets()[facing]);
+    _mm256_store_pd(bx, x0), _mm256_store_pd(by, y0);
+    _mm256_store_pd(bx + 4, x1), _mm256_store_pd(by + 4, y1);
+    const V4 nx = _mm256_set1_pd(al.nx[facing]), ny = _mm256_set1_pd(al.ny[facing]);
+    const V4 c = _mm256_set1_pd(al.off[facing]);
     const V4 d0 = _mm256_sub_pd(_mm256_add_pd(_mm256_mul_pd(nx, x0), _mm256_mul_pd(ny, y0)), c);
     const V4 d1 = _mm256_sub_pd(_mm256_add_pd(_mm256_mul_pd(nx, x1), _mm256_mul_pd(ny, y1)), c);
-    _mm256_storeu_pd(facing_d, d0), _mm256_storeu_pd(facing_d + 4, d1);
     const V4 zero = _mm256_setzero_pd();
     const V4 out0 = _mm256_cmp_pd(d0, zero, _CMP_GT_OQ), out1 = _mm256_cmp_pd(d1, zero, _CMP_GT_OQ);
-    facing_mask = bits(out0, out1) & ((1u << nb) - 1u);
-    // The crossing on every edge i → i+1 of b with the facing line, as the lane clips compute
-    // them (lanes_rest): the first clip then only picks two, and its divisions run beside the
-    // bit work that finds them. Lane i+1 of vertex i is the next lane, and vertex 0 for i = nb−1.
+    om = bits(out0, out1) & ((1u << nb) - 1u);
+    // Lane i+1 of vertex i is the next lane, and vertex 0 for i = nb−1.
     V4 xn0, yn0, dn0, xn1 = x1, yn1 = y1, dn1 = d1;
     if (nb <= 4) {
       xn0 = permute4(x0, nb, 1), yn0 = permute4(y0, nb, 1), dn0 = permute4(d0, nb, 1);
@@ -901,26 +962,47 @@ RATCHET_AVX2 void overlap_avx2(const ConvexPolygon& a, const Pose& pa, const Con
     crossings_into(x0, y0, d0, out0, xn0, yn0, dn0, fxc, fyc);
     if (nb > 4) crossings_into(x1, y1, d1, out1, xn1, yn1, dn1, fxc + 4, fyc + 4);
   }
-  cur->n = nb;
-  cur->close();
-  struct Hooks {
-    const ConvexPolygon& a;
-    const Pose& pa;
-    const ConvexPolygon& b;
-    const PairFrame& f;
-    int facing;
-    const double* xc;
-    const double* yc;
-    unsigned facing_mask;
-    RATCHET_AVX2 Taken before_first(ClipPoly* c, std::uint64_t& todo, Overlap& o) const {
-      return first_in_lanes(a, pa, b, f, facing, c, xc, yc, facing_mask, todo, o);
-    }
-    RATCHET_AVX2 Taken after_first(ClipPoly* c, std::uint64_t& todo, Overlap& o) const {
-      return clips_in_lanes(a, pa, b, f, facing, c, todo, o);
-    }
-  };
-  clip_and_finish(a, pa, b, f, cur, tmp, facing, reach_mask, out, facing_d, facing_mask,
-                  Hooks{a, pa, b, f, facing, fxc, fyc, static_cast<unsigned>(facing_mask)});
+
+  // The facing line's clip (clip_known's fast path, value for value), when it leaves at most 4
+  // vertices: b's edges, then the clipper's from the leaving crossing.
+  const unsigned all = (1u << nb) - 1u;
+  if (om == 0 || om == all) return Lanes::kScalar;
+  const InsideRun r = overlap_detail::inside_run_small(om, nb);
+  const int e = r.enter, l = r.leave, run = r.run;
+  if (!r.single || run > 2) return Lanes::kScalar;
+  todo &= todo - 1;
+  const int e1 = e + 1 == nb ? 0 : e + 1;
+  const double xi = fxc[e], yi = fyc[e], xo = fxc[l], yo = fyc[l];
+  Lanes4 p;
+  if (run == 1) {  // e+1 = l
+    p.x = _mm256_setr_pd(xi, bx[e1], xo, xi);
+    p.y = _mm256_setr_pd(yi, by[e1], yo, yi);
+  } else {
+    const int e2 = e1 + 1 == nb ? 0 : e1 + 1;  // = l
+    p.x = _mm256_setr_pd(xi, bx[e1], bx[e2], xo);
+    p.y = _mm256_setr_pd(yi, by[e1], by[e2], yo);
+  }
+  p.n = run + 2;
+  p.owner = 1u << (run + 1);
+  const Lanes done = lanes_rest(p, a, pa, b, f, facing, todo, wide, out);
+  if (done == Lanes::kWide) wide.facing = facing, wide.f = f;
+  return done;
+}
+
+}  // namespace
+
+namespace overlap_detail {
+
+RATCHET_AVX2 void overlap_avx2(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb,
+                               Overlap& out) {
+  if (a.size() > 8 || b.size() > 8) {
+    overlap_scalar_into(a, pa, b, pb, out);
+    return;
+  }
+  Wide wide;
+  const Lanes r = lanes_pair(a, pa, b, pb, wide, out);
+  if (r == Lanes::kDone || (r == Lanes::kWide && lanes8_rest(wide, a, pa, b, out))) return;
+  overlap_scalar_into(a, pa, b, pb, out);  // `out` is still the default Overlap
 }
 
 }  // namespace overlap_detail

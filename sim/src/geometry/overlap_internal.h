@@ -56,9 +56,10 @@ inline bool frame_pair(const ConvexPolygon& a, const Pose& pa, const ConvexPolyg
 /// Normal, tangent and kind of an overlap whose area (> 0) and centroid are already in `out`, from
 /// its chain count and chain sum (in a's body frame). s is the larger bounding radius, tol the
 /// debris length.
-inline void finish_normal_and_kind(Overlap& out, int count, const Vec2& sum, const ConvexPolygon& a,
-                                   const Pose& pa, const ConvexPolygon& b, const Vec2& dr_world, double s,
-                                   double tol) {
+[[gnu::always_inline]] inline void finish_normal_and_kind(Overlap& out, int count, const Vec2& sum,
+                                                          const ConvexPolygon& a, const Pose& pa,
+                                                          const ConvexPolygon& b, const Vec2& dr_world,
+                                                          double s, double tol) {
   // The chain sum is the integral of b's outward normal over its boundary inside a (rotated by
   // −90°): it points from b into a, and reduces to the chord normal for one chain.
   const double sum_len = sum.norm();
@@ -187,9 +188,10 @@ inline void finish_overlap(Overlap& out, const Chains& ch, const ConvexPolygon& 
 /// The same for the common case of one chain from `start` to `end`, which stay in registers: built
 /// into a Chains in memory and read back as one 256-bit load, they stalled the store forwarding
 /// (about 6 % of the AVX2 path's time, perf).
-inline void finish_overlap_one(Overlap& out, const Vec2& start, const Vec2& end, const ConvexPolygon& a,
-                               const Pose& pa, const ConvexPolygon& b, const Vec2& dr_world, double s,
-                               double tol) {
+[[gnu::always_inline]] inline void finish_overlap_one(Overlap& out, const Vec2& start, const Vec2& end,
+                                                      const ConvexPolygon& a, const Pose& pa,
+                                                      const ConvexPolygon& b, const Vec2& dr_world, double s,
+                                                      double tol) {
   out.crossings = 2;
   out.chain_count = 1;
   out.chains[0] = {pa.q.apply(start), pa.q.apply(end)};
@@ -205,9 +207,10 @@ bool avx512_enabled();
 /// True when this processor has AVX2, BMI1 and BMI2 and RATCHET_SIMD is not "off".
 bool avx2_enabled();
 
-/// The scalar path with its prologue (b into a's frame, the facing and reaching lines) in AVX2
-/// registers, for a pair of at most 8 vertices each (others, and a non-finite prologue, go to the
-/// scalar code). Takes every case, and its result is the scalar code's bit for bit. Only for a
+/// The scalar path's common path in AVX2 registers (b into a's frame, the facing and reaching
+/// lines, the clips of polygons of up to 8 vertices, area, centroid and the one chain), for a pair
+/// of at most 8 vertices each; every other pair, and any case off that path, runs through the
+/// scalar code. Takes every case, and its result is the scalar code's bit for bit. Only for a
 /// processor with AVX2 (avx2_enabled()); `out` is a default Overlap.
 void overlap_avx2(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb,
                   Overlap& out);
