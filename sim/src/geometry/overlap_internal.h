@@ -120,21 +120,27 @@ struct InsideRun {
 /// bit work on a clip's outside mask or a polygon's owner bits is then one load (about 20
 /// instructions fewer each, callgrind).
 struct SmallPolygonTables {
-  // [n − 3][mask]: enter | leave << 4 | run << 8 | single << 12; 0 for an empty or full mask.
-  std::uint16_t runs[6][256];
-  // [n − 3][owner]: start | end << 4 | (one chain) << 8.
-  std::uint16_t chains[6][256];
+  // One byte a field, so that a lookup is a load per field with no unpacking.
+  struct Run {
+    std::uint8_t enter, leave, run, single;
+  };
+  struct Chain {
+    std::uint8_t start, end, one;
+  };
+  Run runs[6][256];      // [n − 3][mask]; zeros for an empty or full mask
+  Chain chains[6][256];  // [n − 3][owner]
   constexpr SmallPolygonTables() : runs{}, chains{} {
     for (int n = 3; n <= 8; ++n)
       for (unsigned m = 0; m < (1u << n); ++m) {
         if (m != 0 && m + 1 != (1u << n)) {
           const InsideRun r = inside_run(m, n);
-          runs[n - 3][m] =
-              static_cast<std::uint16_t>(r.enter | r.leave << 4 | r.run << 8 | (r.single ? 1 << 12 : 0));
+          runs[n - 3][m] = {static_cast<std::uint8_t>(r.enter), static_cast<std::uint8_t>(r.leave),
+                            static_cast<std::uint8_t>(r.run), static_cast<std::uint8_t>(r.single)};
         }
         int start = 0, end = 0;
         const bool one = one_chain(m, n, start, end);
-        chains[n - 3][m] = static_cast<std::uint16_t>(start | end << 4 | (one ? 1 << 8 : 0));
+        chains[n - 3][m] = {static_cast<std::uint8_t>(start), static_cast<std::uint8_t>(end),
+                            static_cast<std::uint8_t>(one)};
       }
   }
 };
@@ -142,16 +148,15 @@ inline constexpr SmallPolygonTables kSmallPolygon{};
 
 /// inside_run(out_mask, n) for 3 ≤ n ≤ 8 and out_mask < 2ⁿ, neither 0 nor 2ⁿ − 1.
 inline InsideRun inside_run_small(unsigned out_mask, int n) {
-  const unsigned v = kSmallPolygon.runs[n - 3][out_mask];
-  return {static_cast<int>(v & 15u), static_cast<int>(v >> 4 & 15u), static_cast<int>(v >> 8 & 15u),
-          (v >> 12) != 0};
+  const SmallPolygonTables::Run& r = kSmallPolygon.runs[n - 3][out_mask];
+  return {r.enter, r.leave, r.run, r.single != 0};
 }
 
 /// one_chain(owner, n, start, end) for 3 ≤ n ≤ 8 and owner < 2ⁿ.
 inline bool one_chain_small(unsigned owner, int n, int& start, int& end) {
-  const unsigned v = kSmallPolygon.chains[n - 3][owner];
-  start = static_cast<int>(v & 15u), end = static_cast<int>(v >> 4 & 15u);
-  return (v >> 8) != 0;
+  const SmallPolygonTables::Chain& c = kSmallPolygon.chains[n - 3][owner];
+  start = c.start, end = c.end;
+  return c.one != 0;
 }
 
 /// Bits of a's lines (bit k: line k, 0 ≤ k < na ≤ 64) rotated so that bit 0 is line `first`: the
