@@ -694,14 +694,18 @@ RATCHET_AVX2 inline void fan_columns(V4 px, V4 py, V4 qx, V4 qy, V4 c[4]) {
   c[3] = _mm256_permute2f128_pd(t1, t3, 0x31);
 }
 
-// Area, centroid and, for one chain, normal, tangent and kind, from the fan sums (a2, cx, cy) of the
-// polygon whose vertices are xs, ys and owner bits `owner`; kScalar (with `out` untouched) when the
-// scalar finish must decide: not one chain, a chord within the debris length, an area too small to
-// divide by.
-[[gnu::always_inline]] RATCHET_AVX2 inline Lanes finish_lanes(
-    const double* sums, const double* xs, const double* ys, unsigned owner, int n, const ConvexPolygon& a,
-    const Pose& pa, const ConvexPolygon& b, const overlap_detail::PairFrame& f, Overlap& out) {
-  const double a2 = sums[0], cx = sums[1], cy = sums[2];
+// Area, centroid and, for one chain, normal, tangent and kind, from the fan sums a2, cx, cy (lanes
+// 0–2 of `sums`, read from the register: through memory they would put a store forwarding on the
+// pair's chain) of the polygon whose vertices are xs, ys and owner bits `owner`; kScalar (with
+// `out` untouched) when the scalar finish must decide: not one chain, a chord within the debris
+// length, an area too small to divide by.
+[[gnu::always_inline]] RATCHET_AVX2 inline Lanes finish_lanes(V4 sums, const double* xs, const double* ys,
+                                                              unsigned owner, int n, const ConvexPolygon& a,
+                                                              const Pose& pa, const ConvexPolygon& b,
+                                                              const overlap_detail::PairFrame& f,
+                                                              Overlap& out) {
+  const double a2 = _mm256_cvtsd_f64(sums), cx = _mm256_cvtsd_f64(_mm256_permute_pd(sums, 1)),
+               cy = _mm_cvtsd_f64(_mm256_extractf128_pd(sums, 1));
   // One chain: the owner changes exactly twice, from the clipper to b at `start`, back at `end`.
   int start, end;
   const bool two = overlap_detail::one_chain_small(owner, n, start, end);
@@ -787,10 +791,8 @@ RATCHET_AVX2 inline void fan_columns(V4 px, V4 py, V4 qx, V4 qy, V4 c[4]) {
   acc = _mm256_add_pd(acc, col[1]);
   acc = _mm256_add_pd(acc, col[2]);
   if (n == 4) acc = _mm256_add_pd(acc, col[3]);
-  alignas(32) double sums[4];
-  _mm256_store_pd(sums, acc);
   _mm256_store_pd(xs, p.x), _mm256_store_pd(ys, p.y);
-  return finish_lanes(sums, xs, ys, p.owner, n, a, pa, b, f, out);
+  return finish_lanes(acc, xs, ys, p.owner, n, a, pa, b, f, out);
 }
 
 // The clips left and the finish after a clip of a quadrilateral that left 5 vertices (lanes_rest's,
@@ -878,11 +880,9 @@ RATCHET_AVX2 inline void fan_columns(V4 px, V4 py, V4 qx, V4 qy, V4 c[4]) {
   V4 acc = _mm256_add_pd(zero, lo[0]);
   for (int j = 1; j < 4; ++j) acc = _mm256_add_pd(acc, lo[j]);
   for (int j = 0; j < n - 4; ++j) acc = _mm256_add_pd(acc, hi[j]);
-  alignas(32) double sums[4];
-  _mm256_store_pd(sums, acc);
   _mm256_store_pd(xs, p.x0), _mm256_store_pd(xs + 4, p.x1);
   _mm256_store_pd(ys, p.y0), _mm256_store_pd(ys + 4, p.y1);
-  return finish_lanes(sums, xs, ys, p.owner, n, a, pa, b, f, out) == Lanes::kDone;
+  return finish_lanes(acc, xs, ys, p.owner, n, a, pa, b, f, out) == Lanes::kDone;
 }
 
 // The whole pair in registers, on the scalar code's common path.
