@@ -117,8 +117,8 @@ struct InsideRun {
 }
 
 /// inside_run and one_chain for 3 ≤ n ≤ 8, read from tables that they built: the vector paths'
-/// bit work on a clip's outside mask or a polygon's owner bits is then one load (about 20
-/// instructions fewer each, callgrind).
+/// bit work on a clip's outside mask or a polygon's owner bits is then a load per field (35
+/// instructions a pair fewer in the AVX2 path, callgrind).
 struct SmallPolygonTables {
   // One byte a field, so that a lookup is a load per field with no unpacking.
   struct Run {
