@@ -17,6 +17,7 @@
 
 #include "ratchet/sim/integrate/gear5.h"
 #include "ratchet/sim/integrate/verlet.h"
+#include "world/rotations.h"
 #include "world/world_impl.h"
 
 #ifdef _OPENMP
@@ -45,8 +46,12 @@ int thread_index() {
 /// build the odometers start again from these poses.
 void poses_and_travel(World::Impl& w, World::Impl::Range grains) {
   const bool reset = w.travel_reset;
+  constexpr std::int64_t kChunk = 64;  // the rotations of this many grains at a time, on the stack
+  Rot q[kChunk];
   for (auto i = grains.begin; i < grains.end; ++i) {
-    const Pose now = Pose::from(w.g.x[i], w.g.th[i]);
+    if ((i - grains.begin) % kChunk == 0)
+      detail::rotations(w.g.th.data() + i, static_cast<std::size_t>(std::min(kChunk, grains.end - i)), q);
+    const Pose now{w.g.x[i], q[(i - grains.begin) % kChunk]};
     w.pose[i] = now;
     Pose& seen = w.travel_pose[i];
     if (reset) seen = now;

@@ -1,10 +1,15 @@
 // cos_sin (sim/core/math.h): the project's own cosine and sine, against long double references.
+#include <bit>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <random>
+#include <vector>
 
+#include "geometry/overlap_internal.h"
 #include "ratchet/sim/core/math.h"
+#include "world/rotations.h"
 
 namespace ratchet {
 namespace {
@@ -85,6 +90,49 @@ TEST_CASE("cos_sin: exact values, symmetry and the fallback beyond 8e5 rad", "[m
   }
   CHECK(std::isnan(cos_sin(std::numeric_limits<double>::quiet_NaN()).c));
   CHECK(std::isnan(cos_sin(std::numeric_limits<double>::infinity()).s));
+}
+
+}  // namespace ratchet
+
+namespace ratchet {
+
+TEST_CASE("rotations: four angles at a time give cos_sin's results bit for bit", "[math][simd]") {
+  // The poses loop turns every grain's angle into a rotation four at a time in AVX2 registers; the
+  // trajectories are bitwise reproducible across machines only if each lane is cos_sin exactly.
+  if (!overlap_detail::avx2_enabled())
+    WARN("this processor has no AVX2 (or RATCHET_SIMD=off): only the scalar form runs here");
+  std::vector<double> theta;
+  std::mt19937_64 rng(5);
+  for (double scale : {1e-300, 1e-9, 1e-3, 0.5, 3.0, 100.0, 1e4, 8e5}) {
+    std::uniform_real_distribution<double> u(-scale, scale);
+    for (int i = 0; i < 4000; ++i) theta.push_back(u(rng));
+  }
+  // Around the multiples of π/4 (quadrant changes and the reduction's worst cases), and zeros.
+  for (int m = -64; m <= 64; ++m) {
+    double up = m * 0.78539816339744830962, down = up;
+    for (int step = 0; step < 8; ++step) {  // eight floating-point neighbours on each side
+      theta.push_back(up), theta.push_back(down);
+      up = std::nextafter(up, 1e9), down = std::nextafter(down, -1e9);
+    }
+  }
+  theta.insert(theta.end(), {0.0, -0.0, 8e5, -8e5});
+  // Groups with an angle beyond the reduced range go to the scalar function, the others not.
+  theta.insert(theta.end(), {0.1, 2e6, 0.3, 0.4, std::numeric_limits<double>::quiet_NaN(), 1.0, 2.0, 3.0,
+                             std::numeric_limits<double>::infinity(), 0.5, 0.6, 0.7, 0.25});
+  std::vector<Rot> fast(theta.size()), slow(theta.size());
+  detail::rotations(theta.data(), theta.size(), fast.data());
+  detail::rotations_scalar(theta.data(), theta.size(), slow.data());
+  long differ = 0;
+  for (std::size_t i = 0; i < theta.size(); ++i) {
+    const Rot ref = Rot::from_angle(theta[i]);
+    const auto bits = [](double v) { return std::bit_cast<std::uint64_t>(v); };
+    const bool same = bits(fast[i].c) == bits(ref.c) && bits(fast[i].s) == bits(ref.s) &&
+                      bits(slow[i].c) == bits(ref.c) && bits(slow[i].s) == bits(ref.s);
+    if (!same && differ++ < 5) UNSCOPED_INFO("theta = " << theta[i] << " (index " << i << ")");
+  }
+  CHECK(differ == 0);
+  CHECK(theta.size() > 32000);
+  CHECK(theta.size() % 4 != 0);  // a tail shorter than four
 }
 
 }  // namespace ratchet
