@@ -357,18 +357,25 @@ namespace {
 // known. Relaxed atomics: every thread computes the same value.
 std::atomic<unsigned> g_vector_paths{0};
 
-unsigned vector_paths() {
-  unsigned p = g_vector_paths.load(std::memory_order_relaxed);
-  if (p == 0) {
-    p = 4u | (overlap_detail::avx512_enabled() ? 1u : 0u) | (overlap_detail::avx2_enabled() ? 2u : 0u);
-    g_vector_paths.store(p, std::memory_order_relaxed);
-  }
+[[gnu::noinline, gnu::cold]] unsigned find_vector_paths() {
+  const unsigned p =
+      4u | (overlap_detail::avx512_enabled() ? 1u : 0u) | (overlap_detail::avx2_enabled() ? 2u : 0u);
+  g_vector_paths.store(p, std::memory_order_relaxed);
   return p;
+}
+
+inline unsigned vector_paths() {
+  const unsigned p = g_vector_paths.load(std::memory_order_relaxed);
+  return p != 0 ? p : find_vector_paths();
 }
 
 }  // namespace
 
-Overlap overlap(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb) {
+namespace {
+
+// overlap() for every case but a small pair on an AVX2 processor without AVX-512.
+[[gnu::noinline]] Overlap overlap_other(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b,
+                                        const Pose& pb) {
   Overlap out;  // every return is `out`: no copy of its partly unset chains
   if (a.size() <= 8 && b.size() <= 8) {
     const unsigned paths = vector_paths();
@@ -380,6 +387,16 @@ Overlap overlap(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, 
   }
   overlap_scalar_into(a, pa, b, pb, out);
   return out;
+}
+
+}  // namespace
+
+Overlap overlap(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb) {
+  // The common case straight to the AVX2 path, which builds the result in place: both returns are
+  // tail calls, with no frame and no copy here.
+  if (a.size() <= 8 && b.size() <= 8 && (vector_paths() & 3u) == 2u)
+    return overlap_detail::overlap_avx2_small(a, pa, b, pb);
+  return overlap_other(a, pa, b, pb);
 }
 
 Overlap overlap_scalar(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb) {
@@ -993,16 +1010,30 @@ RATCHET_AVX2 inline void fan_columns(V4 px, V4 py, V4 qx, V4 qy, V4 c[4]) {
 
 namespace overlap_detail {
 
+// The pair in lanes, or through the scalar code; `out` is a default Overlap.
+[[gnu::always_inline]] RATCHET_AVX2 inline void avx2_small_into(const ConvexPolygon& a, const Pose& pa,
+                                                                const ConvexPolygon& b, const Pose& pb,
+                                                                Overlap& out) {
+  Wide wide;
+  const Lanes r = lanes_pair(a, pa, b, pb, wide, out);
+  if (r == Lanes::kDone || (r == Lanes::kWide && lanes8_rest(wide, a, pa, b, out))) return;
+  overlap_scalar_into(a, pa, b, pb, out);  // `out` is still the default Overlap
+}
+
 RATCHET_AVX2 void overlap_avx2(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb,
                                Overlap& out) {
   if (a.size() > 8 || b.size() > 8) {
     overlap_scalar_into(a, pa, b, pb, out);
     return;
   }
-  Wide wide;
-  const Lanes r = lanes_pair(a, pa, b, pb, wide, out);
-  if (r == Lanes::kDone || (r == Lanes::kWide && lanes8_rest(wide, a, pa, b, out))) return;
-  overlap_scalar_into(a, pa, b, pb, out);  // `out` is still the default Overlap
+  avx2_small_into(a, pa, b, pb, out);
+}
+
+RATCHET_AVX2 Overlap overlap_avx2_small(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b,
+                                        const Pose& pb) {
+  Overlap out;
+  avx2_small_into(a, pa, b, pb, out);
+  return out;
 }
 
 }  // namespace overlap_detail
@@ -1013,6 +1044,11 @@ namespace overlap_detail {
 void overlap_avx2(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb,
                   Overlap& out) {
   overlap_scalar_into(a, pa, b, pb, out);
+}
+Overlap overlap_avx2_small(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb) {
+  Overlap out;
+  overlap_scalar_into(a, pa, b, pb, out);
+  return out;
 }
 }  // namespace overlap_detail
 

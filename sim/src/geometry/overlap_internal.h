@@ -219,6 +219,9 @@ bool avx2_enabled();
 /// processor with AVX2 (avx2_enabled()); `out` is a default Overlap.
 void overlap_avx2(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb,
                   Overlap& out);
+/// overlap_avx2 for a pair known to have at most 8 vertices each, returning the result: what
+/// overlap() calls on an AVX2 processor without AVX-512.
+Overlap overlap_avx2_small(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb);
 
 /// The AVX-512 path, for a pair of at most 8 vertices each. It takes only the common path of the
 /// scalar clipper and returns false, with `out` untouched, for every other case: a clip that leaves
