@@ -10,6 +10,7 @@ add_library(ratchet_sim
   src/world/step.cpp
   src/world/world.cpp
   src/world/checkpoint.cpp
+  src/world/gear_arrays.cpp
   src/world/rotations.cpp
   src/frame/frame.cpp
   src/protocol/protocol.cpp

@@ -17,6 +17,7 @@
 
 #include "ratchet/sim/integrate/gear5.h"
 #include "ratchet/sim/integrate/verlet.h"
+#include "world/gear_arrays.h"
 #include "world/rotations.h"
 #include "world/world_impl.h"
 
@@ -243,21 +244,10 @@ void World::Impl::update_planes() {
 
 namespace {
 
-// Gear-5 on arrays of m doubles (an array of Vec2 is 2n of them): gear5's operations on each
-// element, in loops the compiler vectorises (the same operations in the same order per element, so
-// the same bits as one call per grain).
+// Gear-5 on arrays of m doubles (an array of Vec2 is 2n of them): detail::gear_predict_all and
+// gear_correct_all (gear_arrays.cpp), the same bits as one gear5 call per element.
 double* flat(std::vector<Vec2>& v) {
   return v.empty() ? nullptr : v.front().data();
-}
-void gear_predict_all(double* __restrict x, double* __restrict v, double* __restrict a, double* __restrict b,
-                      double* __restrict c, const double* __restrict d, std::size_t m, double h) {
-  const gear5::Predictor pred(h);
-  for (std::size_t k = 0; k < m; ++k) pred.apply(x[k], v[k], a[k], b[k], c[k], d[k]);
-}
-void gear_correct_all(double* __restrict x, double* __restrict v, double* __restrict a, double* __restrict b,
-                      double* __restrict c, double* __restrict d, const double* __restrict a_new,
-                      std::size_t m, const gear5::Corrector& cor) {
-  for (std::size_t k = 0; k < m; ++k) cor.apply(x[k], v[k], a[k], b[k], c[k], d[k], a_new[k]);
 }
 
 }  // namespace
@@ -265,10 +255,11 @@ void gear_correct_all(double* __restrict x, double* __restrict v, double* __rest
 void World::Impl::predict_grains(std::size_t lo, std::size_t m) {
   const double h = scene.dt;
   if (gear) {
-    gear_predict_all(flat(g.x) + 2 * lo, flat(g.v) + 2 * lo, flat(g.a) + 2 * lo, flat(g.b) + 2 * lo,
-                     flat(g.c) + 2 * lo, flat(g.d) + 2 * lo, 2 * m, h);
-    gear_predict_all(g.th.data() + lo, g.w.data() + lo, g.al.data() + lo, g.tb.data() + lo, g.tc.data() + lo,
-                     g.td.data() + lo, m, h);
+    const gear5::Predictor pred(h);
+    detail::gear_predict_all(flat(g.x) + 2 * lo, flat(g.v) + 2 * lo, flat(g.a) + 2 * lo, flat(g.b) + 2 * lo,
+                             flat(g.c) + 2 * lo, flat(g.d) + 2 * lo, 2 * m, pred);
+    detail::gear_predict_all(g.th.data() + lo, g.w.data() + lo, g.al.data() + lo, g.tb.data() + lo,
+                             g.tc.data() + lo, g.td.data() + lo, m, pred);
     const auto l = static_cast<std::ptrdiff_t>(lo), c = static_cast<std::ptrdiff_t>(m);
     std::copy_n(g.v.begin() + l, c, vel.begin() + l);
     std::copy_n(g.w.begin() + l, c, omega.begin() + l);
@@ -551,10 +542,10 @@ void World::Impl::correct_grains(std::size_t lo, std::size_t m) {
   const double h = scene.dt;
   if (gear) {
     const gear5::Corrector cor(h);
-    gear_correct_all(flat(g.x) + 2 * lo, flat(g.v) + 2 * lo, flat(g.a) + 2 * lo, flat(g.b) + 2 * lo,
-                     flat(g.c) + 2 * lo, flat(g.d) + 2 * lo, flat(acc_new) + 2 * lo, 2 * m, cor);
-    gear_correct_all(g.th.data() + lo, g.w.data() + lo, g.al.data() + lo, g.tb.data() + lo, g.tc.data() + lo,
-                     g.td.data() + lo, alpha_new.data() + lo, m, cor);
+    detail::gear_correct_all(flat(g.x) + 2 * lo, flat(g.v) + 2 * lo, flat(g.a) + 2 * lo, flat(g.b) + 2 * lo,
+                             flat(g.c) + 2 * lo, flat(g.d) + 2 * lo, flat(acc_new) + 2 * lo, 2 * m, cor);
+    detail::gear_correct_all(g.th.data() + lo, g.w.data() + lo, g.al.data() + lo, g.tb.data() + lo,
+                             g.tc.data() + lo, g.td.data() + lo, alpha_new.data() + lo, m, cor);
   } else {
     for (std::size_t i = lo; i < lo + m; ++i) {
       verlet::correct(g.v[i], g.a[i], acc_new[i], h);

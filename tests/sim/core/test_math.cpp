@@ -1,4 +1,5 @@
-// cos_sin (sim/core/math.h): the project's own cosine and sine, against long double references.
+// cos_sin (sim/core/math.h): the project's own cosine and sine, against long double references; and
+// the vector forms of the per-grain loops (rotations, Gear-5 over arrays) against the scalar ones.
 #include <bit>
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -9,6 +10,7 @@
 
 #include "geometry/overlap_internal.h"
 #include "ratchet/sim/core/math.h"
+#include "world/gear_arrays.h"
 #include "world/rotations.h"
 
 namespace ratchet {
@@ -133,6 +135,56 @@ TEST_CASE("rotations: four angles at a time give cos_sin's results bit for bit",
   CHECK(differ == 0);
   CHECK(theta.size() > 32000);
   CHECK(theta.size() % 4 != 0);  // a tail shorter than four
+}
+
+TEST_CASE("Gear-5 over arrays: the vector loops give one gear5 call per element bit for bit",
+          "[math][simd]") {
+  // The grains' predictor and corrector run four doubles a register where the processor has AVX2;
+  // trajectories stay bitwise reproducible across machines only if each element is computed as
+  // gear5.h writes it (no FMA, no reordering). Lengths around the register widths leave every
+  // kind of tail; the values span many magnitudes and signs, so that a fused or reassociated
+  // operation rounds differently somewhere.
+  if (!overlap_detail::avx2_enabled())
+    WARN("this processor has no AVX2 (or RATCHET_SIMD=off): only the baseline loops run here");
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> mantissa(-1.0, 1.0), exponent(-12.0, 6.0);
+  auto value = [&] { return mantissa(rng) * std::pow(10.0, exponent(rng)); };
+  const auto bits = [](double v) { return std::bit_cast<std::uint64_t>(v); };
+  long compared = 0, differ = 0;
+  for (const double h : {1e-3, 0.0123, 0.5})
+    for (const std::size_t m :
+         {std::size_t{0}, std::size_t{1}, std::size_t{3}, std::size_t{4}, std::size_t{5}, std::size_t{7},
+          std::size_t{8}, std::size_t{9}, std::size_t{33}, std::size_t{1200}}) {
+      std::vector<std::vector<double>> in(7, std::vector<double>(m));
+      for (auto& arr : in)
+        for (double& x : arr) x = value();
+      const gear5::Predictor pred(h);
+      const gear5::Corrector cor(h);
+      // The reference: one call per element. Then the dispatching and the baseline loops.
+      auto ref = in, fast = in, base = in;
+      for (std::size_t k = 0; k < m; ++k) {
+        pred.apply(ref[0][k], ref[1][k], ref[2][k], ref[3][k], ref[4][k], ref[5][k]);
+        cor.apply(ref[0][k], ref[1][k], ref[2][k], ref[3][k], ref[4][k], ref[5][k], ref[6][k]);
+      }
+      detail::gear_predict_all(fast[0].data(), fast[1].data(), fast[2].data(), fast[3].data(), fast[4].data(),
+                               fast[5].data(), m, pred);
+      detail::gear_correct_all(fast[0].data(), fast[1].data(), fast[2].data(), fast[3].data(), fast[4].data(),
+                               fast[5].data(), fast[6].data(), m, cor);
+      detail::gear_predict_all_baseline(base[0].data(), base[1].data(), base[2].data(), base[3].data(),
+                                        base[4].data(), base[5].data(), m, pred);
+      detail::gear_correct_all_baseline(base[0].data(), base[1].data(), base[2].data(), base[3].data(),
+                                        base[4].data(), base[5].data(), base[6].data(), m, cor);
+      for (std::size_t a = 0; a < 6; ++a)
+        for (std::size_t k = 0; k < m; ++k) {
+          ++compared;
+          if (bits(fast[a][k]) != bits(ref[a][k]) || bits(base[a][k]) != bits(ref[a][k])) {
+            if (differ++ < 5)
+              UNSCOPED_INFO("h = " << h << ", m = " << m << ", array " << a << ", element " << k);
+          }
+        }
+    }
+  CHECK(differ == 0);
+  CHECK(compared > 20000);
 }
 
 }  // namespace ratchet
