@@ -29,12 +29,11 @@ std::uint64_t fnv1a(const std::uint8_t* p, std::size_t n) {
   return h;
 }
 
-// Appends raw bytes. Health checks take a snapshot every few steps, so this is on the step's
-// path: the buffer is sized once for the whole snapshot and written through a cursor (with a
-// resize per value, bench step's integrate phase took 8.5 instead of 7.8 us a step), and whole
-// arrays are copied at once (a
+// Appends raw bytes. The buffer is sized once for the whole checkpoint and written through a
+// cursor (with a resize per value, bench step's integrate phase took 8.5 instead of 7.8 us a step
+// when health checks wrote checkpoint bytes), and whole arrays are copied at once (a
 // std::vector<Vec2> is its doubles in order, the bytes put() of each element would write).
-// finish() trims the buffer to what was written (a health check's snapshot skips that, see save_into).
+// finish() trims the buffer to what was written.
 struct Writer {
   std::vector<std::uint8_t>& out;
   std::size_t at = 0;
@@ -80,7 +79,7 @@ struct Reader {
   }
 };
 
-// The records of many contacts are written per snapshot: each is gathered into one small buffer
+// The records of many contacts are written per checkpoint: each is gathered into one small buffer
 // and appended at once, not value by value through a bounds check each (with the health check's
 // message built only on failure, bench step's integrate phase went 6.3–7.1 → 4.2–5.4 us a step).
 // The bytes are those of the values put() one after the other.
@@ -142,11 +141,41 @@ void seal_checkpoint(std::vector<std::uint8_t>& bytes) {
   std::memcpy(bytes.data() + bytes.size() - 8, &sum, 8);
 }
 
+void World::Impl::keep_last_good() {
+  // Vector assignment reuses the copies' storage: after the first check, a memcpy per array.
+  LastGood& k = last_good;
+  k.taken = true;
+  k.step = step;
+  k.g = g;
+  k.wall = wall;
+  k.gravity = gravity;
+  k.memory = memory;
+  k.wall_memory = wall_memory;
+  k.keys = nl.keys;
+  k.pose = pose;
+  k.pair_out = pair_out;
+  k.wall_out = wall_out;
+  k.wall_contact_force = wall_contact_force;
+}
+
 std::vector<std::uint8_t> World::Impl::sealed_last_good() const {
-  std::vector<std::uint8_t> bytes(last_good.begin(),
-                                  last_good.begin() + static_cast<std::ptrdiff_t>(last_good_size));
-  if (!bytes.empty()) seal_checkpoint(bytes);
-  return bytes;
+  if (!last_good.taken) return {};
+  // A copy of the world with the kept state in place (on a failure, or when asked): save_into
+  // reads nothing else that changes from step to step.
+  Impl s = *this;
+  const LastGood& k = last_good;
+  s.step = k.step;
+  s.g = k.g;
+  s.wall = k.wall;
+  s.gravity = k.gravity;
+  s.memory = k.memory;
+  s.wall_memory = k.wall_memory;
+  s.nl.keys = k.keys;
+  s.pose = k.pose;
+  s.pair_out = k.pair_out;
+  s.wall_out = k.wall_out;
+  s.wall_contact_force = k.wall_contact_force;
+  return s.save(true);
 }
 
 std::vector<std::uint8_t> World::Impl::save(bool seal) const {
@@ -155,12 +184,9 @@ std::vector<std::uint8_t> World::Impl::save(bool seal) const {
   return bytes;
 }
 
-std::size_t World::Impl::save_into(std::vector<std::uint8_t>& bytes, bool seal, bool trim) const {
+std::size_t World::Impl::save_into(std::vector<std::uint8_t>& bytes, bool seal) const {
   // An upper bound of the size (per grain 176 bytes of state and pose, per memory 25, per pair
-  // and wall contact 96 and 72, a few hundred fixed). A health check's snapshot (trim false)
-  // keeps the buffer at that size and returns the length written: trimmed, the next resize
-  // zero-filled the bound's excess every time (most of it: callgrind counted 275 000
-  // instructions of memset a snapshot of the paper sample).
+  // and wall contact 96 and 72, a few hundred fixed), trimmed at the end.
   Writer w{bytes};
   bytes.resize(1024 + static_cast<std::size_t>(n) * 360 + (memory.size() + wall_memory.size()) * 33 +
                pair_out.size() * 96 + wall_out.size() * 72);
@@ -205,7 +231,6 @@ std::size_t World::Impl::save_into(std::vector<std::uint8_t>& bytes, bool seal, 
 
   w.put(std::uint64_t{0});
   const std::size_t written = w.at;
-  if (!trim) return written;
   w.finish();
   if (seal) seal_checkpoint(w.out);
   return written;
@@ -312,9 +337,8 @@ Result<bool> World::Impl::restore(std::span<const std::uint8_t> bytes) {
   if (!r.ok || r.at != r.in.size()) return R::failure("checkpoint is truncated or has trailing data");
   s.profile = profile;
   s.failure.reset();
-  s.last_good.assign(bytes.begin(), bytes.end());
-  s.last_good_size = bytes.size();
   *this = std::move(s);
+  keep_last_good();  // save() of the restored state writes `bytes` again (tested)
   return true;
 }
 

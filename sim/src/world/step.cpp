@@ -651,7 +651,7 @@ bool World::Impl::check_health() {
           << scene.health.max_kinetic_energy << "), fastest grain " << fastest << "; " << cause_time_step();
     });
   }
-  last_good_size = save_into(last_good, false, false);  // sealed when used
+  keep_last_good();
   return true;
 }
 

@@ -173,11 +173,25 @@ struct World::Impl {
   void pair_first(std::size_t b);  ///< pair_split[b] from grain_split[b]
 
   std::optional<Failure> failure;
-  /// save_into(last_good, false, false) at the last passed health check: its first last_good_size
-  /// bytes. The checksum is left out (it costs more than the rest of the snapshot) until the bytes
-  /// are used, by sealed_last_good().
-  std::vector<std::uint8_t> last_good;
-  std::size_t last_good_size = 0;
+  /// The state at the last passed health check: copies of what save_into reads of it, so that
+  /// sealed_last_good() writes the bytes save() would have written then. A check copies arrays
+  /// (memcpy) instead of writing checkpoint bytes: the bytes took 2 % of bench step's time, on
+  /// one thread while the others wait.
+  struct LastGood {
+    bool taken = false;
+    std::int64_t step = 0;
+    GrainState g;
+    std::array<WallDof, kWallCount> wall{};
+    std::optional<Vec2> gravity;
+    std::vector<ContactMemory> memory, wall_memory;
+    std::vector<std::uint64_t> keys;  ///< the neighbour list's, which memory and pair_out follow
+    std::vector<Pose> pose;
+    std::vector<PairOut> pair_out;
+    std::vector<WallOut> wall_out;
+    std::array<double, kWallCount> wall_contact_force{};
+  };
+  LastGood last_good;
+  void keep_last_good();  ///< the current state into last_good
   /// The last good state as checkpoint bytes (empty before the first health check).
   std::vector<std::uint8_t> sealed_last_good() const;
   StepProfile profile;
@@ -203,9 +217,8 @@ struct World::Impl {
   // Checkpoint helpers (checkpoint.cpp).
   /// The whole state as checkpoint bytes; without `seal` the trailing checksum is zero.
   std::vector<std::uint8_t> save(bool seal = true) const;
-  /// Writes the state into `bytes`; with `trim` false the buffer may hold more than the length
-  /// returned (and `seal` is ignored).
-  std::size_t save_into(std::vector<std::uint8_t>& bytes, bool seal, bool trim = true) const;
+  /// Writes the state into `bytes` (resized to what was written); returns its length.
+  std::size_t save_into(std::vector<std::uint8_t>& bytes, bool seal) const;
   Result<bool> restore(std::span<const std::uint8_t> bytes);
   std::uint64_t hash() const;
 

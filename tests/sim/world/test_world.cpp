@@ -245,6 +245,29 @@ TEST_CASE("health: a time step far too large stops the run with the step, the gr
   CHECK(std::isfinite(w.position(0).x()));
   CHECK(!w.step());
   CHECK(!w.save_last_good_state().empty());
+  CHECK(w.save_last_good_state() == w.save_state());  // the world went back to it
+}
+
+TEST_CASE("health: the last good state is the checkpoint of the last passed check, byte for byte",
+          "[world][health][checkpoint]") {
+  // A check keeps copies of the state; a failure, or a caller, turns them into checkpoint bytes
+  // later. They must be the bytes save_state() gave at that check, whatever ran since.
+  SceneDef s = voronoi_box(6, 6, 8);
+  const auto every = static_cast<std::int64_t>(s.health.check_every);
+  World w = make_world(s);
+  REQUIRE(w.advance(40 * every - w.step_count()));
+  const std::vector<std::uint8_t> at_check = w.save_state();
+  REQUIRE(w.contact_count() > 20);
+  CHECK(w.save_last_good_state() == at_check);
+  REQUIRE(w.advance(every - 1));  // past it, before the next check: still that state
+  CHECK(w.save_last_good_state() == at_check);
+  CHECK(w.save_state() != at_check);
+  REQUIRE(w.advance(1));  // the next check
+  CHECK(w.save_last_good_state() == w.save_state());
+  // A restored world's last good state is the state it was restored to.
+  World c = make_world(s);
+  REQUIRE(c.restore_state(at_check).ok());
+  CHECK(c.save_last_good_state() == at_check);
 }
 
 TEST_CASE("health: an invalid scene is refused at creation with one line", "[world][health]") {
