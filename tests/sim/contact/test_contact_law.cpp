@@ -1,5 +1,7 @@
 // The contact law against its definition (MODEL.md, Contact), step by step.
 #include <catch2/catch.hpp>
+#include <cmath>
+#include <random>
 
 #include "ratchet/sim/contact/contact_law.h"
 
@@ -26,6 +28,35 @@ TEST_CASE("contact law: normal force is k_n A / L_c along the normal", "[contact
   CHECK(f.force == f.fn * Vec2(0.0, 1.0));  // no tangential and no viscous part in this kernel
   CHECK(mem.xi_elastic == 0.0);
   CHECK(mem.xi_total == 0.0);
+}
+
+TEST_CASE("contact law: f_n and the Coulomb limit are the quotients to within two roundings", "[contact]") {
+  // The law multiplies by 1/L_c and μ/k_t (off each contact's chain of latencies) instead of
+  // dividing: two roundings, the reciprocal's and the product's, so a relative error of at most
+  // 2u (u = 2⁻⁵³) against the exact k_n A / L_c (of the rounded k_n A) and μ f_n / k_t, taken in
+  // long double (2⁻⁶⁴). Areas and lengths over the ranges contacts reach.
+  constexpr double u = 0x1p-53;
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> r(0.0, 1.0);
+  double worst_fn = 0.0, worst_limit = 0.0;
+  for (int i = 0; i < 20000; ++i) {
+    const double kn = std::pow(10.0, 2.0 * r(rng) - 1.0), kt = kn * (0.1 + r(rng)), mu = 0.05 + r(rng);
+    ContactLaw<true, false> law{{kn, kt, mu, 0.0}};
+    ContactState s = state(std::pow(10.0, -8.0 * r(rng)), Vec2(1e9, 0.0));  // sliding at once
+    s.length = std::pow(10.0, 3.0 * r(rng) - 2.0);
+    ContactMemory mem;
+    const ContactForce f = law(s, 1.0, mem);
+    const long double fn = static_cast<long double>(kn * s.area) / s.length;
+    worst_fn = std::max(worst_fn, static_cast<double>(std::fabs(f.fn - fn) / fn));
+    REQUIRE(mem.sliding);  // ξ_e is the limit of the law's f_n
+    const long double limit = static_cast<long double>(mu) * f.fn / kt;
+    worst_limit =
+        std::max(worst_limit, static_cast<double>(std::fabs(std::fabs(mem.xi_elastic) - limit) / limit));
+  }
+  INFO("relative errors: f_n " << worst_fn / u << " u, the limit " << worst_limit / u << " u");
+  CHECK(worst_fn <= 2.001 * u);
+  CHECK(worst_limit <= 2.001 * u);
+  CHECK(worst_fn > 0.0);  // it does round, so the bound is what is tested
 }
 
 TEST_CASE("contact law: the tangential spring sticks below the Coulomb limit", "[contact]") {

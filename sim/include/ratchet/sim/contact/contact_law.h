@@ -59,13 +59,17 @@ struct ContactLaw {
 
   ContactForce operator()(const ContactState& s, double dt, ContactMemory& mem) const {
     ContactForce out;
-    out.fn = p.kn * s.area / s.length;
+    // k_n A / L_c and μ f_n / k_t as products with reciprocals: 1/L_c and μ/k_t do not wait for
+    // the overlap, so the two divisions leave each contact's chain of latencies (the area, then
+    // f_n, the Coulomb limit, the spring). bench step, one thread: contacts 86–89 → 83–84 µs a
+    // step. Two roundings instead of one: within 2u (u = 2⁻⁵³) of the quotients (tested).
+    out.fn = p.kn * s.area * (1.0 / s.length);
     out.force = out.fn * s.normal;
     if constexpr (kFriction) {
       // Paper Eq. 1 read as the usual update: trial ξ* = ξ_e + v_t Δt, capped at the Coulomb limit.
       const double vt = s.velocity.dot(s.tangent);
       const double trial = mem.xi_elastic + vt * dt;
-      const double limit = p.mu * out.fn / p.kt;
+      const double limit = out.fn * (p.mu / p.kt);
       mem.sliding = std::abs(trial) > limit;
       mem.xi_elastic = mem.sliding ? std::copysign(limit, trial) : trial;
       mem.xi_total += vt * dt;
