@@ -141,21 +141,23 @@ void seal_checkpoint(std::vector<std::uint8_t>& bytes) {
   std::memcpy(bytes.data() + bytes.size() - 8, &sum, 8);
 }
 
+namespace {
+
+// The state save_into reads that changes from step to step, in one list: f(kept, live) for each
+// field of a LastGood and its counterpart in the world.
+template <class Kept, class Live, class F>
+void each_kept(Kept& k, Live& w, F&& f) {
+  f(k.step, w.step), f(k.g, w.g), f(k.wall, w.wall), f(k.gravity, w.gravity);
+  f(k.memory, w.memory), f(k.wall_memory, w.wall_memory), f(k.keys, w.nl.keys), f(k.pose, w.pose);
+  f(k.pair_out, w.pair_out), f(k.wall_out, w.wall_out), f(k.wall_contact_force, w.wall_contact_force);
+}
+
+}  // namespace
+
 void World::Impl::keep_last_good() {
   // Vector assignment reuses the copies' storage: after the first check, a memcpy per array.
-  LastGood& k = last_good;
-  k.taken = true;
-  k.step = step;
-  k.g = g;
-  k.wall = wall;
-  k.gravity = gravity;
-  k.memory = memory;
-  k.wall_memory = wall_memory;
-  k.keys = nl.keys;
-  k.pose = pose;
-  k.pair_out = pair_out;
-  k.wall_out = wall_out;
-  k.wall_contact_force = wall_contact_force;
+  each_kept(last_good, *this, [](auto& kept, const auto& live) { kept = live; });
+  last_good.taken = true;
 }
 
 std::vector<std::uint8_t> World::Impl::sealed_last_good() const {
@@ -163,18 +165,7 @@ std::vector<std::uint8_t> World::Impl::sealed_last_good() const {
   // A copy of the world with the kept state in place (on a failure, or when asked): save_into
   // reads nothing else that changes from step to step.
   Impl s = *this;
-  const LastGood& k = last_good;
-  s.step = k.step;
-  s.g = k.g;
-  s.wall = k.wall;
-  s.gravity = k.gravity;
-  s.memory = k.memory;
-  s.wall_memory = k.wall_memory;
-  s.nl.keys = k.keys;
-  s.pose = k.pose;
-  s.pair_out = k.pair_out;
-  s.wall_out = k.wall_out;
-  s.wall_contact_force = k.wall_contact_force;
+  each_kept(last_good, s, [](const auto& kept, auto& live) { live = kept; });
   return s.save(true);
 }
 

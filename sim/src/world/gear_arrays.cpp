@@ -1,5 +1,5 @@
-// Gear-5 over arrays. The loops are one template each, instantiated for the baseline instruction
-// set and, on x86-64, for AVX2: GCC vectorises both (2 and 4 doubles a register), and since every
+// Gear-5 over arrays. Each loop is one inline function, built for the baseline instruction set
+// and, on x86-64, for AVX2: GCC vectorises both (2 and 4 doubles a register), and since every
 // element is computed by itself with the operations gear5.h writes, in their order and without
 // contraction (-ffp-contract=off; the AVX2 build does not enable FMA), both give the same bits.
 // bench step: the predictor and corrector are a Gear step's only per-grain arithmetic besides the
