@@ -18,6 +18,7 @@ add_executable(ratchet_tests
   sim/geometry/test_voronoi.cpp
   sim/contact/test_contact_law.cpp
   sim/core/test_math.cpp
+  sim/world/test_spin_barrier.cpp
 )
 target_link_libraries(ratchet_tests PRIVATE ratchet_sim ratchet_sim_voronoi ratchet_exact_reference Catch2::Catch2WithMain)
 target_include_directories(ratchet_tests PRIVATE ${CMAKE_SOURCE_DIR}/sim/src)  # the overlap paths, compared

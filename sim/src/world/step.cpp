@@ -19,6 +19,7 @@
 #include "ratchet/sim/integrate/verlet.h"
 #include "world/gear_arrays.h"
 #include "world/rotations.h"
+#include "world/spin_barrier.h"
 #include "world/world_impl.h"
 
 #ifdef _OPENMP
@@ -385,8 +386,9 @@ void World::Impl::evaluate_forces(double dt_memory, bool advance) {
   // on a shared machine), and the poses, contacts, walls and sums used to take four. Each thread
   // works on its own block (split_work); with a team smaller than asked for, it takes every
   // team-th block. Barriers after the poses (the contacts read both grains' poses) and before the
-  // sums (they read every pair's and wall's forces); the walls need only the poses. Thread 0 takes
-  // the phase times, of its own work.
+  // sums (they read every pair's and wall's forces); the walls need only the poses. The two are
+  // detail::SpinBarrier, not OpenMP's: 0.09 against 0.7-0.8 us each here. Thread 0 takes the
+  // phase times, of its own work.
   //
   // When the region advances a step, each thread first predicts its own grains and measures how far
   // they moved since the neighbour list was built; after the poses' barrier every thread reads the
@@ -398,6 +400,7 @@ void World::Impl::evaluate_forces(double dt_memory, bool advance) {
   const auto t0 = Clock::now();
   auto t_poses = t0, t_contacts = t0, t_correct = t0, t_end = t0;
   double rebuild_seconds = 0.0;
+  detail::SpinBarrier barrier;
 #pragma omp parallel num_threads(threads)
   {
     const int t = thread_index();
@@ -406,6 +409,8 @@ void World::Impl::evaluate_forces(double dt_memory, bool advance) {
 #else
     const int team = 1;
 #endif
+    barrier.set_team(team);
+    int sense = 0;  // this thread's, for `barrier`
     ThreadTally& mine = tally[static_cast<std::size_t>(t)];
     if (t == 0) team_size = team;
     // This thread's blocks: every team-th from its own (one, when the team is as asked).
@@ -420,7 +425,7 @@ void World::Impl::evaluate_forces(double dt_memory, bool advance) {
       }
       poses_and_travel(*this, grains);
     });
-#pragma omp barrier
+    barrier.wait(sense);
     if (advance) {
       detail::NeighbourList::Farthest moved;
       for (int u = 0; u < team; ++u) {
@@ -446,7 +451,7 @@ void World::Impl::evaluate_forces(double dt_memory, bool advance) {
     if (t == 0) t_contacts = Clock::now();
     each_block([&](Range grains, int) { wall_kernel(*this, dt_memory, grains, mine); });
     mine.busy = seconds_since(t_mine);
-#pragma omp barrier
+    barrier.wait(sense);
     // Per grain: forces in key order (the incidence list), then the wall slots, then gravity.
     each_block([&](Range grains, int) {
       for (auto i = grains.begin; i < grains.end; ++i) {
