@@ -1127,6 +1127,71 @@ void wall_kind(const ConvexPolygon& a, double ra, Overlap& out) {
     out.kind = OverlapKind::kContact;
 }
 
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+
+// The common path below in AVX2 registers, for a grain of at most 8 vertices of which one or two
+// lie in the solid (the overlap a triangle or a quadrilateral): the distances of all vertices at once, the
+// run from the table, the overlap in one register per coordinate and its fan sums lane by lane
+// (area_centroid's terms in its order), every value by the scalar path's operations: bitwise its result
+// (tested). True when it has the result in `out`; false, with `out` as wall_frame left it, for every other
+// case, which the scalar code then takes. In `bench step` it took every call that got past the bounding
+// circle's test; out of tree, on grains resting up to 2 % of their radius in a wall, 13–24 % less time a call
+// than the scalar path, whose three loops over the vertices each end in a branch the predictor misses.
+RATCHET_AVX2 bool wall_lanes(const ConvexPolygon& a, const Pose& pa, const WallFrame& f, Overlap& out) {
+  const int na = a.size();
+  const ConvexPolygon::Lanes& al = a.lanes();
+  const V4 nx = _mm256_set1_pd(f.n.x()), ny = _mm256_set1_pd(f.n.y()), h = _mm256_set1_pd(f.h);
+  const V4 d0 = _mm256_sub_pd(
+      _mm256_add_pd(_mm256_mul_pd(nx, _mm256_load_pd(al.vx)), _mm256_mul_pd(ny, _mm256_load_pd(al.vy))), h);
+  const V4 d1 = _mm256_sub_pd(_mm256_add_pd(_mm256_mul_pd(nx, _mm256_load_pd(al.vx + 4)),
+                                            _mm256_mul_pd(ny, _mm256_load_pd(al.vy + 4))),
+                              h);
+  const V4 zero = _mm256_setzero_pd();
+  const unsigned all = (1u << na) - 1u;
+  const unsigned om = bits(_mm256_cmp_pd(d0, zero, _CMP_GT_OQ), _mm256_cmp_pd(d1, zero, _CMP_GT_OQ)) & all;
+  if (om == all) return true;  // clear of the solid
+  if (om == 0) return false;   // wholly in it: the general path
+  const InsideRun r = overlap_detail::inside_run_small(om, na);
+  if (!r.single || r.run > 2) return false;
+  alignas(32) double d[8];
+  _mm256_store_pd(d, d0), _mm256_store_pd(d + 4, d1);
+  const double* vx = al.vx;
+  const double* vy = al.vy;
+  const int e = r.enter, e1 = e + 1 == na ? 0 : e + 1, l = r.leave, l1 = l + 1 == na ? 0 : l + 1;
+  const double ti = d[e] / (d[e] - d[e1]);
+  const double xi = vx[e] + ti * (vx[e1] - vx[e]), yi = vy[e] + ti * (vy[e1] - vy[e]);
+  const double to = d[l] / (d[l] - d[l1]);
+  const double xo = vx[l] + to * (vx[l1] - vx[l]), yo = vy[l] + to * (vy[l1] - vy[l]);
+  // The entering crossing, the run, the leaving crossing (lane 3 a copy of lane 0 for a triangle).
+  V4 px, py;
+  const int n = r.run + 2;
+  if (r.run == 1) {
+    px = _mm256_setr_pd(xi, vx[e1], xo, xi);
+    py = _mm256_setr_pd(yi, vy[e1], yo, yi);
+  } else {
+    px = _mm256_setr_pd(xi, vx[e1], vx[l], xo);
+    py = _mm256_setr_pd(yi, vy[e1], vy[l], yo);
+  }
+  const V4 vox = _mm256_set1_pd(xi), voy = _mm256_set1_pd(yi);
+  V4 col[4];
+  fan_columns(_mm256_sub_pd(px, vox), _mm256_sub_pd(py, voy), _mm256_sub_pd(permute4(px, n, 1), vox),
+              _mm256_sub_pd(permute4(py, n, 1), voy), col);
+  V4 acc = _mm256_add_pd(zero, col[0]);
+  acc = _mm256_add_pd(acc, col[1]);
+  acc = _mm256_add_pd(acc, col[2]);
+  if (n == 4) acc = _mm256_add_pd(acc, col[3]);
+  const double a2 = _mm256_cvtsd_f64(acc), cx = _mm256_cvtsd_f64(_mm256_permute_pd(acc, 1)),
+               cy = _mm_cvtsd_f64(_mm256_extractf128_pd(acc, 1));
+  if (!(a2 > 1e-290)) return false;  // the scalar path's vertex mean
+  out.centroid = pa.q.apply(Vec2(xi + cx / (3.0 * a2), yi + cy / (3.0 * a2)));
+  out.area = 0.5 * a2;
+  wall_chain(out, pa, Vec2(xo, yo), Vec2(xi, yi), OverlapTolerance::kLength * f.ra);
+  wall_kind(a, f.ra, out);
+  return true;
+}
+
+#endif
+
 // Every case of the grain–wall overlap, by the general clip: a's polygon copied into a clip buffer,
 // clip_line, area_centroid and a walk for the wall's edge. The kind is set where the overlap has
 // an area.
@@ -1157,6 +1222,17 @@ void overlap_wall_general(const ConvexPolygon& a, const Pose& pa, const WallFram
 
 }  // namespace
 
+bool overlap_detail::overlap_wall_lanes(const ConvexPolygon& a, const Pose& pa, const HalfPlane& wall,
+                                        Overlap& out) {
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+  WallFrame f;
+  return a.size() <= 8 && avx2_enabled() && wall_frame(a, pa, wall, f, out) && wall_lanes(a, pa, f, out);
+#else
+  (void)a, (void)pa, (void)wall, (void)out;
+  return false;
+#endif
+}
+
 Overlap overlap_detail::overlap_wall_general(const ConvexPolygon& a, const Pose& pa, const HalfPlane& wall) {
   Overlap out;
   WallFrame f;
@@ -1168,6 +1244,9 @@ Overlap overlap(const ConvexPolygon& a, const Pose& pa, const HalfPlane& wall) {
   Overlap out;
   WallFrame f;
   if (!wall_frame(a, pa, wall, f, out)) return out;  // the grain's bounding circle is clear of the wall
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+  if (a.size() <= 8 && (vector_paths() & 2u) != 0 && wall_lanes(a, pa, f, out)) return out;
+#endif
   const Vec2& n = f.n;
   const double h = f.h, ra = f.ra;
 

@@ -207,6 +207,10 @@ inline void finish_overlap(Overlap& out, const Chains& ch, const ConvexPolygon& 
 /// overlap(a, pa, wall)'s common-case path is tested against, bit for bit.
 Overlap overlap_wall_general(const ConvexPolygon& a, const Pose& pa, const HalfPlane& wall);
 
+/// overlap(a, pa, wall)'s common path in AVX2 registers alone: true with the result in `out` (a
+/// default Overlap) when it takes the case, false otherwise (and on a processor without AVX2).
+bool overlap_wall_lanes(const ConvexPolygon& a, const Pose& pa, const HalfPlane& wall, Overlap& out);
+
 /// True when this processor runs the AVX-512 path and RATCHET_SIMD is not "off".
 bool avx512_enabled();
 /// True when this processor has AVX2, BMI1 and BMI2 and RATCHET_SIMD is not "off".

@@ -384,7 +384,7 @@ TEST_CASE("overlap: grains against walls, the common-case path against the gener
   const ConvexPolygon solid = box(side, side);
   std::mt19937_64 rng(21);
   std::uniform_real_distribution<double> turn(-3.2, 3.2), depth(-0.2, 1.3), along(-2.0, 2.0);
-  int compared = 0, partial = 0, inside = 0;
+  int compared = 0, partial = 0, inside = 0, lanes = 0;
   for (int w = 0; w < 4; ++w) {
     const Vec2 normal = w == 0   ? Vec2(0.0, 1.0)
                         : w == 1 ? Vec2(0.0, -1.0)
@@ -401,7 +401,13 @@ TEST_CASE("overlap: grains against walls, the common-case path against the gener
         const Pose pg = Pose::from(at, turn(rng));
         const Overlap o = trapped([&] { return overlap(g, pg, wall); });
         INFO("wall " << w << " grain of " << g.size() << " vertices, kind " << to_string(o.kind));
-        REQUIRE(bitwise_same(o, overlap_detail::overlap_wall_general(g, pg, wall)));
+        const Overlap general = overlap_detail::overlap_wall_general(g, pg, wall);
+        REQUIRE(bitwise_same(o, general));
+        Overlap in_lanes;
+        if (overlap_detail::overlap_wall_lanes(g, pg, wall, in_lanes)) {
+          REQUIRE(bitwise_same(in_lanes, general));  // the AVX2 path, when this processor has it
+          ++lanes;
+        }
         const auto ex = exact_overlap(g, pg, solid, solid_pose);
         CHECK(std::abs(o.area - ex.area) <= 1e-14);
         if (ex.area > 1e-12) CHECK((o.centroid - ex.centroid).norm() <= 1e-12);
@@ -419,6 +425,9 @@ TEST_CASE("overlap: grains against walls, the common-case path against the gener
   CHECK(compared == 4 * 36 * 12);
   CHECK(partial > compared / 3);
   CHECK(inside > 0);
+  // The AVX2 path takes the grains within reach of the wall but clear of the solid, and those
+  // with one or two vertices in it: a third of these placements (549 of 1728 when written).
+  if (overlap_detail::avx2_enabled()) CHECK(lanes > compared / 4);
 }
 
 TEST_CASE("overlap: the same input gives bitwise the same result", "[geometry][overlap]") {
