@@ -145,11 +145,17 @@ namespace {
 
 // The state save_into reads that changes from step to step, in one list: f(kept, live) for each
 // field of a LastGood and its counterpart in the world.
+// The sparse ones (LastGood::Sparse) are copied by keep_last_good and put back by put_back_sparse.
 template <class Kept, class Live, class F>
 void each_kept(Kept& k, Live& w, F&& f) {
   f(k.step, w.step), f(k.g, w.g), f(k.wall, w.wall), f(k.gravity, w.gravity);
-  f(k.memory, w.memory), f(k.wall_memory, w.wall_memory), f(k.keys, w.nl.keys), f(k.pose, w.pose);
-  f(k.pair_out, w.pair_out), f(k.wall_out, w.wall_out), f(k.wall_contact_force, w.wall_contact_force);
+  f(k.memory, w.memory), f(k.keys, w.nl.keys), f(k.pose, w.pose);
+  f(k.wall_contact_force, w.wall_contact_force);
+}
+
+template <class Kept, class Live>
+void put_back_sparse(const Kept& k, Live& w) {
+  k.pair_out.put_back(w.pair_out), k.wall_out.put_back(w.wall_out), k.wall_memory.put_back(w.wall_memory);
 }
 
 }  // namespace
@@ -157,6 +163,21 @@ void each_kept(Kept& k, Live& w, F&& f) {
 void World::Impl::keep_last_good() {
   // Vector assignment reuses the copies' storage: after the first check, a memcpy per array.
   each_kept(last_good, *this, [](auto& kept, const auto& live) { kept = live; });
+  // The contacts and memories save_into writes: pairs with an area; the wall slots of the grains
+  // touching a wall (wall_hit: a slot holds a contact or a memory only there).
+  last_good.pair_out.clear(pair_out.size());
+  for (std::size_t p = 0; p < pair_out.size(); ++p)
+    if (pair_out[p].area > 0.0) last_good.pair_out.keep(p, pair_out[p]);
+  last_good.wall_out.clear(wall_out.size());
+  last_good.wall_memory.clear(wall_memory.size());
+  for (int i = 0; i < n; ++i) {
+    if (wall_hit[static_cast<std::size_t>(i)] == 0) continue;
+    for (int k = 0; k < kWallCount; ++k) {
+      const auto q = static_cast<std::size_t>(i) * kWallCount + static_cast<std::size_t>(k);
+      if (wall_out[q].area > 0.0) last_good.wall_out.keep(q, wall_out[q]);
+      if (!wall_memory.empty() && !is_zero(wall_memory[q])) last_good.wall_memory.keep(q, wall_memory[q]);
+    }
+  }
   last_good.taken = true;
 }
 
@@ -166,6 +187,7 @@ std::vector<std::uint8_t> World::Impl::sealed_last_good() const {
   // reads nothing else that changes from step to step.
   Impl s = *this;
   each_kept(last_good, s, [](const auto& kept, auto& live) { live = kept; });
+  put_back_sparse(last_good, s);
   return s.save(true);
 }
 
@@ -326,6 +348,14 @@ Result<bool> World::Impl::restore(std::span<const std::uint8_t> bytes) {
   }
   for (double& f : s.wall_contact_force) r.get(f);
   if (!r.ok || r.at != r.in.size()) return R::failure("checkpoint is truncated or has trailing data");
+  // wall_hit from the restored slots (a contact or a memory), as the wall loop leaves it: the
+  // last-good copy below reads the slots of those grains only.
+  for (std::size_t q = 0; q < s.wall_out.size(); ++q) {
+    const bool held = s.wall_out[q].area > 0.0 || (!s.wall_memory.empty() && !is_zero(s.wall_memory[q]));
+    auto& hit = s.wall_hit[q / kWallCount];
+    if (q % kWallCount == 0) hit = 0;
+    if (held) hit = static_cast<std::uint8_t>(hit | 1u << (q % kWallCount));
+  }
   s.profile = profile;
   s.failure.reset();
   *this = std::move(s);

@@ -177,18 +177,37 @@ struct World::Impl {
   /// sealed_last_good() writes the bytes save() would have written then. A check copies arrays
   /// (memcpy) instead of writing checkpoint bytes: the bytes took 2 % of bench step's time, on
   /// one thread while the others wait.
+  /// Of a vector of `size` entries, those save_into writes (a contact, a memory), by index; the
+  /// others are written as nothing, so any value stands for them.
+  template <class T>
+  struct Sparse {
+    std::size_t size = 0;
+    std::vector<std::uint32_t> at;
+    std::vector<T> value;
+    void clear(std::size_t n) { size = n, at.clear(), value.clear(); }
+    void keep(std::size_t i, const T& v) { at.push_back(static_cast<std::uint32_t>(i)), value.push_back(v); }
+    /// The vector with the kept entries and T{} elsewhere.
+    void put_back(std::vector<T>& live) const {
+      live.assign(size, T{});
+      for (std::size_t k = 0; k < at.size(); ++k) live[at[k]] = value[k];
+    }
+  };
   struct LastGood {
     bool taken = false;
     std::int64_t step = 0;
     GrainState g;
     std::array<WallDof, kWallCount> wall{};
     std::optional<Vec2> gravity;
-    std::vector<ContactMemory> memory, wall_memory;
+    std::vector<ContactMemory> memory;
     std::vector<std::uint64_t> keys;  ///< the neighbour list's, which memory and pair_out follow
     std::vector<Pose> pose;
-    std::vector<PairOut> pair_out;
-    std::vector<WallOut> wall_out;
     std::array<double, kWallCount> wall_contact_force{};
+    // Only the contacts and memories save_into writes: the wall slots of grains touching a wall
+    // (wall_hit), the pairs with an area. Copied whole, these three were 60 % of the bytes a check
+    // copied (pair_out 123 KB, wall_out 90 KB, wall_memory 38 KB in `bench step`'s sample).
+    Sparse<PairOut> pair_out;
+    Sparse<WallOut> wall_out;
+    Sparse<ContactMemory> wall_memory;
   };
   LastGood last_good;
   void keep_last_good();  ///< the current state into last_good
