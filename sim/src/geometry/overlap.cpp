@@ -1130,13 +1130,14 @@ void wall_kind(const ConvexPolygon& a, double ra, Overlap& out) {
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 
 // The common path below in AVX2 registers, for a grain of at most 8 vertices of which one or two
-// lie in the solid (the overlap a triangle or a quadrilateral): the distances of all vertices at once, the
-// run from the table, the overlap in one register per coordinate and its fan sums lane by lane
-// (area_centroid's terms in its order), every value by the scalar path's operations: bitwise its result
-// (tested). True when it has the result in `out`; false, with `out` as wall_frame left it, for every other
-// case, which the scalar code then takes. In `bench step` it took every call that got past the bounding
-// circle's test; out of tree, on grains resting up to 2 % of their radius in a wall, 13–24 % less time a call
-// than the scalar path, whose three loops over the vertices each end in a branch the predictor misses.
+// lie in the solid (the overlap a triangle or a quadrilateral): the distances of all vertices at
+// once, the run from the table, the overlap in one register per coordinate and its fan sums lane by
+// lane (area_centroid's terms in its order), every value by the scalar path's operations: bitwise
+// its result (tested). True when it has the result in `out`; false, with `out` as wall_frame left
+// it, for every other case, which the scalar code then takes. In `bench step` it took every call
+// that got past the bounding circle's test; out of tree, on grains resting up to 2 % of their
+// radius in a wall, 13–24 % less time a call than the scalar path, whose three loops over the
+// vertices each end in a branch the predictor misses.
 RATCHET_AVX2 bool wall_lanes(const ConvexPolygon& a, const Pose& pa, const WallFrame& f, Overlap& out) {
   const int na = a.size();
   const ConvexPolygon::Lanes& al = a.lanes();

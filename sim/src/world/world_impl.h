@@ -203,8 +203,9 @@ struct World::Impl {
     std::vector<Pose> pose;
     std::array<double, kWallCount> wall_contact_force{};
     // Only the contacts and memories save_into writes: the wall slots of grains touching a wall
-    // (wall_hit), the pairs with an area. Copied whole, these three were 60 % of the bytes a check
-    // copied (pair_out 123 KB, wall_out 90 KB, wall_memory 38 KB in `bench step`'s sample).
+    // (wall_hit), the pairs with an area. Copied whole, pair_out and wall_out were 225 of the 341 KB
+    // a check copied in `bench step`'s sample (1 399 pairs of 88 bytes, 1 600 wall slots of 64; its
+    // walls have no friction, so no wall memory).
     Sparse<PairOut> pair_out;
     Sparse<WallOut> wall_out;
     Sparse<ContactMemory> wall_memory;
