@@ -143,7 +143,7 @@ void seal_checkpoint(std::vector<std::uint8_t>& bytes) {
 
 namespace {
 
-// The state save_into reads that changes from step to step, in one list: f(kept, live) for each
+// The state save() reads that changes from step to step, in one list: f(kept, live) for each
 // field of a LastGood and its counterpart in the world.
 // The sparse ones (LastGood::Sparse) are copied by keep_last_good and put back by put_back_sparse.
 template <class Kept, class Live, class F>
@@ -163,7 +163,7 @@ void put_back_sparse(const Kept& k, Live& w) {
 void World::Impl::keep_last_good() {
   // Vector assignment reuses the copies' storage: after the first check, a memcpy per array.
   each_kept(last_good, *this, [](auto& kept, const auto& live) { kept = live; });
-  // The contacts and memories save_into writes: pairs with an area; the wall slots of the grains
+  // The contacts and memories save() writes: pairs with an area; the wall slots of the grains
   // touching a wall (wall_hit: a slot holds a contact or a memory only there).
   last_good.pair_out.clear(pair_out.size());
   for (std::size_t p = 0; p < pair_out.size(); ++p)
@@ -183,7 +183,7 @@ void World::Impl::keep_last_good() {
 
 std::vector<std::uint8_t> World::Impl::sealed_last_good() const {
   if (!last_good.taken) return {};
-  // A copy of the world with the kept state in place (on a failure, or when asked): save_into
+  // A copy of the world with the kept state in place (on a failure, or when asked): save()
   // reads nothing else that changes from step to step.
   Impl s = *this;
   each_kept(last_good, s, [](const auto& kept, auto& live) { live = kept; });
@@ -193,11 +193,6 @@ std::vector<std::uint8_t> World::Impl::sealed_last_good() const {
 
 std::vector<std::uint8_t> World::Impl::save(bool seal) const {
   std::vector<std::uint8_t> bytes;
-  save_into(bytes, seal);
-  return bytes;
-}
-
-std::size_t World::Impl::save_into(std::vector<std::uint8_t>& bytes, bool seal) const {
   // An upper bound of the size (per grain 176 bytes of state and pose, per memory 25, per pair
   // and wall contact 96 and 72, a few hundred fixed), trimmed at the end.
   Writer w{bytes};
@@ -243,10 +238,9 @@ std::size_t World::Impl::save_into(std::vector<std::uint8_t>& bytes, bool seal) 
   for (const double f : wall_contact_force) w.put(f);
 
   w.put(std::uint64_t{0});
-  const std::size_t written = w.at;
   w.finish();
   if (seal) seal_checkpoint(w.out);
-  return written;
+  return bytes;
 }
 
 Result<bool> World::Impl::restore(std::span<const std::uint8_t> bytes) {

@@ -173,11 +173,7 @@ struct World::Impl {
   void pair_first(std::size_t b);  ///< pair_split[b] from grain_split[b]
 
   std::optional<Failure> failure;
-  /// The state at the last passed health check: copies of what save_into reads of it, so that
-  /// sealed_last_good() writes the bytes save() would have written then. A check copies arrays
-  /// (memcpy) instead of writing checkpoint bytes: the bytes took 2 % of bench step's time, on
-  /// one thread while the others wait.
-  /// Of a vector of `size` entries, those save_into writes (a contact, a memory), by index; the
+  /// Of a vector of `size` entries, those save() writes (a contact, a memory), by index; the
   /// others are written as nothing, so any value stands for them.
   template <class T>
   struct Sparse {
@@ -192,6 +188,10 @@ struct World::Impl {
       for (std::size_t k = 0; k < at.size(); ++k) live[at[k]] = value[k];
     }
   };
+  /// The state at the last passed health check: copies of what save() reads of it, so that
+  /// sealed_last_good() writes the bytes save() would have written then. A check copies arrays
+  /// (memcpy) instead of writing checkpoint bytes: the bytes took 2 % of bench step's time, on
+  /// one thread while the others wait.
   struct LastGood {
     bool taken = false;
     std::int64_t step = 0;
@@ -202,7 +202,7 @@ struct World::Impl {
     std::vector<std::uint64_t> keys;  ///< the neighbour list's, which memory and pair_out follow
     std::vector<Pose> pose;
     std::array<double, kWallCount> wall_contact_force{};
-    // Only the contacts and memories save_into writes: the wall slots of grains touching a wall
+    // Only the contacts and memories save() writes: the wall slots of grains touching a wall
     // (wall_hit), the pairs with an area. Copied whole, pair_out and wall_out were 225 of the 341 KB
     // a check copied in `bench step`'s sample (1 399 pairs of 88 bytes, 1 600 wall slots of 64; its
     // walls have no friction, so no wall memory).
@@ -237,8 +237,6 @@ struct World::Impl {
   // Checkpoint helpers (checkpoint.cpp).
   /// The whole state as checkpoint bytes; without `seal` the trailing checksum is zero.
   std::vector<std::uint8_t> save(bool seal = true) const;
-  /// Writes the state into `bytes` (resized to what was written); returns its length.
-  std::size_t save_into(std::vector<std::uint8_t>& bytes, bool seal) const;
   Result<bool> restore(std::span<const std::uint8_t> bytes);
   std::uint64_t hash() const;
 
