@@ -401,14 +401,9 @@ void World::Impl::evaluate_forces(double dt_memory, bool advance) {
   auto t_poses = t0, t_contacts = t0, t_correct = t0, t_end = t0;
   double rebuild_seconds = 0.0;
   detail::SpinBarrier barrier;
-#pragma omp parallel num_threads(threads)
-  {
-    const int t = thread_index();
-#ifdef _OPENMP
-    const int team = omp_get_num_threads();
-#else
-    const int team = 1;
-#endif
+  // The region's body, for thread t of a team. One thread runs it without a region: even a team of
+  // one costs a fork and a join in libgomp (about 1.5 us a step here).
+  auto region = [&](const int t, const int team) {
     barrier.set_team(team);
     int sense = 0;  // this thread's, for `barrier`
     ThreadTally& mine = tally[static_cast<std::size_t>(t)];
@@ -489,6 +484,18 @@ void World::Impl::evaluate_forces(double dt_memory, bool advance) {
                        static_cast<std::size_t>(grains.end - grains.begin));
       });
     if (t == 0) t_end = Clock::now();
+  };
+  if (threads == 1) {
+    region(0, 1);
+  } else {
+#pragma omp parallel num_threads(threads)
+    {
+#ifdef _OPENMP
+      region(thread_index(), omp_get_num_threads());
+#else
+      region(0, 1);
+#endif
+    }
   }
   balance_work();
   travel_reset = false;
