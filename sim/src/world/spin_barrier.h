@@ -1,12 +1,16 @@
-// The barrier inside the step's parallel region: a sense-reversing counter on which the threads
-// that arrived first spin. For the two threads of this machine an OpenMP barrier took 0.7-0.8 us
-// (out of tree, 20 000 in a row), this one 0.09 us, about a cache line there and back; a step has
-// two. A thread still waiting after 16 384 spins (0.1-0.5 ms: another thread descheduled on a machine
-// with more threads than cores) yields its core on each further spin.
+// The barrier of the force loops' threads: a sense-reversing counter on which the threads that
+// arrived first spin. For the two threads of this machine an OpenMP barrier took 0.7-0.8 us (out of
+// tree, 20 000 in a row), this one 0.09 us, about a cache line there and back; a step has two, and
+// World::advance's team two more. A thread still waiting after 16 384 spins (0.5 ms here: another
+// thread descheduled) yields its core on each further spin. A team larger than the CPUs the process
+// may run on yields at once: a spinning thread would hold the core its partner needs.
 #pragma once
 
 #include <atomic>
 #include <thread>
+#if defined(__linux__)
+#include <sched.h>
+#endif
 
 namespace ratchet::detail {
 
@@ -14,13 +18,17 @@ class SpinBarrier {
  public:
   /// The team: every thread of the region calls this with the same count before its first wait()
   /// (the region may have fewer threads than were asked for).
-  void set_team(int team) { team_.store(team, std::memory_order_relaxed); }
+  void set_team(int team) {
+    team_.store(team, std::memory_order_relaxed);
+    spin_limit_.store(team > usable_cpus() ? 0 : kSpins, std::memory_order_relaxed);
+  }
 
   /// Waits for the team. `sense` is the calling thread's own, 0 at the start of the region. What a
   /// thread wrote before its call is seen by every thread after theirs.
   void wait(int& sense) {
     const int team = team_.load(std::memory_order_relaxed);
     if (team <= 1) return;
+    const long spin_limit = spin_limit_.load(std::memory_order_relaxed);
     sense ^= 1;
     if (arrived_.fetch_add(1, std::memory_order_acq_rel) == team - 1) {
       arrived_.store(0, std::memory_order_relaxed);  // before the release: seen by the next wait
@@ -28,7 +36,7 @@ class SpinBarrier {
       return;
     }
     for (long spins = 0; released_.load(std::memory_order_acquire) != sense; ++spins) {
-      if (spins < kSpins)
+      if (spins < spin_limit)
         pause();
       else
         std::this_thread::yield();
@@ -37,12 +45,25 @@ class SpinBarrier {
 
  private:
   static constexpr long kSpins = 1L << 14;
+  /// The CPUs this process may run on (its affinity mask; all online ones elsewhere), read once.
+  static int usable_cpus() {
+    static const int count = [] {
+#if defined(__linux__)
+      cpu_set_t set;
+      if (sched_getaffinity(0, sizeof(set), &set) == 0 && CPU_COUNT(&set) > 0) return CPU_COUNT(&set);
+#endif
+      const unsigned n = std::thread::hardware_concurrency();
+      return n > 0 ? static_cast<int>(n) : 1;
+    }();
+    return count;
+  }
   static void pause() {
 #if defined(__x86_64__) || defined(__i386__)
     __builtin_ia32_pause();
 #endif
   }
   std::atomic<int> team_{1};
+  std::atomic<long> spin_limit_{kSpins};
   alignas(64) std::atomic<int> arrived_{0};
   alignas(64) std::atomic<int> released_{0};
 };
