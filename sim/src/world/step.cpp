@@ -40,6 +40,13 @@ int thread_index() {
   return 0;
 #endif
 }
+int team_threads() {
+#ifdef _OPENMP
+  return omp_get_num_threads();
+#else
+  return 1;
+#endif
+}
 
 /// The predicted poses (a sine and cosine per grain: most of the time predict used to take), and
 /// each grain's odometer advanced by how far its points can have moved since the last force loops:
@@ -372,7 +379,7 @@ void World::Impl::balance_work() {
   }
 }
 
-void World::Impl::evaluate_forces(double dt_memory, bool advance) {
+void World::Impl::forces_begin(ForcePass& pass) {
   // The walls' odometer: how far the wall lines have moved, all together, since the neighbour list
   // was built (a bound on any one wall's move). The grains' odometers are the force loops'.
   for (int k = 0; k < kWallCount; ++k) {
@@ -380,123 +387,168 @@ void World::Impl::evaluate_forces(double dt_memory, bool advance) {
     wall_seen[k] = plane[k].offset;
   }
   tally.assign(static_cast<std::size_t>(threads), ThreadTally{});
+  split_work();
+  pass.rebuild_seconds = 0.0;
+  pass.t0 = pass.t_poses = pass.t_contacts = pass.t_correct = pass.t_end = Clock::now();
+}
+
+// All the per-step loops, run by each thread of a team on its own blocks: a parallel region costs
+// a fork and a join (several us on a shared machine), and the poses, contacts, walls and sums used
+// to take four. Each thread works on its own block (split_work); with a team smaller than asked
+// for, it takes every team-th block. Barriers after the poses (the contacts read both grains'
+// poses) and before the sums (they read every pair's and wall's forces); the walls need only the
+// poses. The two are detail::SpinBarrier, not OpenMP's: 0.09 against 0.7-0.8 us each here.
+// Thread 0 takes the phase times, of its own work.
+//
+// When the pass advances a step, each thread first predicts its own grains and measures how far
+// they moved since the neighbour list was built; after the poses' barrier every thread reads the
+// same maxima and so takes the same decision, and a stale list is rebuilt by one thread while the
+// others wait (the poses already computed stay right; the odometers start again as after a rebuild
+// before them). After the sums each thread corrects its grains.
+void World::Impl::forces_body(ForcePass& pass, detail::SpinBarrier& barrier, int& sense, const int t,
+                              const int team) {
+  const double dt_memory = pass.dt_memory;
+  const bool advance = pass.advance;
   const Vec2 g_acc = gravity.value_or(Vec2::Zero());
   const bool has_gravity = gravity.has_value();
-  // One parallel region for all the per-step loops: a region costs a fork and a join (several us
-  // on a shared machine), and the poses, contacts, walls and sums used to take four. Each thread
-  // works on its own block (split_work); with a team smaller than asked for, it takes every
-  // team-th block. Barriers after the poses (the contacts read both grains' poses) and before the
-  // sums (they read every pair's and wall's forces); the walls need only the poses. The two are
-  // detail::SpinBarrier, not OpenMP's: 0.09 against 0.7-0.8 us each here. Thread 0 takes the
-  // phase times, of its own work.
-  //
-  // When the region advances a step, each thread first predicts its own grains and measures how far
-  // they moved since the neighbour list was built; after the poses' barrier every thread reads the
-  // same maxima and so takes the same decision, and a stale list is rebuilt by one thread while
-  // the others wait (the poses already computed stay right; the odometers start again as after a
-  // rebuild before them). After the sums each thread corrects its grains.
-  split_work();
   const auto blocks = static_cast<int>(grain_split.size()) - 1;
-  const auto t0 = Clock::now();
-  auto t_poses = t0, t_contacts = t0, t_correct = t0, t_end = t0;
-  double rebuild_seconds = 0.0;
-  detail::SpinBarrier barrier;
-  // The region's body, for thread t of a team. One thread runs it without a region: even a team of
-  // one costs a fork and a join in libgomp (about 1.5 us a step here).
-  auto region = [&](const int t, const int team) {
-    barrier.set_team(team);
-    int sense = 0;  // this thread's, for `barrier`
-    ThreadTally& mine = tally[static_cast<std::size_t>(t)];
-    if (t == 0) team_size = team;
-    // This thread's blocks: every team-th from its own (one, when the team is as asked).
-    auto each_block = [&](auto&& f) {
-      for (int b = t; b < blocks; b += team) f(Range{grain_split[b], grain_split[b + 1]}, b);
-    };
-    each_block([&](Range grains, int) {
-      const auto lo = static_cast<std::size_t>(grains.begin), hi = static_cast<std::size_t>(grains.end);
-      if (advance) {
-        predict_grains(lo, hi - lo);
-        nl.farthest(g.x, lo, hi, mine.moved);
-      }
-      poses_and_travel(*this, grains);
-    });
-    barrier.wait(sense);
+  ThreadTally& mine = tally[static_cast<std::size_t>(t)];
+  if (t == 0) team_size = team;
+  // This thread's blocks: every team-th from its own (one, when the team is as asked).
+  auto each_block = [&](auto&& f) {
+    for (int b = t; b < blocks; b += team) f(Range{grain_split[b], grain_split[b + 1]}, b);
+  };
+  each_block([&](Range grains, int) {
+    const auto lo = static_cast<std::size_t>(grains.begin), hi = static_cast<std::size_t>(grains.end);
     if (advance) {
-      detail::NeighbourList::Farthest moved;
-      for (int u = 0; u < team; ++u) {
-        moved.add(tally[static_cast<std::size_t>(u)].moved.d1);
-        moved.add(tally[static_cast<std::size_t>(u)].moved.d2);
-      }
-      if (nl.stale_after(g.x, moved)) {
+      predict_grains(lo, hi - lo);
+      nl.farthest(g.x, lo, hi, mine.moved);
+    }
+    poses_and_travel(*this, grains);
+  });
+  barrier.wait(sense);
+  if (advance) {
+    detail::NeighbourList::Farthest moved;
+    for (int u = 0; u < team; ++u) {
+      moved.add(tally[static_cast<std::size_t>(u)].moved.d1);
+      moved.add(tally[static_cast<std::size_t>(u)].moved.d2);
+    }
+    if (nl.stale_after(g.x, moved)) {
 #pragma omp single
-        {
-          const auto tr = Clock::now();
-          rebuild_neighbours();  // g.x: the predicted centroids
-          travel_reset = false;  // the poses loop has run: travel_pose holds this step's poses
-          split_work();
-          rebuild_seconds = seconds_since(tr);
-        }
+      {
+        const auto tr = Clock::now();
+        rebuild_neighbours();  // g.x: the predicted centroids
+        travel_reset = false;  // the poses loop has run: travel_pose holds this step's poses
+        split_work();
+        pass.rebuild_seconds = seconds_since(tr);
       }
     }
-    const auto t_mine = Clock::now();
-    if (t == 0) t_poses = t_mine;
-    each_block([&](Range, int b) {
-      contact_kernel(*this, dt_memory, {pair_split[b], pair_split[b + 1]}, mine);
-    });
-    if (t == 0) t_contacts = Clock::now();
-    each_block([&](Range grains, int) { wall_kernel(*this, dt_memory, grains, mine); });
-    mine.busy = seconds_since(t_mine);
-    barrier.wait(sense);
-    // Per grain: forces in key order (the incidence list), then the wall slots, then gravity.
-    each_block([&](Range grains, int) {
-      for (auto i = grains.begin; i < grains.end; ++i) {
-        Vec2 f = Vec2::Zero();
-        double tau = 0.0;
-        for (std::uint32_t e = nl.offset[i]; e < nl.offset[i + 1]; ++e) {
-          const std::uint32_t code = nl.incidence[e];
-          const PairOut& po = pair_out[code >> 1];
-          if (code & 1u)
-            f -= po.force, tau += po.torque_j;
-          else
-            f += po.force, tau += po.torque_i;
-        }
-        // The wall slots of a grain touching no wall hold +0 (wall_hit): adding four of them is
-        // adding one, which is not reading them.
-        if (wall_hit[i] == 0) {
-          f += Vec2(0.0, 0.0);
-          tau += 0.0;
-        } else {
-          for (int k = 0; k < kWallCount; ++k) {
-            const WallOut& wo = wall_out[static_cast<std::size_t>(i) * kWallCount + k];
-            f += wo.force;
-            tau += wo.torque;
-          }
-        }
-        acc_new[i] = f * inv_mass[i];
-        if (has_gravity) acc_new[i] += g_acc;
-        alpha_new[i] = tau * inv_inertia[i];
+  }
+  const auto t_mine = Clock::now();
+  if (t == 0) pass.t_poses = t_mine;
+  each_block([&](Range, int b) {
+    contact_kernel(*this, dt_memory, {pair_split[b], pair_split[b + 1]}, mine);
+  });
+  if (t == 0) pass.t_contacts = Clock::now();
+  each_block([&](Range grains, int) { wall_kernel(*this, dt_memory, grains, mine); });
+  mine.busy = seconds_since(t_mine);
+  barrier.wait(sense);
+  // Per grain: forces in key order (the incidence list), then the wall slots, then gravity.
+  each_block([&](Range grains, int) {
+    for (auto i = grains.begin; i < grains.end; ++i) {
+      Vec2 f = Vec2::Zero();
+      double tau = 0.0;
+      for (std::uint32_t e = nl.offset[i]; e < nl.offset[i + 1]; ++e) {
+        const std::uint32_t code = nl.incidence[e];
+        const PairOut& po = pair_out[code >> 1];
+        if (code & 1u)
+          f -= po.force, tau += po.torque_j;
+        else
+          f += po.force, tau += po.torque_i;
       }
+      // The wall slots of a grain touching no wall hold +0 (wall_hit): adding four of them is
+      // adding one, which is not reading them.
+      if (wall_hit[i] == 0) {
+        f += Vec2(0.0, 0.0);
+        tau += 0.0;
+      } else {
+        for (int k = 0; k < kWallCount; ++k) {
+          const WallOut& wo = wall_out[static_cast<std::size_t>(i) * kWallCount + k];
+          f += wo.force;
+          tau += wo.torque;
+        }
+      }
+      acc_new[i] = f * inv_mass[i];
+      if (has_gravity) acc_new[i] += g_acc;
+      alpha_new[i] = tau * inv_inertia[i];
+    }
+  });
+  if (t == 0) pass.t_correct = Clock::now();
+  if (advance)
+    each_block([&](Range grains, int) {
+      correct_grains(static_cast<std::size_t>(grains.begin),
+                     static_cast<std::size_t>(grains.end - grains.begin));
     });
-    if (t == 0) t_correct = Clock::now();
-    if (advance)
-      each_block([&](Range grains, int) {
-        correct_grains(static_cast<std::size_t>(grains.begin),
-                       static_cast<std::size_t>(grains.end - grains.begin));
-      });
-    if (t == 0) t_end = Clock::now();
-  };
+  if (t == 0) pass.t_end = Clock::now();
+}
+
+void World::Impl::evaluate_forces(double dt_memory, bool advance) {
+  ForcePass pass{dt_memory, advance};
+  forces_begin(pass);
+  detail::SpinBarrier barrier;
+  // One thread runs the loops without a region: even a team of one costs a fork and a join in
+  // libgomp (about 1.5 us a step here).
   if (threads == 1) {
-    region(0, 1);
+    int sense = 0;
+    forces_body(pass, barrier, sense, 0, 1);
   } else {
 #pragma omp parallel num_threads(threads)
     {
-#ifdef _OPENMP
-      region(thread_index(), omp_get_num_threads());
-#else
-      region(0, 1);
-#endif
+      int sense = 0;  // this thread's, for `barrier`
+      const int team = team_threads();
+      barrier.set_team(team);
+      forces_body(pass, barrier, sense, thread_index(), team);
     }
   }
+  forces_end(pass);
+}
+
+bool World::Impl::advance_team(const std::int64_t steps) {
+  if (failure) return false;
+  // Thread 0 runs each step's serial parts (the walls' prediction, the passes' begin and end, the
+  // walls' correction and the health check) while the others wait at the barrier; the loops are
+  // forces_body's, as in evaluate_forces. `go` is written by thread 0 only between the barrier that
+  // ends a step and the one that starts the next, and read by the others after the latter.
+  ForcePass pass{scene.dt, true};
+  detail::SpinBarrier barrier;
+  bool go = false, healthy = true;
+#pragma omp parallel num_threads(threads)
+  {
+    const int t = thread_index(), team = team_threads();
+    barrier.set_team(team);
+    int sense = 0;  // this thread's, for `barrier`
+    for (std::int64_t s = 0;; ++s) {
+      if (t == 0) {
+        if (s > 0) {
+          forces_end(pass);
+          healthy = step_end();
+        }
+        go = healthy && s < steps;
+        if (go) {
+          step_begin();
+          forces_begin(pass);
+        }
+      }
+      barrier.wait(sense);
+      if (!go) break;
+      forces_body(pass, barrier, sense, t, team);
+      barrier.wait(sense);
+    }
+  }
+  return healthy;
+}
+
+void World::Impl::forces_end(const ForcePass& pass) {
   balance_work();
   travel_reset = false;
   ThreadTally sum;
@@ -509,11 +561,11 @@ void World::Impl::evaluate_forces(double dt_memory, bool advance) {
   apart_skips = sum.skipped;
   bad_pair = sum.bad_pair == kNone ? -1 : sum.bad_pair;
   bad_wall = sum.bad_wall == kNone ? -1 : sum.bad_wall;
-  const double correct_seconds = std::chrono::duration<double>(t_end - t_correct).count();
-  profile.predict += std::chrono::duration<double>(t_poses - t0).count() - rebuild_seconds;
-  profile.neighbours += rebuild_seconds;
+  const double correct_seconds = std::chrono::duration<double>(pass.t_end - pass.t_correct).count();
+  profile.predict += std::chrono::duration<double>(pass.t_poses - pass.t0).count() - pass.rebuild_seconds;
+  profile.neighbours += pass.rebuild_seconds;
   profile.integrate += correct_seconds;
-  profile.contacts += std::chrono::duration<double>(t_contacts - t_poses).count();
+  profile.contacts += std::chrono::duration<double>(pass.t_contacts - pass.t_poses).count();
   profile.pair_checks += static_cast<std::int64_t>(nl.keys.size());
   profile.contact_updates += active_pairs;
   profile.pairs_apart += apart_skips;
@@ -547,7 +599,7 @@ void World::Impl::evaluate_forces(double dt_memory, bool advance) {
     wall_acc_new[k] = force / scene.walls[k]->mass;
   }
   profile.wall_contacts += wall_contacts;
-  profile.walls += seconds_since(t_contacts) - correct_seconds;
+  profile.walls += seconds_since(pass.t_contacts) - correct_seconds;
 }
 
 void World::Impl::correct_grains(std::size_t lo, std::size_t m) {

@@ -181,30 +181,37 @@ World::~World() = default;
 bool World::step() {
   Impl& w = *impl_;
   if (w.failure) return false;
-  auto t0 = Clock::now();
-  w.predict_walls();
-  w.profile.predict += seconds_since(t0);
-
+  w.step_begin();
   // The grains' prediction, the neighbour list, the forces and the grains' correction, each
   // thread on its own grains (it times every phase itself).
   w.evaluate_forces(w.scene.dt, true);
+  return w.step_end();
+}
 
-  t0 = Clock::now();
-  w.correct_walls();
-  ++w.step;
-  ++w.profile.steps;
-  const bool healthy = w.check_health();
-  w.profile.integrate += seconds_since(t0);
+void World::Impl::step_begin() {
+  const auto t0 = Clock::now();
+  predict_walls();
+  profile.predict += seconds_since(t0);
+}
+
+bool World::Impl::step_end() {
+  const auto t0 = Clock::now();
+  correct_walls();
+  ++step;
+  ++profile.steps;
+  const bool healthy = check_health();
+  profile.integrate += seconds_since(t0);
   if (!healthy) {
-    Failure f = *w.failure;
-    w.restore(w.sealed_last_good());  // back to the last state that passed a check
-    w.failure = std::move(f);
+    Failure f = *failure;
+    restore(sealed_last_good());  // back to the last state that passed a check
+    failure = std::move(f);
     return false;
   }
   return true;
 }
 
 bool World::advance(std::int64_t steps) {
+  if (impl_->threads > 1 && steps > 1) return impl_->advance_team(steps);
   for (std::int64_t s = 0; s < steps; ++s)
     if (!step()) return false;
   return true;

@@ -18,6 +18,7 @@
 #include "ratchet/sim/geometry/overlap.h"
 #include "ratchet/sim/world/world.h"
 #include "world/neighbours.h"
+#include "world/spin_barrier.h"
 
 namespace ratchet {
 
@@ -227,6 +228,24 @@ struct World::Impl {
   void predict_walls();
   void predict_grains(std::size_t first, std::size_t count);
   void evaluate_forces(double dt_memory, bool advance = false);  ///< contacts + walls + loads → acc_new
+  /// evaluate_forces in three parts: forces_begin and forces_end on one thread, forces_body on each
+  /// thread t of a team of `team` between them (advance_team keeps one team for many steps).
+  struct ForcePass {
+    double dt_memory = 0.0;
+    bool advance = false;
+    Clock::time_point t0{}, t_poses{}, t_contacts{}, t_correct{}, t_end{};  ///< thread 0's phase clock
+    double rebuild_seconds = 0.0;
+  };
+  void forces_begin(ForcePass& pass);
+  void forces_body(ForcePass& pass, detail::SpinBarrier& barrier, int& sense, int t, int team);
+  void forces_end(const ForcePass& pass);
+  /// World::step's parts around evaluate_forces: step_end corrects the walls, counts the step and
+  /// checks the state's health (false, restored to the last good state, when it fails).
+  void step_begin();
+  bool step_end();
+  /// `steps` steps with one team of `threads` threads for all of them: the force loops' threads
+  /// wait at a spin barrier while thread 0 runs a step's serial parts, instead of a region a step.
+  bool advance_team(std::int64_t steps);
   void correct_grains(std::size_t first, std::size_t count);
   void correct_walls();
   bool check_health();

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <random>
+#include <tuple>
 
 #include "ratchet/sim/world/world.h"
 #include "support/scenes.h"
@@ -246,6 +247,32 @@ TEST_CASE("health: a time step far too large stops the run with the step, the gr
   CHECK(!w.step());
   CHECK(!w.save_last_good_state().empty());
   CHECK(w.save_last_good_state() == w.save_state());  // the world went back to it
+}
+
+TEST_CASE("health: a failure inside advance() is the same failure whatever the thread count",
+          "[world][health][determinism]") {
+  // advance() keeps one team of threads for all its steps; thread 0 checks the health between them.
+  // A failure must stop every thread at the same step, with the same message and the same state
+  // restored, as one thread stepping alone.
+  SceneDef s = voronoi_box(4, 4, 1);
+  s.dt = 1.0;
+  auto fail = [&](int threads) {
+    World w = make_world(s);
+    w.set_threads(threads);
+    REQUIRE(!w.advance(100));
+    REQUIRE(w.failure().has_value());
+    CHECK(!w.advance(10));  // a failed world does not step again
+    return std::make_tuple(w.step_count(), w.failure()->message, w.save_state());
+  };
+  const auto one = fail(1);
+  INFO(std::get<1>(one));
+  CHECK(std::get<0>(one) < 100);
+  for (int threads : {2, 3}) {
+    const auto many = fail(threads);
+    CHECK(std::get<0>(many) == std::get<0>(one));
+    CHECK(std::get<1>(many) == std::get<1>(one));
+    CHECK(std::get<2>(many) == std::get<2>(one));
+  }
 }
 
 TEST_CASE("health: the last good state is the checkpoint of the last passed check, byte for byte",
