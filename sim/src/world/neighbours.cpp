@@ -61,16 +61,14 @@ void NeighbourList::build(const std::vector<Vec2>& centroid, const std::vector<d
   }
   std::sort(keys.begin(), keys.end());
 
-  // Incidence lists, in key order.
-  offset.assign(n + 1, 0);
-  for (std::uint64_t k : keys) ++offset[key_first(k) + 1], ++offset[key_second(k) + 1];
-  for (std::size_t i = 1; i <= n; ++i) offset[i] += offset[i - 1];
-  incidence.resize(2 * keys.size());
-  std::vector<std::uint32_t> fill(offset.begin(), offset.end() - 1);
-  for (std::uint32_t p = 0; p < keys.size(); ++p) {
-    incidence[fill[key_first(keys[p])]++] = 2 * p;
-    incidence[fill[key_second(keys[p])]++] = 2 * p + 1;
-  }
+  // Each grain's pairs, in key order: as the second member (a list), then as the first (a range).
+  first.assign(n + 1, 0);
+  second_offset.assign(n + 1, 0);
+  for (std::uint64_t k : keys) ++first[key_first(k) + 1], ++second_offset[key_second(k) + 1];
+  for (std::size_t i = 1; i <= n; ++i) first[i] += first[i - 1], second_offset[i] += second_offset[i - 1];
+  second.resize(keys.size());
+  std::vector<std::uint32_t> fill(second_offset.begin(), second_offset.end() - 1);
+  for (std::uint32_t p = 0; p < keys.size(); ++p) second[fill[key_second(keys[p])]++] = p;
 }
 
 void NeighbourList::Farthest::add(double d) {

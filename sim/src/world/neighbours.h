@@ -31,10 +31,11 @@ struct NeighbourList {
   double skin = 0.0;                ///< (unit: ℓ)
   std::vector<std::uint64_t> keys;  ///< candidate pairs, sorted
   std::vector<Vec2> built_at;       ///< centroids at the last build
-  /// Per grain, the pairs it belongs to (CSR): pairs of grain i are incidence[offset[i] .. offset[i+1]),
-  /// each a pair index times 2, plus 1 when the grain is the pair's second member. In key order,
-  /// so that every grain sums its contact forces in a fixed order whatever the thread count.
-  std::vector<std::uint32_t> offset, incidence;
+  /// Per grain, the pairs it belongs to, in key order, so that every grain sums its contact forces
+  /// in a fixed order whatever the thread count. Those where grain i is the second member come
+  /// first in that order, and are the pair indices second[second_offset[i] .. second_offset[i+1]);
+  /// then those where it is the first, which are the keys [first[i], first[i+1]) (keys are sorted).
+  std::vector<std::uint32_t> first, second_offset, second;
   std::int64_t builds = 0;
 
   /// Rebuilds from the current centroids and bounding radii.

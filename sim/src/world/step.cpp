@@ -57,16 +57,19 @@ void poses_and_travel(World::Impl& w, World::Impl::Range grains) {
   const bool reset = w.travel_reset;
   constexpr std::int64_t kChunk = 64;  // the rotations of this many grains at a time, on the stack
   Rot q[kChunk];
-  for (auto i = grains.begin; i < grains.end; ++i) {
-    if ((i - grains.begin) % kChunk == 0)
-      detail::rotations(w.g.th.data() + i, static_cast<std::size_t>(std::min(kChunk, grains.end - i)), q);
-    const Pose now{w.g.x[i], q[(i - grains.begin) % kChunk]};
-    w.pose[i] = now;
-    Pose& seen = w.travel_pose[i];
-    if (reset) seen = now;
-    w.travel[i] += std::abs(now.r.x() - seen.r.x()) + std::abs(now.r.y() - seen.r.y()) +
-                   w.radius[i] * (std::abs(now.q.c - seen.q.c) + std::abs(now.q.s - seen.q.s));
-    seen = now;
+  for (auto first = grains.begin; first < grains.end; first += kChunk) {
+    const auto count = std::min(kChunk, grains.end - first);
+    detail::rotations(w.g.th.data() + first, static_cast<std::size_t>(count), q);
+    for (std::int64_t k = 0; k < count; ++k) {
+      const auto i = static_cast<std::size_t>(first + k);
+      const double x = w.g.x[i].x(), y = w.g.x[i].y(), c = q[k].c, s = q[k].s;
+      Pose& seen = w.travel_pose[i];
+      if (reset) seen = Pose{Vec2(x, y), q[k]};
+      w.travel[i] += std::abs(x - seen.r.x()) + std::abs(y - seen.r.y()) +
+                     w.radius[i] * (std::abs(c - seen.q.c) + std::abs(s - seen.q.s));
+      seen = Pose{Vec2(x, y), q[k]};
+      w.pose[i] = seen;
+    }
   }
 }
 
@@ -453,18 +456,19 @@ void World::Impl::forces_body(ForcePass& pass, detail::SpinBarrier& barrier, int
   each_block([&](Range grains, int) { wall_kernel(*this, dt_memory, grains, mine); });
   mine.busy = seconds_since(t_mine);
   barrier.wait(sense);
-  // Per grain: forces in key order (the incidence list), then the wall slots, then gravity.
+  // Per grain: forces in key order, then the wall slots, then gravity.
   each_block([&](Range grains, int) {
     for (auto i = grains.begin; i < grains.end; ++i) {
       Vec2 f = Vec2::Zero();
       double tau = 0.0;
-      for (std::uint32_t e = nl.offset[i]; e < nl.offset[i + 1]; ++e) {
-        const std::uint32_t code = nl.incidence[e];
-        const PairOut& po = pair_out[code >> 1];
-        if (code & 1u)
-          f -= po.force, tau += po.torque_j;
-        else
-          f += po.force, tau += po.torque_i;
+      // Key order: the pairs (j, i) with j < i, then the pairs (i, k), whose slots are consecutive.
+      for (std::uint32_t e = nl.second_offset[i]; e < nl.second_offset[i + 1]; ++e) {
+        const PairOut& po = pair_out[nl.second[e]];
+        f -= po.force, tau += po.torque_j;
+      }
+      for (std::uint32_t p = nl.first[i]; p < nl.first[i + 1]; ++p) {
+        const PairOut& po = pair_out[p];
+        f += po.force, tau += po.torque_i;
       }
       // The wall slots of a grain touching no wall hold +0 (wall_hit): adding four of them is
       // adding one, which is not reading them.
