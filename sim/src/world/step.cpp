@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <limits>
 #include <sstream>
 
@@ -523,9 +524,12 @@ bool World::Impl::advance_team(const std::int64_t steps) {
   // walls' correction and the health check) while the others wait at the barrier; the loops are
   // forces_body's, as in evaluate_forces. `go` is written by thread 0 only between the barrier that
   // ends a step and the one that starts the next, and read by the others after the latter.
+  // An exception of the serial parts (an allocation failing) may not leave the region: it stops
+  // the team and is thrown again after it, as World::step would have thrown it.
   ForcePass pass{scene.dt, true};
   detail::SpinBarrier barrier;
   bool go = false, healthy = true;
+  std::exception_ptr thrown;
 #pragma omp parallel num_threads(threads)
   {
     const int t = thread_index(), team = team_threads();
@@ -533,14 +537,19 @@ bool World::Impl::advance_team(const std::int64_t steps) {
     int sense = 0;  // this thread's, for `barrier`
     for (std::int64_t s = 0;; ++s) {
       if (t == 0) {
-        if (s > 0) {
-          forces_end(pass);
-          healthy = step_end();
-        }
-        go = healthy && s < steps;
-        if (go) {
-          step_begin();
-          forces_begin(pass);
+        try {
+          if (s > 0) {
+            forces_end(pass);
+            healthy = step_end();
+          }
+          go = healthy && s < steps;
+          if (go) {
+            step_begin();
+            forces_begin(pass);
+          }
+        } catch (...) {
+          thrown = std::current_exception();
+          go = false;
         }
       }
       barrier.wait(sense);
@@ -549,6 +558,7 @@ bool World::Impl::advance_team(const std::int64_t steps) {
       barrier.wait(sense);
     }
   }
+  if (thrown) std::rethrow_exception(thrown);
   return healthy;
 }
 
