@@ -83,25 +83,39 @@ void contact_loop(World::Impl& w, double dt_memory, World::Impl::Range pairs, Th
   const double max_fraction = w.scene.health.max_overlap_fraction;
   const bool cache = w.apart_cache;
   const std::int64_t step = w.step;
+  // The arrays as local pointers: through `w` the compiler reloaded each one after every store
+  // into a pair's slots, which it could not prove apart from the vectors' own pointers.
+  const std::uint64_t* const keys_p = keys.data();
+  World::Impl::Apart* const apart_p = w.apart.data();
+  const double* const travel = w.travel.data();
+  const Pose* const pose = w.pose.data();
+  const double* const radius = w.radius.data();
+  const double* const area = w.area.data();
+  const Vec2* const vel = w.vel.data();
+  const double* const omega = w.omega.data();
+  const World::Impl::PairConst* const pair_const = w.pair_const.data();
+  PairOut* const pair_out = w.pair_out.data();
+  ContactMemory* const memory = w.memory.data();
+  const GrainDef* const grain = w.scene.grains.data();
   std::int64_t active = 0, skipped = 0;
   std::int64_t bad = std::numeric_limits<std::int64_t>::max();
   {
     // The thread's own block of pairs (World::Impl::pair_split). Each pair's slots are its own and
     // the tallies do not depend on order, so the split changes no result.
     for (std::int64_t p = pairs.begin; p < pairs.end; ++p) {
-      const std::uint32_t i = detail::key_first(keys[p]), j = detail::key_second(keys[p]);
-      World::Impl::Apart& apart = w.apart[p];
-      const double travelled = w.travel[i] + w.travel[j];
+      const std::uint32_t i = detail::key_first(keys_p[p]), j = detail::key_second(keys_p[p]);
+      World::Impl::Apart& apart = apart_p[p];
+      const double travelled = travel[i] + travel[j];
       if (travelled < apart.limit) {  // still proven apart: nothing to compute or write
         ++skipped;
         continue;
       }
-      PairOut& out = w.pair_out[p];
-      const Vec2 rij = w.pose[i].r - w.pose[j].r;
-      const double reach = w.radius[i] + w.radius[j];
+      PairOut& out = pair_out[p];
+      const Vec2 rij = pose[i].r - pose[j].r;
+      const double reach = radius[i] + radius[j];
       // Initialised from the call (no copy of the 200-byte result into a default one).
       const Overlap o = rij.squaredNorm() < reach * reach
-                            ? overlap(w.shape_of(i), w.pose[i], w.shape_of(j), w.pose[j])
+                            ? overlap(grain[i].shape, pose[i], grain[j].shape, pose[j])
                             : Overlap{};
       if (!o.normal_is_reliable() && o.kind != OverlapKind::kDegenerate &&
           o.kind != OverlapKind::kContainment) {
@@ -109,7 +123,7 @@ void contact_loop(World::Impl& w, double dt_memory, World::Impl::Range pairs, Th
         // pairs stay apart step after step: a slot already clear is only read, not written again.
         if (out.area != 0.0) out = PairOut{};  // a written slot has area > 0
         if constexpr (kFriction)
-          if (!w.memory[p].is_zero()) w.memory[p] = ContactMemory{};
+          if (!memory[p].is_zero()) memory[p] = ContactMemory{};
         // A pair within reach but apart: how long it surely stays so. Not sought again for a
         // while where it would not last (a clearance smaller than a few steps' motion).
         // (A look that found no clearance waits 8 steps; a bound that lasted under 4 is not
@@ -117,8 +131,7 @@ void contact_loop(World::Impl& w, double dt_memory, World::Impl::Range pairs, Th
         const bool expired = apart.limit != 0.0;
         if (cache && o.kind == OverlapKind::kSeparate && (expired || step - apart.since >= 8)) {
           const bool look = !expired || step - apart.since >= 4;
-          const double gap =
-              look ? separation_bound(w.shape_of(i), w.pose[i], w.shape_of(j), w.pose[j]) : 0.0;
+          const double gap = look ? separation_bound(grain[i].shape, pose[i], grain[j].shape, pose[j]) : 0.0;
           // The odometers are sums of positive terms, each rounded: 0.999 of the clearance leaves
           // room for their rounding over any feasible run.
           apart.limit = gap > 0.0 ? travelled + 0.999 * gap : 0.0;
@@ -126,19 +139,19 @@ void contact_loop(World::Impl& w, double dt_memory, World::Impl::Range pairs, Th
         }
         continue;
       }
-      if (o.kind == OverlapKind::kContainment || o.area > max_fraction * std::min(w.area[i], w.area[j]))
+      if (o.kind == OverlapKind::kContainment || o.area > max_fraction * std::min(area[i], area[j]))
         bad = std::min(bad, p);
       ++active;
       ContactState s;
       s.normal = o.normal;
       s.tangent = o.tangent;
       s.area = o.area;
-      s.length = w.pair_const[p].length;
-      s.reduced_mass = w.pair_const[p].reduced_mass;
+      s.length = pair_const[p].length;
+      s.reduced_mass = pair_const[p].reduced_mass;
       const Vec2 cj = o.centroid + rij;  // contact point relative to j's centroid
-      s.velocity = w.vel[i] + w.omega[i] * perp(o.centroid) - w.vel[j] - w.omega[j] * perp(cj);
+      s.velocity = vel[i] + omega[i] * perp(o.centroid) - vel[j] - omega[j] * perp(cj);
       ContactMemory scratch;
-      ContactMemory& mem = kFriction ? w.memory[p] : scratch;
+      ContactMemory& mem = kFriction ? memory[p] : scratch;
       const ContactForce f = law(s, dt_memory, mem);
       out.force = f.force;
       out.point = o.centroid;
