@@ -377,9 +377,11 @@ namespace {
 [[gnu::noinline]] Overlap overlap_other(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b,
                                         const Pose& pb) {
   Overlap out;  // every return is `out`: no copy of its partly unset chains
-  if (a.size() <= 8 && b.size() <= 8) {
+  if (a.size() <= 16 && b.size() <= 16) {
     const unsigned paths = vector_paths();
-    if ((paths & 1u) != 0 && overlap_detail::overlap_avx512(a, pa, b, pb, out)) return out;
+    if ((paths & 1u) != 0 && a.size() <= 8 && b.size() <= 8 &&
+        overlap_detail::overlap_avx512(a, pa, b, pb, out))
+      return out;
     if ((paths & 2u) != 0) {
       overlap_detail::overlap_avx2(a, pa, b, pb, out);
       return out;
@@ -533,7 +535,8 @@ void overlap_scalar_into(const ConvexPolygon& a, const Pose& pa, const ConvexPol
 
 // [SECTION] AVX2 prologue
 //
-// The scalar path's common path in 256-bit registers, for polygons of at most 8 vertices: b's
+// The scalar path's common path in 256-bit registers, for polygons of at most 8 vertices (16 on
+// four registers a coordinate, lanes_pair16): b's
 // vertices into a's frame, the facing line and reaching lines of a, the distances of b's vertices
 // from the facing line and the crossings on all of b's edges, then the clips in registers (next
 // section). Each lane does the scalar code's operations in its order (no FMA), maxima are exact in
@@ -585,7 +588,7 @@ RATCHET_AVX2 inline V4 to_frame_y(V4 rc, V4 rs, V4 dry, V4 bx, V4 by) {
 // scalar code's box test (skip a line when the box of what is left lies inside it) is replaced by
 // a bound that says when skipping and clipping agree, as in the AVX-512 path; anything else — a
 // facing line that leaves more than 4 vertices or does not cut, a vertex within rounding of a
-// line, more than one outside run, more than 8 vertices, an area too small to divide by, more than
+// line, more than one outside run, more than 16 vertices, an area too small to divide by, more than
 // one chain — sends the pair to the scalar code.
 
 // Lane permutations of 4 doubles as vpermps indices: row [n][e] sends lane j to vertex (e + j) mod n.
@@ -1006,6 +1009,106 @@ RATCHET_AVX2 inline void fan_columns(V4 px, V4 py, V4 qx, V4 qy, V4 c[4]) {
   return done;
 }
 
+// lanes_pair for a pair with a polygon of 9–16 vertices (in bench step's sample, 6 grains of 9 and
+// 10 vertices, in 4 % of the calls): the same values by the same operations, over four registers
+// a coordinate, with the next vertex of each lane read back from memory. Out of the common path
+// it is called, not inlined, so that lanes_pair's register allocation stays its own.
+[[gnu::noinline]] RATCHET_AVX2 Lanes lanes_pair16(const ConvexPolygon& a, const Pose& pa,
+                                                  const ConvexPolygon& b, const Pose& pb, Wide& wide,
+                                                  Overlap& out) {
+  using overlap_detail::PairFrame;
+  const int na = a.size(), nb = b.size();
+  PairFrame f;
+  if (!overlap_detail::frame_pair(a, pa, b, pb, f)) {
+    set_normal(out, fallback_normal(-f.dr_world));
+    return Lanes::kDone;
+  }
+
+  // The facing line (the first largest n_k·dr) and the lines b's bounding circle reaches.
+  const ConvexPolygon::Lanes& al = a.lanes();
+  const unsigned valid = (1u << na) - 1u;
+  int facing;
+  std::uint64_t reach_mask = 0;
+  {
+    const V4 drx = _mm256_set1_pd(f.drx), dry = _mm256_set1_pd(f.dry), minus_rb = _mm256_set1_pd(-f.rb);
+    const V4 lowest = _mm256_set1_pd(-std::numeric_limits<double>::infinity());
+    V4 w[4];
+    unsigned nan = 0;
+    for (int c = 0; c < 4; ++c) {
+      const V4 v = _mm256_add_pd(_mm256_mul_pd(_mm256_load_pd(al.nx + 4 * c), drx),
+                                 _mm256_mul_pd(_mm256_load_pd(al.ny + 4 * c), dry));
+      nan |= static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(v, v, _CMP_UNORD_Q))) << (4 * c);
+      w[c] = _mm256_blendv_pd(lowest, v, lane_mask((valid >> (4 * c)) & 15u));
+      reach_mask |= static_cast<std::uint64_t>(_mm256_movemask_pd(_mm256_cmp_pd(
+                        _mm256_sub_pd(v, _mm256_load_pd(al.off + 4 * c)), minus_rb, _CMP_GT_OQ)))
+                    << (4 * c);
+    }
+    if ((nan & valid) != 0) return Lanes::kScalar;  // a NaN: the scalar loop's order decides
+    V4 m = _mm256_max_pd(_mm256_max_pd(w[0], w[1]), _mm256_max_pd(w[2], w[3]));
+    m = _mm256_max_pd(m, _mm256_permute2f128_pd(m, m, 1));
+    m = _mm256_max_pd(m, _mm256_permute_pd(m, 0b0101));  // the largest in every lane
+    unsigned at = 0;
+    for (int c = 0; c < 4; ++c)
+      at |= static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(w[c], m, _CMP_EQ_OQ))) << (4 * c);
+    facing = __builtin_ctz(at & valid);
+    reach_mask &= valid;
+  }
+  std::uint64_t todo = overlap_detail::rotate_lines(reach_mask, facing, na);
+  if ((todo & 1) == 0) return Lanes::kScalar;
+
+  // b in a's frame and its distances from the facing line, all 16 lanes (those from nb on are
+  // b's zero lanes moved into the frame: finite), vertex 0 again after the last one and in the
+  // spare lanes, so that an unaligned load at i + 1 gives each lane's next vertex.
+  alignas(32) double bx[20], by[20], bd[20], fxc[16], fyc[16];
+  unsigned om = 0;
+  {
+    const ConvexPolygon::Lanes& bl = b.lanes();
+    const V4 rc = _mm256_set1_pd(f.rel.c), rs = _mm256_set1_pd(f.rel.s);
+    const V4 drx = _mm256_set1_pd(f.drx), dry = _mm256_set1_pd(f.dry);
+    const V4 nx = _mm256_set1_pd(al.nx[facing]), ny = _mm256_set1_pd(al.ny[facing]);
+    const V4 c = _mm256_set1_pd(al.off[facing]), zero = _mm256_setzero_pd();
+    for (int k = 0; k < 16; k += 4) {
+      const V4 x = to_frame_x(rc, rs, drx, _mm256_load_pd(bl.vx + k), _mm256_load_pd(bl.vy + k));
+      const V4 y = to_frame_y(rc, rs, dry, _mm256_load_pd(bl.vx + k), _mm256_load_pd(bl.vy + k));
+      const V4 d = _mm256_sub_pd(_mm256_add_pd(_mm256_mul_pd(nx, x), _mm256_mul_pd(ny, y)), c);
+      _mm256_store_pd(bx + k, x), _mm256_store_pd(by + k, y), _mm256_store_pd(bd + k, d);
+      om |= static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(d, zero, _CMP_GT_OQ))) << k;
+    }
+    om &= (1u << nb) - 1u;
+    for (int k = nb; k < 20; ++k) bx[k] = bx[0], by[k] = by[0], bd[k] = bd[0];
+    for (int k = 0; k < nb; k += 4) {
+      const V4 d = _mm256_load_pd(bd + k);
+      crossings_into(_mm256_load_pd(bx + k), _mm256_load_pd(by + k), d, _mm256_cmp_pd(d, zero, _CMP_GT_OQ),
+                     _mm256_loadu_pd(bx + k + 1), _mm256_loadu_pd(by + k + 1), _mm256_loadu_pd(bd + k + 1),
+                     fxc + k, fyc + k);
+    }
+  }
+  // The facing line's clip and the rest, as lanes_pair ends. A copy: as one inline function shared
+  // by the two, lanes_pair took 16 instructions a pair more (callgrind, the benchmark's pairs).
+  const unsigned all = (1u << nb) - 1u;
+  if (om == 0 || om == all) return Lanes::kScalar;
+  const InsideRun r = overlap_detail::inside_run(om, nb);
+  const int e = r.enter, l = r.leave, run = r.run;
+  if (!r.single || run > 2) return Lanes::kScalar;
+  todo &= todo - 1;
+  const int e1 = e + 1 == nb ? 0 : e + 1;
+  const double xi = fxc[e], yi = fyc[e], xo = fxc[l], yo = fyc[l];
+  Lanes4 p;
+  if (run == 1) {  // e+1 = l
+    p.x = _mm256_setr_pd(xi, bx[e1], xo, xi);
+    p.y = _mm256_setr_pd(yi, by[e1], yo, yi);
+  } else {
+    const int e2 = e1 + 1 == nb ? 0 : e1 + 1;  // = l
+    p.x = _mm256_setr_pd(xi, bx[e1], bx[e2], xo);
+    p.y = _mm256_setr_pd(yi, by[e1], by[e2], yo);
+  }
+  p.n = run + 2;
+  p.owner = 1u << (run + 1);
+  const Lanes done = lanes_rest(p, a, pa, b, f, facing, todo, wide, out);
+  if (done == Lanes::kWide) wide.facing = facing, wide.f = f;
+  return done;
+}
+
 }  // namespace
 
 namespace overlap_detail {
@@ -1020,13 +1123,21 @@ namespace overlap_detail {
   overlap_scalar_into(a, pa, b, pb, out);  // `out` is still the default Overlap
 }
 
+RATCHET_AVX2 bool overlap_avx2_wide(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b,
+                                    const Pose& pb, Overlap& out) {
+  Wide wide;
+  const Lanes r = lanes_pair16(a, pa, b, pb, wide, out);
+  return r == Lanes::kDone || (r == Lanes::kWide && lanes8_rest(wide, a, pa, b, out));
+}
+
 RATCHET_AVX2 void overlap_avx2(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb,
                                Overlap& out) {
-  if (a.size() > 8 || b.size() > 8) {
-    overlap_scalar_into(a, pa, b, pb, out);
+  if (a.size() <= 8 && b.size() <= 8) {
+    avx2_small_into(a, pa, b, pb, out);
     return;
   }
-  avx2_small_into(a, pa, b, pb, out);
+  if (a.size() <= 16 && b.size() <= 16 && overlap_avx2_wide(a, pa, b, pb, out)) return;
+  overlap_scalar_into(a, pa, b, pb, out);  // `out` is still the default Overlap
 }
 
 RATCHET_AVX2 Overlap overlap_avx2_small(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b,
@@ -1044,6 +1155,9 @@ namespace overlap_detail {
 void overlap_avx2(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb,
                   Overlap& out) {
   overlap_scalar_into(a, pa, b, pb, out);
+}
+bool overlap_avx2_wide(const ConvexPolygon&, const Pose&, const ConvexPolygon&, const Pose&, Overlap&) {
+  return false;
 }
 Overlap overlap_avx2_small(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb) {
   Overlap out;

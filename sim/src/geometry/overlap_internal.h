@@ -218,11 +218,16 @@ bool avx2_enabled();
 
 /// The scalar path's common path in AVX2 registers (b into a's frame, the facing and reaching
 /// lines, the clips of polygons of up to 8 vertices, area, centroid and the one chain), for a pair
-/// of at most 8 vertices each; every other pair, and any case off that path, runs through the
-/// scalar code. Takes every case, and its result is the scalar code's bit for bit. Only for a
-/// processor with AVX2 (avx2_enabled()); `out` is a default Overlap.
+/// of at most 16 vertices each (its prologue on two registers a coordinate up to 8, on four
+/// above); every other pair, and any case off that path, runs through the scalar code. Takes every
+/// case, and its result is the scalar code's bit for bit. Only for a processor with AVX2
+/// (avx2_enabled()); `out` is a default Overlap.
 void overlap_avx2(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb,
                   Overlap& out);
+/// overlap_avx2's path for a pair with more than 8 vertices in one polygon and at most 16 in each:
+/// false, with `out` (a default Overlap) untouched, when the scalar code must decide.
+bool overlap_avx2_wide(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb,
+                       Overlap& out);
 /// overlap_avx2 for a pair known to have at most 8 vertices each, returning the result: what
 /// overlap() calls on an AVX2 processor without AVX-512.
 Overlap overlap_avx2_small(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb);

@@ -500,6 +500,12 @@ void for_each_varied_pair(std::initializer_list<std::uint64_t> seeds, int varian
   }
 }
 
+// f(p, pp, q, pq, swap) for the pair as given (swap 0) and with its polygons swapped (swap 1).
+template <class F>
+void both_orders(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb, F&& f) {
+  for (int swap = 0; swap < 2; ++swap) f(swap ? b : a, swap ? pb : pa, swap ? a : b, swap ? pa : pb, swap);
+}
+
 }  // namespace
 
 TEST_CASE("overlap: the small-polygon tables give inside_run and one_chain for every mask",
@@ -544,27 +550,26 @@ TEST_CASE("overlap: the AVX2 path is bitwise the scalar path", "[geometry][overl
     return;
   }
   long compared = 0, kinds[6] = {};
-  for_each_varied_pair({4, 5, 6}, 5, 12,
-                       [&](const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb,
-                           const std::string& what) {
-                         for (int swap = 0; swap < 2; ++swap) {
-                           const ConvexPolygon& p = swap ? b : a;
-                           const ConvexPolygon& q = swap ? a : b;
-                           const Pose& pp = swap ? pb : pa;
-                           const Pose& pq = swap ? pa : pb;
-                           Overlap o;
-                           trapped([&] {
-                             overlap_detail::overlap_avx2(p, pp, q, pq, o);
-                             return o;
-                           });
-                           const Overlap s = overlap_scalar(p, pp, q, pq);
-                           INFO(what << " swap " << swap << ": kind " << to_string(o.kind) << " / "
-                                     << to_string(s.kind) << ", area " << o.area << " / " << s.area);
-                           REQUIRE(bitwise_same(o, s));
-                           ++kinds[static_cast<int>(s.kind)];
-                           ++compared;
-                         }
-                       });
+  for_each_varied_pair(
+      {4, 5, 6}, 5, 12,
+      [&](const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb,
+          const std::string& what) {
+        both_orders(
+            a, pa, b, pb,
+            [&](const ConvexPolygon& p, const Pose& pp, const ConvexPolygon& q, const Pose& pq, int swap) {
+              Overlap o;
+              trapped([&] {
+                overlap_detail::overlap_avx2(p, pp, q, pq, o);
+                return o;
+              });
+              const Overlap s = overlap_scalar(p, pp, q, pq);
+              INFO(what << " swap " << swap << ": kind " << to_string(o.kind) << " / " << to_string(s.kind)
+                        << ", area " << o.area << " / " << s.area);
+              REQUIRE(bitwise_same(o, s));
+              ++kinds[static_cast<int>(s.kind)];
+              ++compared;
+            });
+      });
   INFO(compared << " results compared");
   CHECK(compared >= 20000);
   // The placements reach the other kinds, not only plain contacts.
@@ -572,6 +577,84 @@ TEST_CASE("overlap: the AVX2 path is bitwise the scalar path", "[geometry][overl
   CHECK(kinds[static_cast<int>(OverlapKind::kMultiCrossing)] +
             kinds[static_cast<int>(OverlapKind::kContainment)] >
         0);
+}
+
+TEST_CASE(
+    "overlap: pairs with a polygon of 9-16 vertices take the four-register path, bitwise the scalar one",
+    "[geometry][overlap][simd]") {
+  // A pair with more than 8 vertices in a polygon (and at most 16 in each) has its prologue on four
+  // registers a coordinate (overlap_avx2_wide), then the same clips. When it takes a pair, every
+  // field must equal the scalar path's bit for bit; and it must take most of them, or the path is
+  // not being tested. The samples' cells of 9 and 10 vertices in all five placements, then
+  // near-regular polygons of 9 to 16 vertices against each other and against a pentagon.
+  if (!overlap_detail::avx2_enabled()) {
+    WARN("this processor has no AVX2 (or RATCHET_SIMD=off): the AVX2 path is not tested here");
+    return;
+  }
+  long compared = 0, taken = 0;
+  auto check = [&](const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb,
+                   const std::string& what) {
+    both_orders(
+        a, pa, b, pb,
+        [&](const ConvexPolygon& p, const Pose& pp, const ConvexPolygon& q, const Pose& pq, int swap) {
+          const Overlap s = overlap_scalar(p, pp, q, pq);
+          Overlap o;
+          const bool took = trapped([&] { return overlap_detail::overlap_avx2_wide(p, pp, q, pq, o); });
+          INFO(what << " swap " << swap << ": kind " << to_string(o.kind) << " / " << to_string(s.kind)
+                    << ", area " << o.area << " / " << s.area);
+          if (took) REQUIRE(bitwise_same(o, s));
+          REQUIRE(bitwise_same(trapped([&] { return overlap(p, pp, q, pq); }), s));
+          ++compared;
+          taken += took ? 1 : 0;
+        });
+  };
+  for_each_varied_pair({4, 5, 6}, 5, 13,
+                       [&](const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb,
+                           const std::string& what) {
+                         if (std::max(a.size(), b.size()) > 8) check(a, pa, b, pb, what);
+                       });
+  INFO(compared << " sample pairs compared, " << taken << " taken");
+  CHECK(compared >= 500);
+  CHECK(taken > compared / 2);
+
+  // Near-regular n-gons: vertex k at angle 2πk/n + up to ±0.2 of the step, radius 0.6 ± 1 %.
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  auto ngon = [&](int n) {
+    std::vector<Vec2> v;
+    for (int k = 0; k < n; ++k) {
+      const double t = 2.0 * std::acos(-1.0) * (k + 0.2 * u(rng)) / n, r = 0.6 * (1.0 + 0.01 * u(rng));
+      v.emplace_back(r * std::cos(t), r * std::sin(t));
+    }
+    return make(v);
+  };
+  const ConvexPolygon pentagon = ngon(5);
+  long synthetic = 0, synthetic_taken = 0, four_registers = 0;  // the last: all four registers in use
+  for (int n = 9; n <= 16; ++n) {
+    const ConvexPolygon a = ngon(n), b = ngon(n == 16 ? 9 : n + 1);
+    for (const ConvexPolygon* other : {&b, &pentagon}) {
+      const double reach = a.bounding_radius() + other->bounding_radius();
+      for (int dir = 0; dir < 12; ++dir) {
+        for (double fraction : {0.9, 0.95, 0.99}) {
+          const double phi = 2.0 * std::acos(-1.0) * (dir + 0.5 * u(rng)) / 12.0;
+          const Pose pa{Vec2(0.3 * u(rng), 0.3 * u(rng)), Rot::from_angle(u(rng))};
+          const Pose pb{pa.r + fraction * reach * Vec2(std::cos(phi), std::sin(phi)),
+                        Rot::from_angle(3.0 * u(rng))};
+          const long before = taken;
+          check(a, pa, *other, pb, std::to_string(n) + "-gon dir " + std::to_string(dir));
+          synthetic += 2, synthetic_taken += taken - before;
+          if (n >= 13) four_registers += taken - before;
+        }
+      }
+    }
+  }
+  // Some of these placements leave b apart or clip more than 2 of its vertices off by the facing
+  // line; the scalar code decides those.
+  INFO(synthetic << " synthetic pairs compared, " << synthetic_taken << " taken, " << four_registers
+                 << " of 13-16 vertices");
+  CHECK(synthetic == 8 * 2 * 12 * 3 * 2);
+  CHECK(synthetic_taken > synthetic / 3);
+  CHECK(four_registers > synthetic / 8);
 }
 
 TEST_CASE("overlap: a vertex within rounding of a later line is left to the scalar box test",

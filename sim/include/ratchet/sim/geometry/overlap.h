@@ -77,9 +77,9 @@ struct OverlapTolerance {
 ///
 /// On a processor with AVX-512 (F, DQ, VL and BMI2), or else with AVX2 (and BMI1/2), pairs of at
 /// most 8 vertices each take a vectorised copy of the same steps, which hands every case outside
-/// its common path to the scalar code. Its operations and their order are the scalar path's, so the
-/// result is bitwise the same on every machine (tested); RATCHET_SIMD=off in the environment turns
-/// the vector paths off.
+/// its common path to the scalar code; with AVX2, so do pairs of at most 16 vertices each. Its operations and
+/// their order are the scalar path's, so the result is bitwise the same on every machine (tested);
+/// RATCHET_SIMD=off in the environment turns the vector paths off.
 Overlap overlap(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb);
 
 /// The same overlap by the portable scalar path alone: the reference the vectorised path is

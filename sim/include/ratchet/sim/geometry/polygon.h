@@ -51,7 +51,7 @@ class ConvexPolygon {
   double equivalent_radius() const;
 
   /// Polygons of at most this many vertices also keep their vertices, normals and offsets in lanes.
-  static constexpr int kLaneCount = 8;
+  static constexpr int kLaneCount = 16;
   /// The vertices, normals and offsets deinterleaved (x of vertex k at vx[k], …), lanes from
   /// size() on 0: what the vector overlap paths load as whole registers, where a load from the
   /// interleaved arrays needed masks and shuffles. All 0 for a polygon of more than kLaneCount.
