@@ -815,33 +815,24 @@ RATCHET_AVX2 inline void fan_columns(V4 px, V4 py, V4 qx, V4 qy, V4 c[4]) {
   return finish_lanes(acc, xs, ys, p.owner, n, a, pa, b, f, out);
 }
 
-// The clips left and the finish after a clip of a quadrilateral that left 5 vertices (lanes_rest's,
-// on two registers per coordinate). Called once lanes_rest has returned, so that its registers are
-// not spilled around a call on the common path. False, with `out` untouched, when the scalar code
-// must decide.
-[[gnu::noinline]] RATCHET_AVX2 bool lanes8_rest(const Wide& w, const ConvexPolygon& a, const Pose& pa,
-                                                const ConvexPolygon& b, Overlap& out) {
-  const overlap_detail::PairFrame& f = w.f;
-  // The clip that left three vertices (run = 3): lane 0 the entering crossing, lanes 1–3 the inside
-  // vertices, lane 4 the leaving crossing.
-  Lanes8 p;
-  {
-    const int e = w.e, l = w.l;
-    const V4 first = lane_mask(1u);
-    p.x0 = _mm256_blendv_pd(permute4(w.x, 4, e), _mm256_broadcast_sd(&w.xs[e]), first);
-    p.y0 = _mm256_blendv_pd(permute4(w.y, 4, e), _mm256_broadcast_sd(&w.ys[e]), first);
-    p.x1 = _mm256_broadcast_sd(&w.xs[l]), p.y1 = _mm256_broadcast_sd(&w.ys[l]);
-    p.owner = (((w.owner >> e) | (w.owner << (4 - e))) & 15u) | 16u;
-    p.n = 5;
-  }
-  std::uint64_t todo = w.todo;
+RATCHET_AVX2 bool lanes8_rest(const Wide& w, const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b,
+                              Overlap& out);
+
+// The clips left (the lines in `todo`, from `facing` on) and the finish for a polygon of 5–8
+// vertices in two registers per coordinate (lanes_rest's clips, value for value). A clip that
+// leaves 4 or fewer goes back to lanes_rest. False, with `out` untouched, when the scalar code must
+// decide.
+[[gnu::always_inline]] RATCHET_AVX2 inline bool lanes8_clips(Lanes8 p, std::uint64_t todo, int facing,
+                                                             const overlap_detail::PairFrame& f,
+                                                             const ConvexPolygon& a, const Pose& pa,
+                                                             const ConvexPolygon& b, Overlap& out) {
   const int na = a.size();
   const ConvexPolygon::Lanes& al = a.lanes();
   const double sure = overlap_detail::sure_outside(f.ra, f.rb);
   const V4 zero = _mm256_setzero_pd(), vsure = _mm256_set1_pd(sure);
   alignas(32) double xs[8], ys[8];
   while (todo != 0) {
-    int k = w.facing + __builtin_ctzll(todo);
+    int k = facing + __builtin_ctzll(todo);
     k -= (k >= na) ? na : 0;
     const int n = p.n;
     const unsigned all = (1u << n) - 1u;
@@ -869,10 +860,28 @@ RATCHET_AVX2 inline void fan_columns(V4 px, V4 py, V4 qx, V4 qy, V4 c[4]) {
     const InsideRun r = overlap_detail::inside_run_small(om, n);
     if (!r.single) return false;
     const int e = r.enter, l = r.leave, run = r.run;
-    if (run + 2 > 8 || run + 2 < 5) return false;  // more than 8, or back to at most 4 vertices
+    if (run + 2 > 8) return false;  // more than 8 vertices
     todo &= todo - 1;
     const int li = run + 1;  // the lane of the leaving crossing
     const V4 first = lane_mask(1u);
+    if (run + 2 <= 4) {  // back to one register: lane 0 the entering crossing, then as below
+      Lanes4 q;
+      const V4 last = lane_mask(1u << li);
+      q.x =
+          _mm256_blendv_pd(_mm256_blendv_pd(rotate8(p.x0, p.x1, n, e, 0), _mm256_broadcast_sd(&xs[e]), first),
+                           _mm256_broadcast_sd(&xs[l]), last);
+      q.y =
+          _mm256_blendv_pd(_mm256_blendv_pd(rotate8(p.y0, p.y1, n, e, 0), _mm256_broadcast_sd(&ys[e]), first),
+                           _mm256_broadcast_sd(&ys[l]), last);
+      const unsigned rot = ((p.owner >> e) | (p.owner << (n - e))) & all;
+      q.owner = (rot & ((1u << li) - 1u)) | (1u << li);
+      q.n = run + 2;
+      Wide wide;
+      const Lanes done = lanes_rest(q, a, pa, b, f, facing, todo, wide, out);
+      if (done != Lanes::kWide) return done == Lanes::kDone;
+      wide.facing = facing, wide.f = f;
+      return lanes8_rest(wide, a, pa, b, out);
+    }
     const V4 last0 = lane_mask(li < 4 ? 1u << li : 0u), last1 = lane_mask(li >= 4 ? 1u << (li - 4) : 0u);
     const V4 xe = _mm256_broadcast_sd(&xs[e]), ye = _mm256_broadcast_sd(&ys[e]);
     const V4 xl = _mm256_broadcast_sd(&xs[l]), yl = _mm256_broadcast_sd(&ys[l]);
@@ -903,6 +912,25 @@ RATCHET_AVX2 inline void fan_columns(V4 px, V4 py, V4 qx, V4 qy, V4 c[4]) {
   _mm256_store_pd(xs, p.x0), _mm256_store_pd(xs + 4, p.x1);
   _mm256_store_pd(ys, p.y0), _mm256_store_pd(ys + 4, p.y1);
   return finish_lanes(acc, xs, ys, p.owner, n, a, pa, b, f, out) == Lanes::kDone;
+}
+
+// The clips left and the finish after a clip of a quadrilateral that left 5 vertices (lanes_rest's,
+// on two registers per coordinate). Called once lanes_rest has returned, so that its registers are
+// not spilled around a call on the common path. False, with `out` untouched, when the scalar code
+// must decide.
+[[gnu::noinline]] RATCHET_AVX2 bool lanes8_rest(const Wide& w, const ConvexPolygon& a, const Pose& pa,
+                                                const ConvexPolygon& b, Overlap& out) {
+  // The clip that left three vertices (run = 3): lane 0 the entering crossing, lanes 1–3 the inside
+  // vertices, lane 4 the leaving crossing.
+  Lanes8 p;
+  const int e = w.e, l = w.l;
+  const V4 first = lane_mask(1u);
+  p.x0 = _mm256_blendv_pd(permute4(w.x, 4, e), _mm256_broadcast_sd(&w.xs[e]), first);
+  p.y0 = _mm256_blendv_pd(permute4(w.y, 4, e), _mm256_broadcast_sd(&w.ys[e]), first);
+  p.x1 = _mm256_broadcast_sd(&w.xs[l]), p.y1 = _mm256_broadcast_sd(&w.ys[l]);
+  p.owner = (((w.owner >> e) | (w.owner << (4 - e))) & 15u) | 16u;
+  p.n = 5;
+  return lanes8_clips(p, w.todo, w.facing, w.f, a, pa, b, out);
 }
 
 // The whole pair in registers, on the scalar code's common path.
@@ -1089,8 +1117,23 @@ RATCHET_AVX2 inline void fan_columns(V4 px, V4 py, V4 qx, V4 qy, V4 c[4]) {
   if (om == 0 || om == all) return Lanes::kScalar;
   const InsideRun r = overlap_detail::inside_run(om, nb);
   const int e = r.enter, l = r.leave, run = r.run;
-  if (!r.single || run > 2) return Lanes::kScalar;
+  if (!r.single || run + 2 > 8) return Lanes::kScalar;
   todo &= todo - 1;
+  if (run > 2) {  // 5–8 vertices after the facing clip: two registers a coordinate
+    alignas(32) double px[8], py[8];
+    px[0] = fxc[e], py[0] = fyc[e];
+    for (int j = 1; j <= run; ++j) {
+      const int v = (e + j) % nb;
+      px[j] = bx[v], py[j] = by[v];
+    }
+    for (int j = run + 1; j < 8; ++j) px[j] = fxc[l], py[j] = fyc[l];
+    Lanes8 p;
+    p.x0 = _mm256_load_pd(px), p.x1 = _mm256_load_pd(px + 4);
+    p.y0 = _mm256_load_pd(py), p.y1 = _mm256_load_pd(py + 4);
+    p.owner = 1u << (run + 1);
+    p.n = run + 2;
+    return lanes8_clips(p, todo, facing, f, a, pa, b, out) ? Lanes::kDone : Lanes::kScalar;
+  }
   const int e1 = e + 1 == nb ? 0 : e + 1;
   const double xi = fxc[e], yi = fyc[e], xo = fxc[l], yo = fyc[l];
   Lanes4 p;
@@ -1120,6 +1163,9 @@ namespace overlap_detail {
   Wide wide;
   const Lanes r = lanes_pair(a, pa, b, pb, wide, out);
   if (r == Lanes::kDone || (r == Lanes::kWide && lanes8_rest(wide, a, pa, b, out))) return;
+  // Off lanes_pair's path (a facing clip that keeps 3–6 of b's vertices, among others): the
+  // prologue again from memory, which takes those to two registers a coordinate.
+  if (r == Lanes::kScalar && lanes_pair16(a, pa, b, pb, wide, out) == Lanes::kDone) return;
   overlap_scalar_into(a, pa, b, pb, out);  // `out` is still the default Overlap
 }
 

@@ -657,6 +657,46 @@ TEST_CASE(
   CHECK(four_registers > synthetic / 8);
 }
 
+TEST_CASE(
+    "overlap: a facing clip that keeps 3-6 vertices of b goes on in two registers, bitwise the scalar one",
+    "[geometry][overlap][simd]") {
+  // A hexagon or octagon b pushed a third to two thirds of its width into a square a through its
+  // right edge, at many turns: the facing line keeps 3 to 6 of b's vertices, 5 to 8 after the clip,
+  // which the AVX2 path clips on in two registers a coordinate (overlap_avx2_wide; overlap() gets
+  // there when the one-register prologue turns the pair down). Bitwise the scalar path, and taken.
+  if (!overlap_detail::avx2_enabled()) {
+    WARN("this processor has no AVX2 (or RATCHET_SIMD=off): the AVX2 path is not tested here");
+    return;
+  }
+  const ConvexPolygon a = box(2.0, 2.0);
+  const Pose pa{Vec2(0.0, 0.0), Rot::from_angle(0.0)};
+  long compared = 0, taken = 0;
+  for (int n : {6, 8}) {
+    std::vector<Vec2> v;
+    for (int k = 0; k < n; ++k) {
+      const double t = 2.0 * std::acos(-1.0) * k / n;
+      v.emplace_back(0.5 * std::cos(t), 0.5 * std::sin(t));
+    }
+    const ConvexPolygon b = make(v);
+    for (double inside : {0.35, 0.5, 0.65}) {
+      for (int turn = 0; turn < 24; ++turn) {
+        const Pose pb{Vec2(1.5 - inside, 0.1 * std::sin(turn)), Rot::from_angle(0.13 * turn)};
+        const Overlap s = overlap_scalar(a, pa, b, pb);
+        Overlap o;
+        const bool took = trapped([&] { return overlap_detail::overlap_avx2_wide(a, pa, b, pb, o); });
+        INFO(n << "-gon, " << inside << " inside, turn " << turn << ": kind " << to_string(s.kind));
+        if (took) REQUIRE(bitwise_same(o, s));
+        REQUIRE(bitwise_same(trapped([&] { return overlap(a, pa, b, pb); }), s));
+        ++compared;
+        taken += took ? 1 : 0;
+      }
+    }
+  }
+  INFO(compared << " compared, " << taken << " taken");
+  CHECK(compared == 2 * 3 * 24);
+  CHECK(taken > compared * 9 / 10);
+}
+
 TEST_CASE("overlap: a vertex within rounding of a later line is left to the scalar box test",
           "[geometry][overlap][simd]") {
   // After the facing line has cut, the scalar code skips a line when the box of what is left lies
