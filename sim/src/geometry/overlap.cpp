@@ -1038,9 +1038,10 @@ RATCHET_AVX2 bool lanes8_rest(const Wide& w, const ConvexPolygon& a, const Pose&
 }
 
 // lanes_pair for a pair with a polygon of 9–16 vertices (in bench step's sample, 6 grains of 9 and
-// 10 vertices, in 4 % of the calls): the same values by the same operations, over four registers
-// a coordinate, with the next vertex of each lane read back from memory. Out of the common path
-// it is called, not inlined, so that lanes_pair's register allocation stays its own.
+// 10 vertices, in 4 % of the calls), and for the pairs lanes_pair turns down: the same values by
+// the same operations, over four registers a coordinate, with the next vertex of each lane read
+// back from memory, and a facing clip that leaves 5–8 vertices taken on in two registers. Out of
+// the common path it is called, not inlined, so that lanes_pair's register allocation stays its own.
 [[gnu::noinline]] RATCHET_AVX2 Lanes lanes_pair16(const ConvexPolygon& a, const Pose& pa,
                                                   const ConvexPolygon& b, const Pose& pb, Wide& wide,
                                                   Overlap& out) {
@@ -1165,7 +1166,7 @@ namespace overlap_detail {
   if (r == Lanes::kDone || (r == Lanes::kWide && lanes8_rest(wide, a, pa, b, out))) return;
   // Off lanes_pair's path (a facing clip that keeps 3–6 of b's vertices, among others): the
   // prologue again from memory, which takes those to two registers a coordinate.
-  if (r == Lanes::kScalar && lanes_pair16(a, pa, b, pb, wide, out) == Lanes::kDone) return;
+  if (r == Lanes::kScalar && overlap_avx2_wide(a, pa, b, pb, out)) return;
   overlap_scalar_into(a, pa, b, pb, out);  // `out` is still the default Overlap
 }
 
