@@ -16,6 +16,7 @@
 #include <limits>
 #include <sstream>
 
+#include "geometry/overlap_internal.h"
 #include "ratchet/sim/integrate/gear5.h"
 #include "ratchet/sim/integrate/verlet.h"
 #include "world/gear_arrays.h"
@@ -97,6 +98,7 @@ void contact_loop(World::Impl& w, double dt_memory, World::Impl::Range pairs, Th
   PairOut* const pair_out = w.pair_out.data();
   ContactMemory* const memory = w.memory.data();
   const GrainDef* const grain = w.scene.grains.data();
+  const bool small_avx2 = w.small_pairs_avx2;
   std::int64_t active = 0, skipped = 0;
   std::int64_t bad = std::numeric_limits<std::int64_t>::max();
   {
@@ -114,9 +116,11 @@ void contact_loop(World::Impl& w, double dt_memory, World::Impl::Range pairs, Th
       const Vec2 rij = pose[i].r - pose[j].r;
       const double reach = radius[i] + radius[j];
       // Initialised from the call (no copy of the 200-byte result into a default one).
-      const Overlap o = rij.squaredNorm() < reach * reach
-                            ? overlap(grain[i].shape, pose[i], grain[j].shape, pose[j])
-                            : Overlap{};
+      const ConvexPolygon &a = grain[i].shape, &b = grain[j].shape;
+      const Overlap o = !(rij.squaredNorm() < reach * reach) ? Overlap{}
+                        : small_avx2 && a.size() <= 8 && b.size() <= 8
+                            ? overlap_detail::overlap_avx2_small(a, pose[i], b, pose[j])
+                            : overlap(a, pose[i], b, pose[j]);
       if (!o.normal_is_reliable() && o.kind != OverlapKind::kDegenerate &&
           o.kind != OverlapKind::kContainment) {
         // Separate or touching: no force, and the contact's memory is dropped. Most candidate

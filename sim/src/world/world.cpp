@@ -11,6 +11,7 @@
 #include <sstream>
 #include <tuple>
 
+#include "geometry/overlap_internal.h"
 #include "ratchet/sim/integrate/gear5.h"
 #include "world/world_impl.h"
 
@@ -60,6 +61,7 @@ Result<World> World::create(const SceneDef& scene) {
     w->wall[k].stress = d.mode == WallMode::kStress ? d.stress : 0.0;
   }
   choose_kernels(*w);
+  w->small_pairs_avx2 = overlap_detail::avx2_enabled() && !overlap_detail::avx512_enabled();
   // RATCHET_APART=off: every candidate pair goes to the clipper at every step (to compare; the
   // results are the same). Anything but "off" or "auto" is a typo, said so, not silently obeyed.
   if (const char* env = std::getenv("RATCHET_APART"); env != nullptr && *env != '\0') {

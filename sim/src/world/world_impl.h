@@ -126,6 +126,10 @@ struct World::Impl {
     apart.assign(apart.size(), Apart{});
     wall_apart.assign(wall_apart.size(), 0.0);
   }
+  /// overlap() takes pairs of at most 8 vertices each to overlap_detail::overlap_avx2_small on
+  /// this processor (AVX2, not AVX-512): the contact loop calls it directly, without overlap()'s
+  /// call and checks (20 instructions a pair, callgrind).
+  bool small_pairs_avx2 = false;
   bool apart_cache = true;        ///< RATCHET_APART=off turns the skipping off (to compare)
   std::int64_t apart_skips = 0;   ///< pairs skipped in the last contact loop
   std::vector<WallOut> wall_out;  ///< n × kWallCount
