@@ -371,6 +371,10 @@ inline unsigned vector_paths() {
 
 }  // namespace
 
+bool overlap_detail::small_pairs_take_avx2() {
+  return (vector_paths() & 3u) == 2u;
+}
+
 namespace {
 
 // overlap() for every case but a small pair on an AVX2 processor without AVX-512.
@@ -396,7 +400,7 @@ namespace {
 Overlap overlap(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb) {
   // The common case straight to the AVX2 path, which builds the result in this function's return
   // slot: no copy, and no second check of the sizes (12 instructions a pair fewer, callgrind).
-  if (a.size() <= 8 && b.size() <= 8 && (vector_paths() & 3u) == 2u)
+  if (a.size() <= 8 && b.size() <= 8 && overlap_detail::small_pairs_take_avx2())
     return overlap_detail::overlap_avx2_small(a, pa, b, pb);
   return overlap_other(a, pa, b, pb);
 }

@@ -231,6 +231,9 @@ bool overlap_avx2_wide(const ConvexPolygon& a, const Pose& pa, const ConvexPolyg
 /// overlap_avx2 for a pair known to have at most 8 vertices each, returning the result: what
 /// overlap() calls on an AVX2 processor without AVX-512.
 Overlap overlap_avx2_small(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb);
+/// Whether overlap() takes pairs of at most 8 vertices each to overlap_avx2_small here (decided
+/// once: AVX2 without AVX-512, and RATCHET_SIMD not "off").
+bool small_pairs_take_avx2();
 
 /// The AVX-512 path, for a pair of at most 8 vertices each. It takes only the common path of the
 /// scalar clipper and returns false, with `out` untouched, for every other case: a clip that leaves

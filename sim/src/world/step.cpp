@@ -64,13 +64,13 @@ void poses_and_travel(World::Impl& w, World::Impl::Range grains) {
     detail::rotations(w.g.th.data() + first, static_cast<std::size_t>(count), q);
     for (std::int64_t k = 0; k < count; ++k) {
       const auto i = static_cast<std::size_t>(first + k);
-      const double x = w.g.x[i].x(), y = w.g.x[i].y(), c = q[k].c, s = q[k].s;
+      const Pose now{w.g.x[i], q[k]};
+      w.pose[i] = now;
       Pose& seen = w.travel_pose[i];
-      if (reset) seen = Pose{Vec2(x, y), q[k]};
-      w.travel[i] += std::abs(x - seen.r.x()) + std::abs(y - seen.r.y()) +
-                     w.radius[i] * (std::abs(c - seen.q.c) + std::abs(s - seen.q.s));
-      seen = Pose{Vec2(x, y), q[k]};
-      w.pose[i] = seen;
+      if (reset) seen = now;
+      w.travel[i] += std::abs(now.r.x() - seen.r.x()) + std::abs(now.r.y() - seen.r.y()) +
+                     w.radius[i] * (std::abs(now.q.c - seen.q.c) + std::abs(now.q.s - seen.q.s));
+      seen = now;
     }
   }
 }
@@ -80,13 +80,12 @@ void poses_and_travel(World::Impl& w, World::Impl::Range grains) {
 template <bool kFriction, bool kViscous>
 void contact_loop(World::Impl& w, double dt_memory, World::Impl::Range pairs, ThreadTally& tally) {
   const ContactLaw<kFriction, kViscous> law{w.params};
-  const auto& keys = w.nl.keys;
   const double max_fraction = w.scene.health.max_overlap_fraction;
   const bool cache = w.apart_cache;
   const std::int64_t step = w.step;
   // The arrays as local pointers: through `w` the compiler reloaded each one after every store
   // into a pair's slots, which it could not prove apart from the vectors' own pointers.
-  const std::uint64_t* const keys_p = keys.data();
+  const std::uint64_t* const keys = w.nl.keys.data();
   World::Impl::Apart* const apart_p = w.apart.data();
   const double* const travel = w.travel.data();
   const Pose* const pose = w.pose.data();
@@ -105,7 +104,7 @@ void contact_loop(World::Impl& w, double dt_memory, World::Impl::Range pairs, Th
     // The thread's own block of pairs (World::Impl::pair_split). Each pair's slots are its own and
     // the tallies do not depend on order, so the split changes no result.
     for (std::int64_t p = pairs.begin; p < pairs.end; ++p) {
-      const std::uint32_t i = detail::key_first(keys_p[p]), j = detail::key_second(keys_p[p]);
+      const std::uint32_t i = detail::key_first(keys[p]), j = detail::key_second(keys[p]);
       World::Impl::Apart& apart = apart_p[p];
       const double travelled = travel[i] + travel[j];
       if (travelled < apart.limit) {  // still proven apart: nothing to compute or write
@@ -365,17 +364,14 @@ void World::Impl::split_work() {
     for (std::size_t b = 0; b <= blocks; ++b)
       grain_split[b] = static_cast<std::int64_t>(b) * n / static_cast<std::int64_t>(blocks);
   }
-  // From the keys every step (a binary search a block): the list may have been rebuilt or restored.
+  // From the list every step (nl.first, the keys' offsets by first grain): it may have been
+  // rebuilt or restored.
   pair_split.resize(blocks + 1);
   for (std::size_t b = 0; b <= blocks; ++b) pair_first(b);
 }
 
 void World::Impl::pair_first(std::size_t b) {
-  const auto first = static_cast<std::uint32_t>(grain_split[b]);
-  pair_split[b] =
-      b + 1 == pair_split.size()
-          ? static_cast<std::int64_t>(nl.keys.size())
-          : std::lower_bound(nl.keys.begin(), nl.keys.end(), detail::pair_key(first, 0)) - nl.keys.begin();
+  pair_split[b] = nl.first[static_cast<std::size_t>(grain_split[b])];
 }
 
 void World::Impl::balance_work() {

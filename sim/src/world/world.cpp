@@ -61,7 +61,7 @@ Result<World> World::create(const SceneDef& scene) {
     w->wall[k].stress = d.mode == WallMode::kStress ? d.stress : 0.0;
   }
   choose_kernels(*w);
-  w->small_pairs_avx2 = overlap_detail::avx2_enabled() && !overlap_detail::avx512_enabled();
+  w->small_pairs_avx2 = overlap_detail::small_pairs_take_avx2();
   // RATCHET_APART=off: every candidate pair goes to the clipper at every step (to compare; the
   // results are the same). Anything but "off" or "auto" is a typo, said so, not silently obeyed.
   if (const char* env = std::getenv("RATCHET_APART"); env != nullptr && *env != '\0') {

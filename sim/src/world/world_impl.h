@@ -127,8 +127,8 @@ struct World::Impl {
     wall_apart.assign(wall_apart.size(), 0.0);
   }
   /// overlap() takes pairs of at most 8 vertices each to overlap_detail::overlap_avx2_small on
-  /// this processor (AVX2, not AVX-512): the contact loop calls it directly, without overlap()'s
-  /// call and checks (20 instructions a pair, callgrind).
+  /// this processor (overlap_detail::small_pairs_take_avx2()): the contact loop calls it directly,
+  /// without overlap()'s call and checks (20 instructions a pair, callgrind).
   bool small_pairs_avx2 = false;
   bool apart_cache = true;        ///< RATCHET_APART=off turns the skipping off (to compare)
   std::int64_t apart_skips = 0;   ///< pairs skipped in the last contact loop
