@@ -149,7 +149,7 @@ void contact_loop(World::Impl& w, double dt_memory, World::Impl::Range pairs, Th
       s.normal = o.normal;
       s.tangent = o.tangent;
       s.area = o.area;
-      s.length = pair_const[p].length;
+      s.inv_length = pair_const[p].inv_length;
       s.reduced_mass = pair_const[p].reduced_mass;
       const Vec2 cj = o.centroid + rij;  // contact point relative to j's centroid
       s.velocity = vel[i] + omega[i] * perp(o.centroid) - vel[j] - omega[j] * perp(cj);
@@ -217,7 +217,7 @@ void wall_loop(World::Impl& w, double dt_memory, World::Impl::Range grains, Thre
       s.normal = o.normal;
       s.tangent = o.tangent;
       s.area = o.area;
-      s.length = characteristic_length_wall(w.req[i]);
+      s.inv_length = 1.0 / characteristic_length_wall(w.req[i]);
       s.reduced_mass = stress ? w.mass[i] * wall_mass / (w.mass[i] + wall_mass) : w.mass[i];
       s.velocity = w.vel[i] + w.omega[i] * perp(o.centroid) - wd.v * wall_axis(k);
       const ContactLaw<kWallFriction, kViscous> law{w.wall_params[k]};
@@ -344,7 +344,7 @@ void World::Impl::rebuild_neighbours() {
   pair_const.resize(nl.keys.size());
   for (std::size_t p = 0; p < nl.keys.size(); ++p) {
     const std::uint32_t i = detail::key_first(nl.keys[p]), j = detail::key_second(nl.keys[p]);
-    pair_const[p] = {characteristic_length(req[i], req[j]), mass[i] * mass[j] / (mass[i] + mass[j])};
+    pair_const[p] = {1.0 / characteristic_length(req[i], req[j]), mass[i] * mass[j] / (mass[i] + mass[j])};
   }
   if (friction) {
     memory.assign(nl.keys.size(), ContactMemory{});

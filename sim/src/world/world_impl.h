@@ -97,7 +97,7 @@ struct World::Impl {
   /// Per candidate pair, what the law needs of the two grains and does not change: L_c and the
   /// reduced mass (filled at each neighbour-list build, the same expressions as in the law's input).
   struct PairConst {
-    double length, reduced_mass;
+    double inv_length, reduced_mass;  ///< 1/L_c, m*
   };
   std::vector<PairConst> pair_const;
   /// Pairs proven apart. A pair found separate gets a bound on its clearance (separation_bound);

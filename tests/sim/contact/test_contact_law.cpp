@@ -13,7 +13,7 @@ ContactState state(double area, Vec2 v) {
   s.normal = Vec2(0.0, 1.0);
   s.tangent = perp(s.normal);  // (−1, 0)
   s.area = area;
-  s.length = 2.0;
+  s.inv_length = 1.0 / 2.0;  // L_c = 2
   s.reduced_mass = 0.5;
   s.velocity = v;
   return s;
@@ -43,10 +43,11 @@ TEST_CASE("contact law: f_n and the Coulomb limit are the quotients to within tw
     const double kn = std::pow(10.0, 2.0 * r(rng) - 1.0), kt = kn * (0.1 + r(rng)), mu = 0.05 + r(rng);
     ContactLaw<true, false> law{{kn, kt, mu, 0.0}};
     ContactState s = state(std::pow(10.0, -8.0 * r(rng)), Vec2(1e9, 0.0));  // sliding at once
-    s.length = std::pow(10.0, 3.0 * r(rng) - 2.0);
+    const double length = std::pow(10.0, 3.0 * r(rng) - 2.0);
+    s.inv_length = 1.0 / length;
     ContactMemory mem;
     const ContactForce f = law(s, 1.0, mem);
-    const long double fn = static_cast<long double>(kn * s.area) / s.length;
+    const long double fn = static_cast<long double>(kn * s.area) / length;
     worst_fn = std::max(worst_fn, static_cast<double>(std::fabs(f.fn - fn) / fn));
     REQUIRE(mem.sliding);  // ξ_e is the limit of the law's f_n
     const long double limit = static_cast<long double>(mu) * f.fn / kt;

@@ -40,7 +40,7 @@ struct ContactState {
   Vec2 normal;                   ///< unit normal, force on the first body along +normal
   Vec2 tangent;                  ///< ẑ × normal
   double area = 0.0;             ///< overlap area A (unit: ℓ²)
-  double length = 1.0;           ///< characteristic length L_c (unit: ℓ)
+  double inv_length = 1.0;       ///< 1/L_c, the characteristic length's reciprocal (unit: 1/ℓ)
   double reduced_mass = 1.0;     ///< m* = m_i m_j / (m_i + m_j) (unit: ρ ℓ²)
   Vec2 velocity = Vec2::Zero();  ///< relative velocity of the first body at the contact point, v_c
 };
@@ -56,20 +56,22 @@ struct ContactForce {
 template <bool kFriction, bool kViscous>
 struct ContactLaw {
   ContactParams p;
+  double mu_over_kt = p.mu / p.kt;  ///< μ/k_t, the Coulomb limit of ξ_e per unit f_n
 
   ContactForce operator()(const ContactState& s, double dt, ContactMemory& mem) const {
     ContactForce out;
-    // k_n A / L_c and μ f_n / k_t as products with reciprocals: 1/L_c and μ/k_t do not wait for
-    // the overlap, so the two divisions leave each contact's chain of latencies (the area, then
-    // f_n, the Coulomb limit, the spring). bench step, one thread: contacts 86–89 → 83–84 µs a
-    // step. Two roundings instead of one: within 2u (u = 2⁻⁵³) of the quotients (tested).
-    out.fn = p.kn * s.area * (1.0 / s.length);
+    // k_n A / L_c and μ f_n / k_t as products with reciprocals: 1/L_c (the caller's, one per pair
+    // and neighbour list) and μ/k_t (one per law) do not wait for the overlap, nor cost a division
+    // per contact. bench step, one thread: contacts 86–89 → 83–84 µs a step when the divisions
+    // left each contact's chain of latencies (the area, then f_n, the Coulomb limit, the spring).
+    // Two roundings instead of one: within 2u (u = 2⁻⁵³) of the quotients (tested).
+    out.fn = p.kn * s.area * s.inv_length;
     out.force = out.fn * s.normal;
     if constexpr (kFriction) {
       // Paper Eq. 1 read as the usual update: trial ξ* = ξ_e + v_t Δt, capped at the Coulomb limit.
       const double vt = s.velocity.dot(s.tangent);
       const double trial = mem.xi_elastic + vt * dt;
-      const double limit = out.fn * (p.mu / p.kt);
+      const double limit = out.fn * mu_over_kt;
       mem.sliding = std::abs(trial) > limit;
       mem.xi_elastic = mem.sliding ? std::copysign(limit, trial) : trial;
       mem.xi_total += vt * dt;
