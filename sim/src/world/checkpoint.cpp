@@ -161,24 +161,59 @@ void put_back_sparse(const Kept& k, Live& w) {
 }  // namespace
 
 void World::Impl::keep_last_good() {
-  // Vector assignment reuses the copies' storage: after the first check, a memcpy per array.
-  each_kept(last_good, *this, [](auto& kept, const auto& live) { kept = live; });
+  keep_last_good_shared();
+  keep_last_good_blocks();
+}
+
+void World::Impl::keep_last_good_blocks() {
+  keep_last_good_parts(1);
+  keep_last_good_block({0, n}, {0, static_cast<std::int64_t>(nl.keys.size())}, 0);
+  keep_pending = false;
+}
+
+void World::Impl::keep_last_good_shared() {
+  // each_kept's fields: the scalars here, the arrays sized here and filled by the blocks.
+  last_good.step = step, last_good.wall = wall, last_good.gravity = gravity;
+  last_good.wall_contact_force = wall_contact_force;
+  auto size_like = [](auto& kept, const auto& live) { kept.resize(live.size()); };
+  size_like(last_good.g.x, g.x), size_like(last_good.g.v, g.v), size_like(last_good.g.a, g.a);
+  size_like(last_good.g.b, g.b), size_like(last_good.g.c, g.c), size_like(last_good.g.d, g.d);
+  size_like(last_good.g.th, g.th), size_like(last_good.g.w, g.w), size_like(last_good.g.al, g.al);
+  size_like(last_good.g.tb, g.tb), size_like(last_good.g.tc, g.tc), size_like(last_good.g.td, g.td);
+  size_like(last_good.memory, memory), size_like(last_good.keys, nl.keys), size_like(last_good.pose, pose);
+  keep_pending = true;
+  last_good.taken = true;
+}
+
+void World::Impl::keep_last_good_parts(std::size_t parts) {
+  last_good.pair_out.clear(pair_out.size(), parts);
+  last_good.wall_out.clear(wall_out.size(), parts);
+  last_good.wall_memory.clear(wall_memory.size(), parts);
+}
+
+void World::Impl::keep_last_good_block(Range grains, Range pairs, std::size_t part) {
+  auto copy = [](auto& kept, const auto& live, Range r) {
+    if (!live.empty()) std::copy(live.begin() + r.begin, live.begin() + r.end, kept.begin() + r.begin);
+  };
+  copy(last_good.g.x, g.x, grains), copy(last_good.g.v, g.v, grains), copy(last_good.g.a, g.a, grains);
+  copy(last_good.g.b, g.b, grains), copy(last_good.g.c, g.c, grains), copy(last_good.g.d, g.d, grains);
+  copy(last_good.g.th, g.th, grains), copy(last_good.g.w, g.w, grains), copy(last_good.g.al, g.al, grains);
+  copy(last_good.g.tb, g.tb, grains), copy(last_good.g.tc, g.tc, grains), copy(last_good.g.td, g.td, grains);
+  copy(last_good.pose, pose, grains);
+  copy(last_good.memory, memory, pairs), copy(last_good.keys, nl.keys, pairs);
   // The contacts and memories save() writes: pairs with an area; the wall slots of the grains
   // touching a wall (wall_hit: a slot holds a contact or a memory only there).
-  last_good.pair_out.clear(pair_out.size());
-  for (std::size_t p = 0; p < pair_out.size(); ++p)
-    if (pair_out[p].area > 0.0) last_good.pair_out.keep(p, pair_out[p]);
-  last_good.wall_out.clear(wall_out.size());
-  last_good.wall_memory.clear(wall_memory.size());
-  for (int i = 0; i < n; ++i) {
-    if (wall_hit[static_cast<std::size_t>(i)] == 0) continue;
+  for (auto p = static_cast<std::size_t>(pairs.begin); p < static_cast<std::size_t>(pairs.end); ++p)
+    if (pair_out[p].area > 0.0) last_good.pair_out.keep(part, p, pair_out[p]);
+  for (auto i = static_cast<std::size_t>(grains.begin); i < static_cast<std::size_t>(grains.end); ++i) {
+    if (wall_hit[i] == 0) continue;
     for (int k = 0; k < kWallCount; ++k) {
-      const auto q = static_cast<std::size_t>(i) * kWallCount + static_cast<std::size_t>(k);
-      if (wall_out[q].area > 0.0) last_good.wall_out.keep(q, wall_out[q]);
-      if (!wall_memory.empty() && !is_zero(wall_memory[q])) last_good.wall_memory.keep(q, wall_memory[q]);
+      const auto q = i * kWallCount + static_cast<std::size_t>(k);
+      if (wall_out[q].area > 0.0) last_good.wall_out.keep(part, q, wall_out[q]);
+      if (!wall_memory.empty() && !is_zero(wall_memory[q]))
+        last_good.wall_memory.keep(part, q, wall_memory[q]);
     }
   }
-  last_good.taken = true;
 }
 
 std::vector<std::uint8_t> World::Impl::sealed_last_good() const {

@@ -435,7 +435,10 @@ void World::Impl::forces_body(ForcePass& pass, detail::SpinBarrier& barrier, int
   auto each_block = [&](auto&& f) {
     for (int b = t; b < blocks; b += team) f(Range{grain_split[b], grain_split[b + 1]}, b);
   };
-  each_block([&](Range grains, int) {
+  each_block([&](Range grains, int b) {
+    // The last check's copy of this block, before this thread changes it (keep_last_good).
+    if (pass.keep)
+      keep_last_good_block(grains, {pair_split[b], pair_split[b + 1]}, static_cast<std::size_t>(b));
     const auto lo = static_cast<std::size_t>(grains.begin), hi = static_cast<std::size_t>(grains.end);
     if (advance) {
       predict_grains(lo, hi - lo);
@@ -502,11 +505,16 @@ void World::Impl::forces_body(ForcePass& pass, detail::SpinBarrier& barrier, int
     }
   });
   if (t == 0) pass.t_correct = Clock::now();
-  if (advance)
+  if (advance) {
+    // A step that ends with a health check: each thread tests its own grains (check_health).
+    const bool checking = (step + 1) % scene.health.check_every == 0;
     each_block([&](Range grains, int) {
       correct_grains(static_cast<std::size_t>(grains.begin),
                      static_cast<std::size_t>(grains.end - grains.begin));
+      if (checking) test_grains(grains, mine);
     });
+    if (checking && t == 0) tested_at = step + 1;
+  }
   if (t == 0) pass.t_end = Clock::now();
 }
 
@@ -543,6 +551,7 @@ bool World::Impl::advance_team(const std::int64_t steps) {
   detail::SpinBarrier barrier;
   bool go = false, healthy = true;
   std::exception_ptr thrown;
+  in_team = true;
 #pragma omp parallel num_threads(threads)
   {
     const int t = thread_index(), team = team_threads();
@@ -559,6 +568,9 @@ bool World::Impl::advance_team(const std::int64_t steps) {
           if (go) {
             step_begin();
             forces_begin(pass);
+            // A passed check's blocks: copied by their threads before they change them.
+            pass.keep = keep_pending;
+            if (keep_pending) keep_last_good_parts(grain_split.size() - 1), keep_pending = false;
           }
         } catch (...) {
           thrown = std::current_exception();
@@ -571,7 +583,9 @@ bool World::Impl::advance_team(const std::int64_t steps) {
       barrier.wait(sense);
     }
   }
+  in_team = false;
   if (thrown) std::rethrow_exception(thrown);
+  if (keep_pending) keep_last_good_blocks();  // the last step's check passed: its copy, here
   return healthy;
 }
 
@@ -682,6 +696,18 @@ std::string World::Impl::cause_time_step() const {
   return buf;
 }
 
+void World::Impl::test_grains(Range grains, ThreadTally& mine) {
+  for (auto i = grains.begin; i < grains.end; ++i) {
+    const bool finite = std::isfinite(g.x[i].x()) && std::isfinite(g.x[i].y()) && std::isfinite(g.th[i]) &&
+                        std::isfinite(g.v[i].x()) && std::isfinite(g.v[i].y()) && std::isfinite(g.w[i]);
+    if (!finite) {
+      mine.non_finite = std::min(mine.non_finite, i);
+      return;
+    }
+    ke_term[i] = 0.5 * (mass[i] * g.v[i].squaredNorm() + inertia[i] * g.w[i] * g.w[i]);
+  }
+}
+
 bool World::Impl::check_health() {
   // The message is built only on a failure: an ostringstream made every step cost more than the
   // checks themselves.
@@ -714,17 +740,24 @@ bool World::Impl::check_health() {
     });
   }
   if (step % scene.health.check_every != 0) return true;
-  double ke = 0.0;
-  for (int i = 0; i < n; ++i) {
-    const bool finite = std::isfinite(g.x[i].x()) && std::isfinite(g.x[i].y()) && std::isfinite(g.th[i]) &&
-                        std::isfinite(g.v[i].x()) && std::isfinite(g.v[i].y()) && std::isfinite(g.w[i]);
-    if (!finite) {
-      return fail([&](std::ostream& why) {
-        why << "grain " << i << " has a non-finite position or velocity; " << cause_time_step();
-      });
-    }
-    ke += 0.5 * (mass[i] * g.v[i].squaredNorm() + inertia[i] * g.w[i] * g.w[i]);
+  // The grains are tested by the threads that corrected them (forces_body; here, on a state no step
+  // led to): the first non-finite one, and each grain's kinetic energy, summed here in grain order
+  // whatever the thread count.
+  std::int64_t first_bad = std::numeric_limits<std::int64_t>::max();
+  if (tested_at == step) {
+    for (const ThreadTally& m : tally) first_bad = std::min(first_bad, m.non_finite);
+  } else {
+    ThreadTally here;
+    test_grains({0, n}, here);
+    first_bad = here.non_finite;
   }
+  if (first_bad < n) {
+    return fail([&](std::ostream& why) {
+      why << "grain " << first_bad << " has a non-finite position or velocity; " << cause_time_step();
+    });
+  }
+  double ke = 0.0;
+  for (int i = 0; i < n; ++i) ke += ke_term[static_cast<std::size_t>(i)];
   for (int k = 0; k < kWallCount; ++k) {
     if (has_wall[k] && !(std::isfinite(wall[k].x) && std::isfinite(wall[k].v))) {
       return fail([&](std::ostream& why) {
@@ -742,7 +775,8 @@ bool World::Impl::check_health() {
           << scene.health.max_kinetic_energy << "), fastest grain " << fastest << "; " << cause_time_step();
     });
   }
-  keep_last_good();
+  keep_last_good_shared();
+  if (!in_team) keep_last_good_blocks();  // World::advance's team: each thread at the next step
   return true;
 }
 

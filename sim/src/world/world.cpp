@@ -81,6 +81,7 @@ Result<World> World::create(const SceneDef& scene) {
   w->pose.resize(un), w->vel = g.v, w->omega = g.w;
   for (int i = 0; i < n; ++i) w->pose[i] = Pose::from(g.x[i], g.th[i]);
   w->acc_new.assign(un, Vec2::Zero()), w->alpha_new.assign(un, 0.0);
+  w->ke_term.assign(un, 0.0);
   w->wall_out.assign(un * kWallCount, WallOut{});
   w->wall_hit.assign(un, 0);
   if (w->wall_friction) w->wall_memory.assign(un * kWallCount, ContactMemory{});

@@ -69,6 +69,9 @@ struct alignas(64) ThreadTally {
   detail::NeighbourList::Farthest moved;  ///< its grains' farthest moves since the list was built
   std::int64_t bad_pair = std::numeric_limits<std::int64_t>::max();
   std::int64_t bad_wall = std::numeric_limits<std::int64_t>::max();
+  /// On a step that ends with a health check: the first of its grains with a non-finite position or
+  /// velocity after the correction.
+  std::int64_t non_finite = std::numeric_limits<std::int64_t>::max();
 };
 
 struct World::Impl {
@@ -180,17 +183,29 @@ struct World::Impl {
   std::optional<Failure> failure;
   /// Of a vector of `size` entries, those save() writes (a contact, a memory), by index; the
   /// others are written as nothing, so any value stands for them.
+  /// Kept in parts, one per block of the copy, each filled by one thread (a part a cache line of
+  /// its own: two threads appending to neighbouring vectors would pass it back and forth).
   template <class T>
   struct Sparse {
+    struct alignas(64) Part {
+      std::vector<std::uint32_t> at;
+      std::vector<T> value;
+    };
     std::size_t size = 0;
-    std::vector<std::uint32_t> at;
-    std::vector<T> value;
-    void clear(std::size_t n) { size = n, at.clear(), value.clear(); }
-    void keep(std::size_t i, const T& v) { at.push_back(static_cast<std::uint32_t>(i)), value.push_back(v); }
+    std::vector<Part> parts;
+    void clear(std::size_t n, std::size_t part_count) {
+      size = n;
+      parts.resize(part_count);
+      for (Part& p : parts) p.at.clear(), p.value.clear();
+    }
+    void keep(std::size_t part, std::size_t i, const T& v) {
+      parts[part].at.push_back(static_cast<std::uint32_t>(i)), parts[part].value.push_back(v);
+    }
     /// The vector with the kept entries and T{} elsewhere.
     void put_back(std::vector<T>& live) const {
       live.assign(size, T{});
-      for (std::size_t k = 0; k < at.size(); ++k) live[at[k]] = value[k];
+      for (const Part& p : parts)
+        for (std::size_t k = 0; k < p.at.size(); ++k) live[p.at[k]] = p.value[k];
     }
   };
   /// The state at the last passed health check: copies of what save() reads of it, so that
@@ -216,7 +231,24 @@ struct World::Impl {
     Sparse<ContactMemory> wall_memory;
   };
   LastGood last_good;
-  void keep_last_good();  ///< the current state into last_good
+  /// The current state into last_good: keep_last_good_shared (the step, the walls, the sizes) and
+  /// then keep_last_good_block for every block of grains and pairs, with a part of the sparse
+  /// copies each (keep_last_good_parts). A health check that passes takes the shared part and
+  /// leaves the blocks pending (keep_pending) in World::advance's team, whose threads copy them at
+  /// the start of the next step, each its own blocks, which it alone changes next; elsewhere it
+  /// copies them at once.
+  void keep_last_good();
+  void keep_last_good_shared();
+  void keep_last_good_blocks();  ///< every block on the calling thread, one part
+  void keep_last_good_parts(std::size_t parts);
+  void keep_last_good_block(Range grains, Range pairs, std::size_t part);
+  bool keep_pending = false;
+  bool in_team = false;  ///< in advance_team's region (read by thread 0)
+  /// Per grain, ½ (m v² + I ω²) after the correction of a step that ends with a health check
+  /// (each thread its own grains); the check sums them in grain order.
+  std::vector<double> ke_term;
+  std::int64_t tested_at = -1;  ///< the step whose grains forces_body tested (ke_term, non_finite)
+  void test_grains(Range grains, ThreadTally& mine);  ///< ke_term, and the first non-finite grain
   /// The last good state as checkpoint bytes (empty before the first health check).
   std::vector<std::uint8_t> sealed_last_good() const;
   StepProfile profile;
@@ -239,6 +271,7 @@ struct World::Impl {
     bool advance = false;
     Clock::time_point t0{}, t_poses{}, t_contacts{}, t_correct{}, t_end{};  ///< thread 0's phase clock
     double rebuild_seconds = 0.0;
+    bool keep = false;  ///< the last check's blocks are pending: each thread copies its own first
   };
   void forces_begin(ForcePass& pass);
   void forces_body(ForcePass& pass, detail::SpinBarrier& barrier, int& sense, int t, int team);

@@ -291,6 +291,18 @@ TEST_CASE("health: the last good state is the checkpoint of the last passed chec
   CHECK(w.save_state() != at_check);
   REQUIRE(w.advance(1));  // the next check
   CHECK(w.save_last_good_state() == w.save_state());
+  // In World::advance's team the threads copy their own grains and pairs at the step after a
+  // check: for a check inside one advance() call, the bytes of one thread's copy.
+  World one = make_world(s);
+  const std::int64_t steps = 41 * every + every / 2 - one.step_count();
+  REQUIRE(one.advance(steps));
+  for (int threads : {2, 3}) {
+    World t = make_world(s);
+    t.set_threads(threads);
+    REQUIRE(t.advance(steps));
+    CHECK(t.save_state() == one.save_state());
+    CHECK(t.save_last_good_state() == one.save_last_good_state());
+  }
   // A restored world's last good state is the state it was restored to.
   World c = make_world(s);
   REQUIRE(c.restore_state(at_check).ok());
