@@ -25,6 +25,7 @@
 #include <cstring>
 #include <ctime>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <span>
@@ -527,12 +528,11 @@ class Run {
   int advance() {
     Progress progress(one_line(file_.scene.name), world_.step_count(), file_.steps);
     progress_ = &progress;
-    while (!finished()) {
-      if (exp_) exp_->protocol().prepare(world_);
-      if (!world_.step()) {
-        progress.clear();
-        return failed(progress.elapsed(), world_.failure()->message, world_.failure()->step);
-      }
+    // The steps in one World::advance, whose threads stay together across them: after each, the
+    // lambda does the work between steps (rows, frames, checkpoints, the protocol's events and its
+    // next loads) on this thread. `ended`: the run stops early (its exit code).
+    std::optional<int> ended;
+    auto after_step = [&]() -> bool {
       const std::int64_t step = world_.step_count();
       bool want_checkpoint = step % o_.checkpoint_every == 0;
       // A frame of this step's state: a cycle's frame before the protocol's events (it belongs to
@@ -547,8 +547,9 @@ class Run {
         const ProtocolEvents ev = exp_->after_step(world_, rows_exp_);
         if (ev.failed) {
           progress.clear();
-          return failed(progress.elapsed(),
-                        "step " + std::to_string(step) + ": " + exp_->protocol().failure(), step);
+          ended = failed(progress.elapsed(),
+                         "step " + std::to_string(step) + ": " + exp_->protocol().failure(), step);
+          return false;
         }
         if (exp_->cycling()) want_checkpoint = false;  // while cycling: at cycle ends only
         if (ev.cycle_end && ev.cycles_done % file_.checkpoint_cycles == 0) want_checkpoint = true;
@@ -575,9 +576,21 @@ class Run {
       if (step == o_.stop_after && !finished()) {
         progress.clear();
         std::printf("stopped after step %lld, as if killed (--stop-after)\n", static_cast<long long>(step));
-        return 0;
+        ended = 0;
+        return false;
       }
       progress.tick(world_, exp_ ? &*exp_ : nullptr);
+      if (finished()) return false;
+      if (exp_) exp_->protocol().prepare(world_);
+      return true;
+    };
+    if (!finished()) {
+      if (exp_) exp_->protocol().prepare(world_);
+      if (!world_.advance(std::numeric_limits<std::int64_t>::max(), after_step)) {
+        progress.clear();
+        return failed(progress.elapsed(), world_.failure()->message, world_.failure()->step);
+      }
+      if (ended) return *ended;
     }
     progress.clear();
     progress_ = nullptr;

@@ -2,11 +2,14 @@
 // arrived first spin. For the two threads of this machine an OpenMP barrier took 0.7-0.8 us (out of
 // tree, 20 000 in a row), this one 0.09 us, about a cache line there and back; a step has two, and
 // World::advance's team two more. A thread still waiting after 16 384 spins (0.5 ms here: another
-// thread descheduled) yields its core on each further spin. A team larger than the CPUs the process
-// may run on yields at once: a spinning thread would hold the core its partner needs.
+// thread descheduled) yields its core on each further spin, and after 2 048 yields sleeps 50 us a
+// spin (World::advance's caller may run for milliseconds between two steps). A team larger than
+// the CPUs the process may run on yields at once: a spinning thread would hold the core its
+// partner needs.
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <thread>
 #if defined(__linux__)
 #include <sched.h>
@@ -38,13 +41,16 @@ class SpinBarrier {
     for (long spins = 0; released_.load(std::memory_order_acquire) != sense; ++spins) {
       if (spins < spin_limit)
         pause();
-      else
+      else if (spins < spin_limit + kYields)
         std::this_thread::yield();
+      else  // a long wait (World::advance's caller writing a frame, say): off the core
+        std::this_thread::sleep_for(std::chrono::microseconds(50));
     }
   }
 
  private:
   static constexpr long kSpins = 1L << 14;
+  static constexpr long kYields = 1L << 11;
   /// The CPUs this process may run on (its affinity mask; all online ones elsewhere), read once.
   static int usable_cpus() {
     static const int count = [] {

@@ -539,7 +539,7 @@ void World::Impl::evaluate_forces(double dt_memory, bool advance) {
   forces_end(pass);
 }
 
-bool World::Impl::advance_team(const std::int64_t steps) {
+bool World::Impl::advance_team(const std::int64_t steps, const std::function<bool()>& after_each) {
   if (failure) return false;
   // Thread 0 runs each step's serial parts (the walls' prediction, the passes' begin and end, the
   // walls' correction and the health check) while the others wait at the barrier; the loops are
@@ -560,11 +560,14 @@ bool World::Impl::advance_team(const std::int64_t steps) {
     for (std::int64_t s = 0;; ++s) {
       if (t == 0) {
         try {
+          bool more = true;
           if (s > 0) {
             forces_end(pass);
             healthy = step_end();
+            // The caller's work between steps, with the others waiting (step_end's state).
+            if (healthy && after_each) more = after_each();
           }
-          go = healthy && s < steps;
+          go = healthy && more && s < steps;
           if (go) {
             step_begin();
             forces_begin(pass);

@@ -214,9 +214,15 @@ bool World::Impl::step_end() {
 }
 
 bool World::advance(std::int64_t steps) {
-  if (impl_->threads > 1 && steps > 1) return impl_->advance_team(steps);
-  for (std::int64_t s = 0; s < steps; ++s)
+  return advance(steps, nullptr);
+}
+
+bool World::advance(std::int64_t steps, const std::function<bool()>& after_each) {
+  if (impl_->threads > 1 && steps > 1) return impl_->advance_team(steps, after_each);
+  for (std::int64_t s = 0; s < steps; ++s) {
     if (!step()) return false;
+    if (after_each && !after_each()) break;
+  }
   return true;
 }
 
@@ -405,6 +411,9 @@ std::vector<std::uint8_t> World::save_state() const {
   return impl_->save();
 }
 std::vector<std::uint8_t> World::save_last_good_state() const {
+  // Between two steps of advance()'s team (from its after_each) a passed check's copy may be
+  // pending, for the threads to take at the next step: taken here instead (the same bytes).
+  if (impl_->keep_pending) impl_->keep_last_good_blocks();
   return impl_->sealed_last_good();
 }
 Result<bool> World::restore_state(std::span<const std::uint8_t> bytes) {

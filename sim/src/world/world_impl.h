@@ -282,7 +282,7 @@ struct World::Impl {
   bool step_end();
   /// `steps` steps with one team of `threads` threads for all of them: the force loops' threads
   /// wait at a spin barrier while thread 0 runs a step's serial parts, instead of a region a step.
-  bool advance_team(std::int64_t steps);
+  bool advance_team(std::int64_t steps, const std::function<bool()>& after_each);
   void correct_grains(std::size_t first, std::size_t count);
   void correct_walls();
   bool check_health();

@@ -40,6 +40,72 @@ TEST_CASE("determinism: the same scene gives bitwise the same state with 1 and 2
   CHECK(run_hash(other, 1, 1500, 0.1) != h1);
 }
 
+TEST_CASE("advance: work between steps sees and changes the world as between step() calls",
+          "[world][determinism]") {
+  // advance(n, after_each) keeps its team of threads across the steps and runs after_each on the
+  // calling thread between two of them. Here it changes the top wall's load at every 50th step and
+  // records the state's hash at every 64th (one after a health check, with its last good copy):
+  // with 1, 2 and 3 threads the record and the final state must be those of a step() loop.
+  const SceneDef s = voronoi_box(6, 6, 9);
+  const auto every = static_cast<std::int64_t>(s.health.check_every);
+  REQUIRE(64 % every == 0);
+  struct Record {
+    std::vector<std::uint64_t> hashes;
+    std::vector<std::uint8_t> last_good, state, final_last_good;
+    std::int64_t steps = 0;
+  };
+  auto between = [](World& w, Record& r) {
+    if (w.step_count() % 50 == 0)
+      w.set_wall_stress(WallSide::kTop, 1e-3 * (1.0 + 0.1 * (w.step_count() / 50 % 3)));
+    if (w.step_count() % 64 == 0) {
+      r.hashes.push_back(w.state_hash());
+      r.last_good = w.save_last_good_state();  // the check of this very step
+    }
+    return w.step_count() < 700;  // stops the advance there
+  };
+  Record one;
+  {
+    World w = make_world(s);
+    while (w.step()) {
+      if (!between(w, one)) break;
+    }
+    one.state = w.save_state(), one.steps = w.step_count(), one.final_last_good = w.save_last_good_state();
+  }
+  REQUIRE(one.steps == 700);
+  REQUIRE(one.hashes.size() == 10);
+  for (int threads : {1, 2, 3}) {
+    World w = make_world(s);
+    w.set_threads(threads);
+    Record r;
+    REQUIRE(w.advance(1000, [&] { return between(w, r); }));
+    CHECK(w.step_count() == one.steps);
+    CHECK(r.hashes == one.hashes);
+    CHECK(r.last_good == one.last_good);
+    CHECK(w.save_state() == one.state);
+    CHECK(w.save_last_good_state() == one.final_last_good);  // step 688's check
+  }
+}
+
+TEST_CASE("advance: an exception between steps leaves advance() after the step it followed",
+          "[world][determinism]") {
+  const SceneDef s = voronoi_box(5, 5, 10);
+  World plain = make_world(s);
+  REQUIRE(plain.advance(300));
+  for (int threads : {1, 2}) {
+    World w = make_world(s);
+    w.set_threads(threads);
+    CHECK_THROWS_AS(w.advance(300,
+                              [&] {
+                                if (w.step_count() == 123) throw std::runtime_error("between steps");
+                                return true;
+                              }),
+                    std::runtime_error);
+    CHECK(w.step_count() == 123);
+    REQUIRE(w.advance(300 - 123));  // and it goes on as if nothing had happened
+    CHECK(w.save_state() == plain.save_state());
+  }
+}
+
 TEST_CASE("neighbours: results do not depend on the skin (bitwise)", "[world][neighbours]") {
   const SceneDef s = voronoi_box(8, 8, 4);
   const auto h = run_hash(s, 1, 1500, 0.1);

@@ -82,6 +82,12 @@ class World {
   bool step();
   /// Advances up to `steps` steps, stopping at a failure. Returns false on a failure.
   bool advance(std::int64_t steps);
+  /// The same, calling `after_each` after every step that did not fail, on the calling thread, and
+  /// stopping when it returns false. It may read and change the world as between two step()
+  /// calls (the walls' loads, say). With several threads the contact loop's team stays together
+  /// across the steps and waits while it runs, where each step() opens a parallel region of its
+  /// own. An exception it throws stops the steps and leaves advance() after the step it followed.
+  bool advance(std::int64_t steps, const std::function<bool()>& after_each);
   const std::optional<Failure>& failure() const;
 
   /// Threads for the contact loop (OpenMP); results are bitwise the same for any count.
