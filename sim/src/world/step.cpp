@@ -173,7 +173,9 @@ void contact_loop(World::Impl& w, double dt_memory, World::Impl::Range pairs, Th
 
 /// Grain–wall contacts: each grain against each wall it can reach. One slot per grain and wall.
 template <bool kWallFriction, bool kViscous>
-void wall_loop(World::Impl& w, double dt_memory, World::Impl::Range grains, ThreadTally& tally) {
+void wall_loop(World::Impl& w, double dt_memory, World::Impl::Range grains, ThreadTally& tally,
+               WallTerms& terms) {
+  terms.terms.clear();
   const double max_fraction = w.scene.health.max_overlap_fraction;
   std::int64_t bad = std::numeric_limits<std::int64_t>::max();
   const double wall_travel = w.wall_travel;  // advanced by evaluate_forces before the loops
@@ -231,6 +233,7 @@ void wall_loop(World::Impl& w, double dt_memory, World::Impl::Range grains, Thre
       out.ft = f.ft;
       out.area = o.area;
       hit |= 1u << k;
+      terms.terms.push_back({k, out.force.dot(wall_axis(k))});
     }
     w.wall_hit[i] = static_cast<std::uint8_t>(hit);
     // Clear of every wall: the circle's clearance less 1e-12 of the distances for rounding (the
@@ -359,6 +362,7 @@ void World::Impl::rebuild_neighbours() {
 
 void World::Impl::split_work() {
   const auto blocks = static_cast<std::size_t>(std::max(1, std::min(threads, n)));
+  wall_terms.resize(blocks);
   if (grain_split.size() != blocks + 1) {
     grain_split.resize(blocks + 1);
     for (std::size_t b = 0; b <= blocks; ++b)
@@ -470,7 +474,9 @@ void World::Impl::forces_body(ForcePass& pass, detail::SpinBarrier& barrier, int
     contact_kernel(*this, dt_memory, {pair_split[b], pair_split[b + 1]}, mine);
   });
   if (t == 0) pass.t_contacts = Clock::now();
-  each_block([&](Range grains, int) { wall_kernel(*this, dt_memory, grains, mine); });
+  each_block([&](Range grains, int b) {
+    wall_kernel(*this, dt_memory, grains, mine, wall_terms[static_cast<std::size_t>(b)]);
+  });
   mine.busy = seconds_since(t_mine);
   barrier.wait(sense);
   // Per grain: forces in key order, then the wall slots, then gravity.
@@ -615,21 +621,17 @@ void World::Impl::forces_end(const ForcePass& pass) {
   profile.pairs_apart += apart_skips;
 
   // Walls: the grains' reaction, serially over grains (fixed order), the applied load, damping.
-  // Only the slots holding a contact are read: the others hold +0 forces, and subtracting +0
-  // leaves the sum's bits as they are, so this is the sum over every grain in order.
+  // Only the contacts are summed: the other slots hold +0 forces, and subtracting +0 leaves the
+  // sum's bits as they are, so this is the sum over every grain in order. The blocks' terms, in
+  // block order, are the contacts in grain order (each thread wrote its own; reading the wall slots
+  // instead took a cache line from the other core for each contact of its grains).
   std::array<double, kWallCount> reaction{};  // along +axis, on the wall
   std::array<Vec2, kWallCount> axis;
   for (int k = 0; k < kWallCount; ++k) axis[k] = wall_axis(k);
   std::int64_t wall_contacts = 0;
-  for (int i = 0; i < n; ++i) {
-    const unsigned hit = wall_hit[i];
-    if (hit == 0) continue;
-    for (int k = 0; k < kWallCount; ++k) {
-      if (!(hit >> k & 1u)) continue;
-      const WallOut& wo = wall_out[static_cast<std::size_t>(i) * kWallCount + k];
-      reaction[k] -= wo.force.dot(axis[k]);
-      ++wall_contacts;
-    }
+  for (std::size_t b = 0; b + 1 < grain_split.size(); ++b) {
+    for (const WallTerms::Term& term : wall_terms[b].terms) reaction[term.wall] -= term.along;
+    wall_contacts += static_cast<std::int64_t>(wall_terms[b].terms.size());
   }
   for (int k = 0; k < kWallCount; ++k) {
     if (!has_wall[k]) continue;

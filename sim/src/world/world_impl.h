@@ -74,6 +74,18 @@ struct alignas(64) ThreadTally {
   std::int64_t non_finite = std::numeric_limits<std::int64_t>::max();
 };
 
+/// A block's grain–wall contacts in grain order (walls in order within a grain): the wall and the
+/// force on the grain along the wall's axis, what forces_end sums into the walls' reactions. Kept
+/// by the thread that ran the block, so thread 0 reads these instead of the block's wall slots
+/// (a cache line of its own).
+struct alignas(64) WallTerms {
+  struct Term {
+    int wall;
+    double along;
+  };
+  std::vector<Term> terms;
+};
+
 struct World::Impl {
   SceneDef scene;                  ///< not changed after World::create
   std::uint64_t scene_digest = 0;  ///< scene_hash(scene), taken once (checkpoints carry it)
@@ -162,7 +174,8 @@ struct World::Impl {
     std::int64_t begin, end;
   };
   void (*contact_kernel)(Impl&, double dt_memory, Range pairs, ThreadTally&) = nullptr;
-  void (*wall_kernel)(Impl&, double dt_memory, Range grains, ThreadTally&) = nullptr;
+  void (*wall_kernel)(Impl&, double dt_memory, Range grains, ThreadTally&, WallTerms&) = nullptr;
+  std::vector<WallTerms> wall_terms;  ///< per block (split_work)
   std::vector<ThreadTally> tally;
 
   /// The force loops' work, one block per thread (owner computes): block t is the grains
