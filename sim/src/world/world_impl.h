@@ -45,11 +45,14 @@ struct WallDof {
 };
 
 /// Written by the contact loop for every candidate pair; all zero when the pair does not touch.
-struct PairOut {
+/// What the force sums read comes first, and a slot starts on 32 bytes: those 32 bytes lie in one
+/// cache line (with 88-byte slots the torques were often in the next), and on two threads a pair
+/// whose grains two threads sum moves one line between the cores, not two.
+struct alignas(32) PairOut {
   Vec2 force = Vec2::Zero();  ///< on the first grain (unit: k_n ℓ)
+  double torque_i = 0.0, torque_j = 0.0;
   Vec2 point = Vec2::Zero();  ///< overlap centroid relative to the first grain's centroid
   Vec2 normal = Vec2::Zero();
-  double torque_i = 0.0, torque_j = 0.0;
   double fn = 0.0, ft = 0.0, area = 0.0;
 };
 
