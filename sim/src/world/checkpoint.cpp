@@ -48,8 +48,8 @@ struct Writer {
     raw(&v, sizeof(T));
   }
   void put(const Vec2& v) { put(v.x()), put(v.y()); }
-  void all(const std::vector<double>& v) { raw(v.data(), v.size() * sizeof(double)); }
-  void all(const std::vector<Vec2>& v) {
+  void all(std::span<const double> v) { raw(v.data(), v.size() * sizeof(double)); }
+  void all(std::span<const Vec2> v) {
     static_assert(sizeof(Vec2) == 2 * sizeof(double));
     raw(v.data(), v.size() * sizeof(Vec2));
   }
@@ -73,9 +73,9 @@ struct Reader {
     get(x), get(y);
     v = Vec2(x, y);
   }
-  template <class T>
-  void all(std::vector<T>& v) {
-    for (T& x : v) get(x);
+  template <class Vector>
+  void all(Vector& v) {
+    for (auto& x : v) get(x);
   }
 };
 

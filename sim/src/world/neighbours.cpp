@@ -5,10 +5,10 @@
 
 namespace ratchet::detail {
 
-void NeighbourList::build(const std::vector<Vec2>& centroid, const std::vector<double>& radius) {
+void NeighbourList::build(std::span<const Vec2> centroid, std::span<const double> radius) {
   const std::size_t n = centroid.size();
   keys.clear();
-  built_at = centroid;
+  built_at.assign(centroid.begin(), centroid.end());
   ++builds;
   if (n == 0) return;
 
@@ -78,13 +78,13 @@ void NeighbourList::Farthest::add(double d) {
     d2 = d;
 }
 
-void NeighbourList::farthest(const std::vector<Vec2>& centroid, std::size_t begin, std::size_t end,
+void NeighbourList::farthest(std::span<const Vec2> centroid, std::size_t begin, std::size_t end,
                              Farthest& f) const {
   if (built_at.size() != centroid.size()) return;  // stale_after says so
   for (std::size_t i = begin; i < end; ++i) f.add((centroid[i] - built_at[i]).squaredNorm());
 }
 
-bool NeighbourList::stale_after(const std::vector<Vec2>& centroid, const Farthest& f) const {
+bool NeighbourList::stale_after(std::span<const Vec2> centroid, const Farthest& f) const {
   if (skin <= 0.0 || built_at.size() != centroid.size()) return true;
   if (!(f.d1 < 1e300)) return true;  // non-finite: let the health check report it after a rebuild
   return std::sqrt(f.d1) + std::sqrt(f.d2) >= skin;

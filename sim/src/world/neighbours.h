@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "ratchet/sim/core/math.h"
@@ -39,7 +40,7 @@ struct NeighbourList {
   std::int64_t builds = 0;
 
   /// Rebuilds from the current centroids and bounding radii.
-  void build(const std::vector<Vec2>& centroid, const std::vector<double>& radius);
+  void build(std::span<const Vec2> centroid, std::span<const double> radius);
   /// Whether some pair could have come closer than the list knows, in parts for threads that each
   /// see their own grains: the two largest squared displacements since the build (NaN never
   /// counts), gathered with farthest() over ranges of grains and merged with add(); stale_after()
@@ -48,8 +49,8 @@ struct NeighbourList {
     double d1 = 0.0, d2 = 0.0;
     void add(double d);
   };
-  void farthest(const std::vector<Vec2>& centroid, std::size_t begin, std::size_t end, Farthest& f) const;
-  bool stale_after(const std::vector<Vec2>& centroid, const Farthest& f) const;
+  void farthest(std::span<const Vec2> centroid, std::size_t begin, std::size_t end, Farthest& f) const;
+  bool stale_after(std::span<const Vec2> centroid, const Farthest& f) const;
 };
 
 }  // namespace ratchet::detail

@@ -277,7 +277,7 @@ namespace {
 
 // Gear-5 on arrays of m doubles (an array of Vec2 is 2n of them): detail::gear_predict_all and
 // gear_correct_all (gear_arrays.cpp), the same bits as one gear5 call per element.
-double* flat(std::vector<Vec2>& v) {
+double* flat(detail::LineVector<Vec2>& v) {
   return v.empty() ? nullptr : v.front().data();
 }
 
@@ -365,8 +365,13 @@ void World::Impl::split_work() {
   wall_terms.resize(blocks);
   if (grain_split.size() != blocks + 1) {
     grain_split.resize(blocks + 1);
-    for (std::size_t b = 0; b <= blocks; ++b)
-      grain_split[b] = static_cast<std::int64_t>(b) * n / static_cast<std::int64_t>(blocks);
+    // Whole cache lines of the per-grain arrays a block (kGrainLine grains) where each block can
+    // have two: no line then holds two threads' grains (line_vector.h).
+    split_unit = n >= 2 * kGrainLine * static_cast<std::int64_t>(blocks) ? kGrainLine : 1;
+    for (std::size_t b = 0; b <= blocks; ++b) {
+      const std::int64_t even = static_cast<std::int64_t>(b) * n / static_cast<std::int64_t>(blocks);
+      grain_split[b] = b == blocks ? n : (even + split_unit / 2) / split_unit * split_unit;
+    }
   }
   // From the list every step (nl.first, the keys' offsets by first grain): it may have been
   // rebuilt or restored.
@@ -379,23 +384,36 @@ void World::Impl::pair_first(std::size_t b) {
 }
 
 void World::Impl::balance_work() {
-  // Each boundary moves a grain towards the block whose thread was less busy, by a running mean of
-  // the busy times (a tenth of each step's), when they differ by more than 3 %: the threads then
-  // reach the sums' barrier together, whatever a block's pairs cost and however fast each core
-  // runs at the moment. The timings move only the split, never a result.
+  // Each boundary moves a grain (a line of them, split_unit) towards the block whose thread was
+  // less busy, when the mean busy times since its last move differ by more than a move would
+  // change them (at least 3 %): the threads then reach the sums' barrier together, whatever a
+  // block's pairs cost and however fast each core runs for a while. A boundary is judged on 8 or
+  // more steps after it moved (a running mean judged at once kept moving it for steps after the
+  // split was right, and back: hundreds of lines of grains across the cores), on at most 64. The
+  // timings move only the split, never a result.
   const std::size_t blocks = grain_split.size() - 1;
   if (blocks < 2 || team_size != static_cast<int>(blocks)) return;  // a thread a block
-  if (busy.size() != blocks) busy.assign(blocks, 0.0);
-  for (std::size_t b = 0; b < blocks; ++b)
-    busy[b] = busy[b] == 0.0 ? tally[b].busy : 0.9 * busy[b] + 0.1 * tally[b].busy;
+  if (busy.size() != blocks) busy.assign(blocks, Busy{});
+  for (std::size_t b = 0; b < blocks; ++b) {
+    Busy& m = busy[b];
+    if (m.steps == 64) m.seconds *= 0.5, m.steps = 32;  // the older half forgotten
+    m.seconds += tally[b].busy, ++m.steps;
+  }
+  const auto unit = static_cast<double>(split_unit);
   for (std::size_t b = 1; b < blocks; ++b) {
-    const double before = busy[b - 1], after = busy[b];
-    if (before > 1.03 * after && grain_split[b] - 1 > grain_split[b - 1])
-      --grain_split[b];
-    else if (after > 1.03 * before && grain_split[b] + 1 < grain_split[b + 1])
-      ++grain_split[b];
+    Busy &lo = busy[b - 1], &hi = busy[b];
+    if (lo.steps < 8 || hi.steps < 8) continue;
+    const double before = lo.seconds / lo.steps, after = hi.seconds / hi.steps;
+    const double size_lo = static_cast<double>(grain_split[b] - grain_split[b - 1]);
+    const double size_hi = static_cast<double>(grain_split[b + 1] - grain_split[b]);
+    const double band = 1.0 + std::max(0.03, 0.5 * unit * (1.0 / size_lo + 1.0 / size_hi));
+    if (before > band * after && grain_split[b] - split_unit > grain_split[b - 1])
+      grain_split[b] -= split_unit;
+    else if (after > band * before && grain_split[b] + split_unit < grain_split[b + 1])
+      grain_split[b] += split_unit;
     else
       continue;
+    lo = Busy{}, hi = Busy{};
     pair_first(b);
   }
 }

@@ -19,7 +19,8 @@ namespace ratchet {
 
 namespace {
 template <class T>
-void resize_all(std::size_t n, std::vector<T>& a, std::vector<T>& b, std::vector<T>& c, const T& zero) {
+void resize_all(std::size_t n, detail::LineVector<T>& a, detail::LineVector<T>& b, detail::LineVector<T>& c,
+                const T& zero) {
   a.assign(n, zero), b.assign(n, zero), c.assign(n, zero);
 }
 }  // namespace
@@ -111,8 +112,8 @@ void World::Impl::gear_startup() {
   const GrainState start = g;
   const auto wall_start = wall;
   const auto memory_start = memory, wall_memory_start = wall_memory;
-  std::array<std::vector<Vec2>, 4> acc;
-  std::array<std::vector<double>, 4> alpha;
+  std::array<detail::LineVector<Vec2>, 4> acc;
+  std::array<detail::LineVector<double>, 4> alpha;
   std::array<std::array<double, kWallCount>, 4> wacc{};
   acc[0] = start.a, alpha[0] = start.al;
   for (int k = 0; k < kWallCount; ++k) wacc[0][k] = wall_start[k].a;

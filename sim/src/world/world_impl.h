@@ -17,6 +17,7 @@
 #include "ratchet/sim/contact/contact_law.h"
 #include "ratchet/sim/geometry/overlap.h"
 #include "ratchet/sim/world/world.h"
+#include "world/line_vector.h"
 #include "world/neighbours.h"
 #include "world/spin_barrier.h"
 
@@ -35,8 +36,8 @@ inline Vec2 wall_axis(int k) {
 /// Integrator state of the grains. x, v, a for both integrators; b, c, d (third to fifth
 /// derivatives) are allocated only for Gear-5.
 struct GrainState {
-  std::vector<Vec2> x, v, a, b, c, d;
-  std::vector<double> th, w, al, tb, tc, td;
+  detail::LineVector<Vec2> x, v, a, b, c, d;
+  detail::LineVector<double> th, w, al, tb, tc, td;
 };
 
 struct WallDof {
@@ -108,9 +109,9 @@ struct World::Impl {
 
   // Per step.
   detail::NeighbourList nl;
-  std::vector<Pose> pose;     ///< predicted poses
-  std::vector<Vec2> vel;      ///< predicted velocities
-  std::vector<double> omega;  ///< predicted angular velocities
+  detail::LineVector<Pose> pose;     ///< predicted poses
+  detail::LineVector<Vec2> vel;      ///< predicted velocities
+  detail::LineVector<double> omega;  ///< predicted angular velocities
   std::vector<PairOut> pair_out;
   /// Per candidate pair, what the law needs of the two grains and does not change: L_c and the
   /// reduced mass (filled at each neighbour-list build, the same expressions as in the law's input).
@@ -131,12 +132,12 @@ struct World::Impl {
     std::int64_t since = std::numeric_limits<std::int32_t>::min();
   };
   std::vector<Apart> apart;  ///< per candidate pair
-  std::vector<double> travel;
-  std::vector<Pose> travel_pose;
+  detail::LineVector<double> travel;
+  detail::LineVector<Pose> travel_pose;
   bool travel_reset = true;  ///< the odometers start again at the next force loops' poses
   /// The same for grains and walls: per grain, the odometer sum (its own plus the walls') below
   /// which its bounding circle cannot reach any wall; the walls' odometer and the lines it last saw.
-  std::vector<double> wall_apart;
+  detail::LineVector<double> wall_apart;
   double wall_travel = 0.0;
   std::array<double, kWallCount> wall_seen{};
   /// No pair proven apart any more: after anything but the contact loop changed the memory.
@@ -148,14 +149,14 @@ struct World::Impl {
   /// this processor (overlap_detail::small_pairs_take_avx2()): the contact loop calls it directly,
   /// without overlap()'s call and checks (20 instructions a pair, callgrind).
   bool small_pairs_avx2 = false;
-  bool apart_cache = true;        ///< RATCHET_APART=off turns the skipping off (to compare)
-  std::int64_t apart_skips = 0;   ///< pairs skipped in the last contact loop
-  std::vector<WallOut> wall_out;  ///< n × kWallCount
+  bool apart_cache = true;               ///< RATCHET_APART=off turns the skipping off (to compare)
+  std::int64_t apart_skips = 0;          ///< pairs skipped in the last contact loop
+  detail::LineVector<WallOut> wall_out;  ///< n × kWallCount
   /// Per grain, bit k: its slot for wall k holds a contact (area > 0). A grain skipped as clear of
   /// the walls has 0 here, as its slots are clear.
-  std::vector<std::uint8_t> wall_hit;
-  std::vector<Vec2> acc_new;  ///< accelerations from this step's forces
-  std::vector<double> alpha_new;
+  detail::LineVector<std::uint8_t> wall_hit;
+  detail::LineVector<Vec2> acc_new;  ///< accelerations from this step's forces
+  detail::LineVector<double> alpha_new;
   std::array<double, kWallCount> wall_contact_force{};  ///< along the wall's axis, on the wall
   std::array<double, kWallCount> wall_acc_new{};
   std::int64_t active_pairs = 0;
@@ -179,6 +180,9 @@ struct World::Impl {
   void (*contact_kernel)(Impl&, double dt_memory, Range pairs, ThreadTally&) = nullptr;
   void (*wall_kernel)(Impl&, double dt_memory, Range grains, ThreadTally&, WallTerms&) = nullptr;
   std::vector<WallTerms> wall_terms;  ///< per block (split_work)
+  /// Grains a cache line of a per-grain array holds (8 doubles; 4 Vec2, 2 poses: whole lines too).
+  static constexpr std::int64_t kGrainLine = 8;
+  std::int64_t split_unit = 1;  ///< the blocks' boundaries are multiples of this (split_work)
   std::vector<ThreadTally> tally;
 
   /// The force loops' work, one block per thread (owner computes): block t is the grains
@@ -187,13 +191,18 @@ struct World::Impl {
   /// pairs' data step after step, so that they stay in its core's cache; only pairs across a block
   /// boundary read the other core's. On a VM whose two vCPUs sit far apart a cache line takes
   /// 70–250 ns between them (`bench step`), and work handed out as the threads asked moved most
-  /// of the pair data every step. The boundaries move a grain a step towards equal busy times
-  /// (measured: a vCPU the host slows gets less). No result depends on the split.
+  /// of the pair data every step. The boundaries are whole cache lines of grains (split_unit) and
+  /// move a line at a time towards equal busy times (measured: a vCPU the host slows gets less).
+  /// No result depends on the split.
   std::vector<std::int64_t> grain_split, pair_split;
-  int team_size = 1;         ///< threads the last force loops ran on
-  std::vector<double> busy;  ///< per block, a running mean of its thread's busy time (s)
-  void split_work();    ///< even blocks for `threads`, when their count changed; pair_split from the keys
-  void balance_work();  ///< one grain a step across each boundary, from the threads' busy times
+  int team_size = 1;  ///< threads the last force loops ran on
+  struct Busy {
+    double seconds = 0.0;  ///< its thread's busy time, summed over the steps since its boundaries moved
+    int steps = 0;
+  };
+  std::vector<Busy> busy;  ///< per block
+  void split_work();       ///< even blocks for `threads`, when their count changed; pair_split from the keys
+  void balance_work();     ///< a boundary a line of grains, from the threads' busy times since its last move
   void pair_first(std::size_t b);  ///< pair_split[b] from grain_split[b]
 
   std::optional<Failure> failure;
@@ -218,7 +227,8 @@ struct World::Impl {
       parts[part].at.push_back(static_cast<std::uint32_t>(i)), parts[part].value.push_back(v);
     }
     /// The vector with the kept entries and T{} elsewhere.
-    void put_back(std::vector<T>& live) const {
+    template <class Vector>
+    void put_back(Vector& live) const {
       live.assign(size, T{});
       for (const Part& p : parts)
         for (std::size_t k = 0; k < p.at.size(); ++k) live[p.at[k]] = p.value[k];
@@ -236,7 +246,7 @@ struct World::Impl {
     std::optional<Vec2> gravity;
     std::vector<ContactMemory> memory;
     std::vector<std::uint64_t> keys;  ///< the neighbour list's, which memory and pair_out follow
-    std::vector<Pose> pose;
+    detail::LineVector<Pose> pose;
     std::array<double, kWallCount> wall_contact_force{};
     // Only the contacts and memories save() writes: the wall slots of grains touching a wall
     // (wall_hit), the pairs with an area. Copied whole, pair_out and wall_out were 225 of the 341 KB
@@ -262,7 +272,7 @@ struct World::Impl {
   bool in_team = false;  ///< in advance_team's region (read by thread 0)
   /// Per grain, ½ (m v² + I ω²) after the correction of a step that ends with a health check
   /// (each thread its own grains); the check sums them in grain order.
-  std::vector<double> ke_term;
+  detail::LineVector<double> ke_term;
   std::int64_t tested_at = -1;  ///< the step whose grains forces_body tested (ke_term, non_finite)
   void test_grains(Range grains, ThreadTally& mine);  ///< ke_term, and the first non-finite grain
   /// The last good state as checkpoint bytes (empty before the first health check).

@@ -1,8 +1,11 @@
 // The barrier of the step's parallel region (sim/src/world/spin_barrier.h).
 #include <catch2/catch.hpp>
+#include <chrono>
+#include <cstdint>
 #include <thread>
 #include <vector>
 
+#include "world/line_vector.h"
 #include "world/spin_barrier.h"
 
 using ratchet::detail::SpinBarrier;
@@ -44,4 +47,41 @@ TEST_CASE("spin barrier: no thread passes before the team has arrived, and each 
   CHECK(stale_reads(3, 2000) == 0);
   CHECK(stale_reads(4, 200) == 0);  // more threads than this machine's cores: the yielding wait
   CHECK(stale_reads(1, 10) == 0);   // a team of one never waits
+}
+
+TEST_CASE("spin barrier: a long wait (past the spins and yields, asleep) still ends at the arrival",
+          "[world][threads]") {
+  // World::advance's caller may run for milliseconds between steps while the others wait: they
+  // spin, then yield, then sleep 50 us at a time; the wait must still end when the team is in.
+  ratchet::detail::SpinBarrier barrier;
+  long seen = 0;
+  long written = 0;
+  std::thread late([&] {
+    barrier.set_team(2);
+    int sense = 0;
+    std::this_thread::sleep_for(std::chrono::milliseconds(40));  // well past 16 384 spins + 2 048 yields
+    written = 7;
+    barrier.wait(sense);
+  });
+  barrier.set_team(2);
+  int sense = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  barrier.wait(sense);
+  seen = written;
+  const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  late.join();
+  CHECK(seen == 7);
+  CHECK(waited > 0.030);
+}
+
+TEST_CASE("line vectors: the per-grain arrays start on a cache line", "[world][threads]") {
+  // The force loops' blocks are whole lines of grains only if every array starts on one.
+  for (std::size_t n : {1u, 3u, 17u, 400u, 4096u}) {
+    ratchet::detail::LineVector<double> d(n);
+    ratchet::detail::LineVector<std::uint8_t> b(n);
+    CHECK(reinterpret_cast<std::uintptr_t>(d.data()) % 64 == 0);
+    CHECK(reinterpret_cast<std::uintptr_t>(b.data()) % 64 == 0);
+    d.resize(3 * n + 5);  // and after a reallocation
+    CHECK(reinterpret_cast<std::uintptr_t>(d.data()) % 64 == 0);
+  }
 }
