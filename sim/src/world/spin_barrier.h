@@ -1,11 +1,16 @@
 // The barrier of the force loops' threads: a sense-reversing counter on which the threads that
 // arrived first spin. For the two threads of this machine an OpenMP barrier took 0.7-0.8 us (out of
 // tree, 20 000 in a row), this one 0.09 us, about a cache line there and back; a step has two, and
-// World::advance's team two more. A thread still waiting after 16 384 spins (0.5 ms here: another
-// thread descheduled) yields its core on each further spin, and after 2 048 yields sleeps 50 us a
-// spin (World::advance's caller may run for milliseconds between two steps). A team larger than
-// the CPUs the process may run on yields at once: a spinning thread would hold the core its
-// partner needs.
+// World::advance's team two more. A waiting thread first spins on the flag alone, 65 536 times
+// (tens of microseconds, more than a phase's imbalance), without PAUSE: a hypervisor watches for
+// loops of PAUSE (pause-loop exiting, taken for a vCPU waiting on a lock that a descheduled vCPU
+// holds) and after a few thousand cycles of one exits the VM, and the vCPU may come back well
+// after the release. Out of tree, two threads on this VM: 2-5 us a step less (medians of 12
+// alternating runs) with the bare spins first. Then it spins with PAUSE 16 384 times (0.5 ms
+// here: another thread descheduled), then yields its core on each further spin, and after 2 048
+// yields sleeps 50 us a spin (World::advance's caller may run for milliseconds between two steps).
+// A team larger than the CPUs the process may run on yields at once: a spinning thread would hold
+// the core its partner needs.
 #pragma once
 
 #include <atomic>
@@ -38,10 +43,12 @@ class SpinBarrier {
       released_.store(sense, std::memory_order_release);
       return;
     }
+    const long bare_limit = spin_limit > 0 ? kBareSpins : 0;
     for (long spins = 0; released_.load(std::memory_order_acquire) != sense; ++spins) {
-      if (spins < spin_limit)
+      if (spins < bare_limit) continue;  // no PAUSE (see the top)
+      if (spins < bare_limit + spin_limit)
         pause();
-      else if (spins < spin_limit + kYields)
+      else if (spins < bare_limit + spin_limit + kYields)
         std::this_thread::yield();
       else  // a long wait (World::advance's caller writing a frame, say): off the core
         std::this_thread::sleep_for(std::chrono::microseconds(50));
@@ -49,6 +56,7 @@ class SpinBarrier {
   }
 
  private:
+  static constexpr long kBareSpins = 1L << 16;
   static constexpr long kSpins = 1L << 14;
   static constexpr long kYields = 1L << 11;
   /// The CPUs this process may run on (its affinity mask; all online ones elsewhere), read once.
