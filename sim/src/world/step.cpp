@@ -611,8 +611,8 @@ bool World::Impl::advance_team(const std::int64_t steps, const std::function<boo
     }
   }
   in_team = false;
-  if (thrown) std::rethrow_exception(thrown);
   if (keep_pending) keep_last_good_blocks();  // the last step's check passed: its copy, here
+  if (thrown) std::rethrow_exception(thrown);
   return healthy;
 }
 

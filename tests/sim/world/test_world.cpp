@@ -89,6 +89,8 @@ TEST_CASE("advance: work between steps sees and changes the world as between ste
 TEST_CASE("advance: an exception between steps leaves advance() after the step it followed",
           "[world][determinism]") {
   const SceneDef s = voronoi_box(5, 5, 10);
+  World at_128 = make_world(s);
+  REQUIRE(at_128.advance(128));  // a check step: its last good state is its own
   World plain = make_world(s);
   REQUIRE(plain.advance(300));
   for (int threads : {1, 2}) {
@@ -96,12 +98,14 @@ TEST_CASE("advance: an exception between steps leaves advance() after the step i
     w.set_threads(threads);
     CHECK_THROWS_AS(w.advance(300,
                               [&] {
-                                if (w.step_count() == 123) throw std::runtime_error("between steps");
+                                if (w.step_count() == 128) throw std::runtime_error("between steps");
                                 return true;
                               }),
                     std::runtime_error);
-    CHECK(w.step_count() == 123);
-    REQUIRE(w.advance(300 - 123));  // and it goes on as if nothing had happened
+    CHECK(w.step_count() == 128);
+    CHECK(w.save_state() == at_128.save_state());
+    CHECK(w.save_last_good_state() == at_128.save_last_good_state());
+    REQUIRE(w.advance(300 - 128));  // and it goes on as if nothing had happened
     CHECK(w.save_state() == plain.save_state());
   }
 }
