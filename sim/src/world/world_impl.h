@@ -236,8 +236,9 @@ struct World::Impl {
   };
   /// The state at the last passed health check: copies of what save() reads of it, so that
   /// sealed_last_good() writes the bytes save() would have written then. A check copies arrays
-  /// (memcpy) instead of writing checkpoint bytes: the bytes took 2 % of bench step's time, on
-  /// one thread while the others wait.
+  /// (memcpy) instead of writing checkpoint bytes: the bytes, written on one thread while the
+  /// others waited, took 2 % of bench step's time. The copies are made a block at a time
+  /// (keep_last_good_block), each by the thread that owns the block in World::advance's team.
   struct LastGood {
     bool taken = false;
     std::int64_t step = 0;
@@ -250,7 +251,7 @@ struct World::Impl {
     std::array<double, kWallCount> wall_contact_force{};
     // Only the contacts and memories save() writes: the wall slots of grains touching a wall
     // (wall_hit), the pairs with an area. Copied whole, pair_out and wall_out were 225 of the 341 KB
-    // a check copied in `bench step`'s sample (1 399 pairs of 88 bytes, 1 600 wall slots of 64; its
+    // a check copied in `bench step`'s sample (1 399 pairs of 88 bytes then, 1 600 wall slots of 64; its
     // walls have no friction, so no wall memory).
     Sparse<PairOut> pair_out;
     Sparse<WallOut> wall_out;
