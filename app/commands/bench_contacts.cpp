@@ -1,8 +1,10 @@
-// `ratchet bench contacts`: ns per realistic pair for the project's clipper (as overlap() runs it,
-// and its scalar path alone when a vector path (AVX-512 or AVX2) is active), a plain world-frame
+// `ratchet bench contacts`: ns per realistic pair for the project's clipper (two pairs a call, as
+// the engine's contact loop calls it; one pair a call, overlap(); and its scalar path alone when a
+// vector path (AVX-512 or AVX2) is active), a plain world-frame
 // Sutherland–Hodgman, and Box2D 2.4.1's b2CollidePolygons (a float manifold for ≤ 8 vertices: a
 // speed reference, not a correctness one), all on the same pairs, interleaved in one run.
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <string>
@@ -104,10 +106,21 @@ int run_bench(const BenchOptions& o) {
 #endif
 
   volatile double sink = 0.0;
-  std::vector<double> t_ours, t_scalar, t_world, t_box2d;
+  std::vector<double> t_ours, t_one, t_scalar, t_world, t_box2d;
   for (int r = 0; r <= o.reps; ++r) {  // repetition 0 warms up and is not counted
     double acc = 0.0;
     const double a = time_ns_per_pair(pairs.size(), [&] {
+      std::size_t k = 0;
+      for (; k + 1 < pairs.size(); k += 2) {
+        const GrainPair &p = pairs[k], &q = pairs[k + 1];
+        const std::array<Overlap, 2> two = overlap_two(sample.grains[p.a], p.pa, sample.grains[p.b], p.pb,
+                                                       sample.grains[q.a], q.pa, sample.grains[q.b], q.pb);
+        acc += two[0].area + two[1].area;
+      }
+      if (k < pairs.size())
+        acc += overlap(sample.grains[pairs[k].a], pairs[k].pa, sample.grains[pairs[k].b], pairs[k].pb).area;
+    });
+    const double a_one = time_ns_per_pair(pairs.size(), [&] {
       for (const auto& p : pairs) acc += overlap(sample.grains[p.a], p.pa, sample.grains[p.b], p.pb).area;
     });
     const double a_scalar = time_ns_per_pair(pairs.size(), [&] {
@@ -133,13 +146,15 @@ int run_bench(const BenchOptions& o) {
     sink = sink + acc;
     if (r == 0) continue;
     t_ours.push_back(a);
+    t_one.push_back(a_one);
     t_scalar.push_back(a_scalar);
     t_world.push_back(b);
     t_box2d.push_back(c);
   }
   (void)sink;
 
-  const double mo = median(t_ours), ms = median(t_scalar), mw = median(t_world), mb = median(t_box2d);
+  const double mo = median(t_ours), m1 = median(t_one), ms = median(t_scalar), mw = median(t_world),
+               mb = median(t_box2d);
   // The ratios are taken within each repetition (the four methods run back to back in it) and
   // their median reported: a slow stretch of a shared machine then moves both sides of a ratio.
   auto ratio = [&](const std::vector<double>& t) {
@@ -164,12 +179,14 @@ int run_bench(const BenchOptions& o) {
       : path == "avx2" ? "(a) ratchet clipper (body frame, AVX2)"
                        : "(a) ratchet clipper (body frame)",
       mo, t_ours);
+  row("(a1) the same, one pair a call (overlap())", m1, t_one);
   if (path != "scalar") row("(a') the same, scalar path (RATCHET_SIMD=off)", ms, t_scalar);
   row("(b) world-frame Sutherland-Hodgman", mw, t_world);
 #ifdef RATCHET_HAVE_BOX2D
   row("(c) Box2D 2.4.1 b2CollidePolygons", mb, t_box2d);
   const double target = ratio(t_ours);
-  std::printf("\n  ns/pair: medians over the repetitions; ratios: the median of each repetition's ratio\n");
+  std::printf("\n  (a): two pairs a call (overlap_two()), as the engine's contact loop calls the clipper\n");
+  std::printf("  ns/pair: medians over the repetitions; ratios: the median of each repetition's ratio\n");
   std::printf("  target (a)/(c) <= 0.50: %s (%.2f)\n", target <= 0.5 ? "met" : "NOT met", target);
 #else
   std::printf("  (c) Box2D: not built (install libbox2d-dev and reconfigure)\n");

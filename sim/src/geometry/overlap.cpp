@@ -405,6 +405,22 @@ Overlap overlap(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, 
   return overlap_other(a, pa, b, pb);
 }
 
+std::array<Overlap, 2> overlap_two(const ConvexPolygon& a0, const Pose& pa0, const ConvexPolygon& b0,
+                                   const Pose& pb0, const ConvexPolygon& a1, const Pose& pa1,
+                                   const ConvexPolygon& b1, const Pose& pb1) {
+  // One named result, built in the return slot: a copy of the two just written would wait on
+  // their stores.
+  std::array<Overlap, 2> out;
+  if (a0.size() <= 8 && b0.size() <= 8 && a1.size() <= 8 && b1.size() <= 8 &&
+      overlap_detail::small_pairs_take_avx2()) {
+    overlap_detail::overlap_two_avx2_small(a0, pa0, b0, pb0, a1, pa1, b1, pb1, out[0], out[1]);
+  } else {
+    out[0] = overlap(a0, pa0, b0, pb0);
+    out[1] = overlap(a1, pa1, b1, pb1);
+  }
+  return out;
+}
+
 Overlap overlap_scalar(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb) {
   Overlap out;
   overlap_scalar_into(a, pa, b, pb, out);
@@ -649,9 +665,10 @@ struct Lanes4 {
 };
 
 // What the vector clips end with: the result is in `out` (kDone), the scalar code must run the pair
-// from the start (kScalar: `out` untouched), or a clip left more than 4 vertices and lanes8_rest
-// goes on from the state in Wide (kWide).
-enum class Lanes { kDone, kScalar, kWide };
+// from the start (kScalar: `out` untouched), a clip left more than 4 vertices and lanes8_rest
+// goes on from the state in Wide (kWide), or the clips are done and the fan and finish are still
+// to run (kOpen: lanes_clips only).
+enum class Lanes { kDone, kScalar, kWide, kOpen };
 
 // A clip of a quadrilateral that leaves 5 vertices, for lanes8_rest to take: the polygon before
 // it, the crossings on its edges, the entering and leaving edges, and what the clips left need.
@@ -749,11 +766,11 @@ RATCHET_AVX2 inline void fan_columns(V4 px, V4 py, V4 qx, V4 qy, V4 c[4]) {
   return Lanes::kDone;
 }
 
-// The clips after the facing line and the finish, for a polygon of at most 4 vertices in lanes.
-[[gnu::always_inline]] RATCHET_AVX2 inline Lanes lanes_rest(Lanes4 p, const ConvexPolygon& a, const Pose& pa,
-                                                            const ConvexPolygon& b,
-                                                            const overlap_detail::PairFrame& f, int facing,
-                                                            std::uint64_t todo, Wide& wide, Overlap& out) {
+// The clips after the facing line, for a polygon of at most 4 vertices in lanes: kOpen with the
+// clipped polygon in p, or how the pair ended.
+[[gnu::always_inline]] RATCHET_AVX2 inline Lanes lanes_clips(Lanes4& p, const ConvexPolygon& a,
+                                                             const overlap_detail::PairFrame& f, int facing,
+                                                             std::uint64_t todo, Wide& wide, Overlap& out) {
   const int na = a.size();
   const ConvexPolygon::Lanes& al = a.lanes();
   // How far outside a line a vertex must be for the scalar box test to fail for certain.
@@ -803,9 +820,16 @@ RATCHET_AVX2 inline void fan_columns(V4 px, V4 py, V4 qx, V4 qy, V4 c[4]) {
     p.owner = (rot & ((1u << (run + 1)) - 1u)) | (1u << (run + 1));
     p.n = run + 2;
   }
+  return Lanes::kOpen;
+}
 
-  // Area and centroid by the fan around vertex 0 (area_centroid), the sums in lane order: the
-  // columns of lanes 0 … n−1 added one after the other.
+// Area and centroid by the fan around vertex 0 (area_centroid), the sums in lane order: the
+// columns of lanes 0 … n−1 added one after the other; then the finish.
+[[gnu::always_inline]] RATCHET_AVX2 inline Lanes lanes_fan(const Lanes4& p, const ConvexPolygon& a,
+                                                           const Pose& pa, const ConvexPolygon& b,
+                                                           const overlap_detail::PairFrame& f, Overlap& out) {
+  const V4 zero = _mm256_setzero_pd();
+  alignas(32) double xs[4], ys[4];
   const int n = p.n;
   const V4 vox = _mm256_set1_pd(_mm256_cvtsd_f64(p.x)), voy = _mm256_set1_pd(_mm256_cvtsd_f64(p.y));
   V4 col[4];
@@ -817,6 +841,15 @@ RATCHET_AVX2 inline void fan_columns(V4 px, V4 py, V4 qx, V4 qy, V4 c[4]) {
   if (n == 4) acc = _mm256_add_pd(acc, col[3]);
   _mm256_store_pd(xs, p.x), _mm256_store_pd(ys, p.y);
   return finish_lanes(acc, xs, ys, p.owner, n, a, pa, b, f, out);
+}
+
+// The clips after the facing line and the finish, for a polygon of at most 4 vertices in lanes.
+[[gnu::always_inline]] RATCHET_AVX2 inline Lanes lanes_rest(Lanes4 p, const ConvexPolygon& a, const Pose& pa,
+                                                            const ConvexPolygon& b,
+                                                            const overlap_detail::PairFrame& f, int facing,
+                                                            std::uint64_t todo, Wide& wide, Overlap& out) {
+  const Lanes r = lanes_clips(p, a, f, facing, todo, wide, out);
+  return r == Lanes::kOpen ? lanes_fan(p, a, pa, b, f, out) : r;
 }
 
 RATCHET_AVX2 bool lanes8_rest(const Wide& w, const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b,
@@ -937,19 +970,38 @@ RATCHET_AVX2 bool lanes8_rest(const Wide& w, const ConvexPolygon& a, const Pose&
   return lanes8_clips(p, w.todo, w.facing, w.f, a, pa, b, out);
 }
 
-// The whole pair in registers, on the scalar code's common path.
-[[gnu::always_inline]] RATCHET_AVX2 inline Lanes lanes_pair(const ConvexPolygon& a, const Pose& pa,
-                                                            const ConvexPolygon& b, const Pose& pb,
-                                                            Wide& wide, Overlap& out) {
-  using overlap_detail::PairFrame;
-  const int na = a.size(), nb = b.size();
-  PairFrame f;
-  if (!overlap_detail::frame_pair(a, pa, b, pb, f)) {
-    set_normal(out, fallback_normal(-f.dr_world));
-    return Lanes::kDone;
-  }
+// A pair on lanes_pair's path, between its stages: lanes_pair runs them one after the other,
+// overlap_two_avx2_small for two pairs in turn, so that each pair's chain of dependent operations
+// (the facing line, then the clip by it, then the next clip) runs beside the other's.
+struct PairLanes {
+  const ConvexPolygon* a;
+  const Pose* pa;
+  const ConvexPolygon* b;
+  const Pose* pb;
+  overlap_detail::PairFrame f;
+  int facing;
+  std::uint64_t todo;  // the lines left, bit 0 the facing line
+  unsigned om;         // b's vertices outside the facing line
+  bool go;             // still on the path: the next stage runs
+  Lanes st;            // how the pair ended when go is false
+  Lanes4 p;            // after the facing clip: the polygon in lanes
+  // b in a's frame, and the crossings of its edges i → i+1 with the facing line.
+  alignas(32) double bx[8], by[8], fxc[8], fyc[8];
+};
 
-  // The facing line (the first largest n_k·dr) and the lines b's bounding circle reaches.
+// Stage 1: the frame, the facing line (the first largest n_k·dr) and the lines b's bounding circle
+// reaches.
+[[gnu::always_inline]] RATCHET_AVX2 inline void lanes_frame(PairLanes& S, Overlap& out) {
+  const ConvexPolygon& a = *S.a;
+  const int na = a.size();
+  overlap_detail::PairFrame& f = S.f;
+  S.go = false;
+  if (!overlap_detail::frame_pair(a, *S.pa, *S.b, *S.pb, f)) {
+    set_normal(out, fallback_normal(-f.dr_world));
+    S.st = Lanes::kDone;
+    return;
+  }
+  S.st = Lanes::kScalar;
   const ConvexPolygon::Lanes& al = a.lanes();
   int facing;
   std::uint64_t reach_mask;
@@ -963,7 +1015,7 @@ RATCHET_AVX2 bool lanes8_rest(const Wide& w, const ConvexPolygon& a, const Pose&
     const V4 v1 = _mm256_add_pd(_mm256_mul_pd(nx1, drx), _mm256_mul_pd(ny1, dry));
     const unsigned valid = (1u << na) - 1u;
     if ((bits(_mm256_cmp_pd(v0, v0, _CMP_UNORD_Q), _mm256_cmp_pd(v1, v1, _CMP_UNORD_Q)) & valid) != 0)
-      return Lanes::kScalar;  // a NaN: the scalar loop's order decides
+      return;  // a NaN: the scalar loop's order decides
     const V4 lowest = _mm256_set1_pd(-std::numeric_limits<double>::infinity());
     const V4 w0 = _mm256_blendv_pd(lowest, v0, _mm256_castsi256_pd(valid0));
     const V4 w1 = _mm256_blendv_pd(lowest, v1, _mm256_castsi256_pd(valid1));
@@ -977,68 +1029,107 @@ RATCHET_AVX2 bool lanes8_rest(const Wide& w, const ConvexPolygon& a, const Pose&
                  valid;
   }
   // The reaching lines in the order facing, facing + 1, …; the facing line must cut first.
-  std::uint64_t todo = overlap_detail::rotate_lines(reach_mask, facing, na);
-  if ((todo & 1) == 0) return Lanes::kScalar;
+  const std::uint64_t todo = overlap_detail::rotate_lines(reach_mask, facing, na);
+  if ((todo & 1) == 0) return;
+  S.facing = facing, S.todo = todo, S.go = true;
+}
 
-  // b in a's body frame, its distances from the facing line (clip_line's) and the crossing on every
-  // edge i → i+1 with it (lanes_rest's), so that the first clip only picks two and its divisions
-  // run beside the bit work that finds them.
-  alignas(32) double bx[8], by[8], fxc[8], fyc[8];
-  unsigned om;
-  {
-    const ConvexPolygon::Lanes& bl = b.lanes();
-    const V4 bx0 = _mm256_load_pd(bl.vx), by0 = _mm256_load_pd(bl.vy);
-    const V4 bx1 = _mm256_load_pd(bl.vx + 4), by1 = _mm256_load_pd(bl.vy + 4);
-    const V4 rc = _mm256_set1_pd(f.rel.c), rs = _mm256_set1_pd(f.rel.s);
-    const V4 drx = _mm256_set1_pd(f.drx), dry = _mm256_set1_pd(f.dry);
-    const V4 x0 = to_frame_x(rc, rs, drx, bx0, by0), y0 = to_frame_y(rc, rs, dry, bx0, by0);
-    const V4 x1 = to_frame_x(rc, rs, drx, bx1, by1), y1 = to_frame_y(rc, rs, dry, bx1, by1);
-    _mm256_store_pd(bx, x0), _mm256_store_pd(by, y0);
-    _mm256_store_pd(bx + 4, x1), _mm256_store_pd(by + 4, y1);
-    const V4 nx = _mm256_set1_pd(al.nx[facing]), ny = _mm256_set1_pd(al.ny[facing]);
-    const V4 c = _mm256_set1_pd(al.off[facing]);
-    const V4 d0 = _mm256_sub_pd(_mm256_add_pd(_mm256_mul_pd(nx, x0), _mm256_mul_pd(ny, y0)), c);
-    const V4 d1 = _mm256_sub_pd(_mm256_add_pd(_mm256_mul_pd(nx, x1), _mm256_mul_pd(ny, y1)), c);
-    const V4 zero = _mm256_setzero_pd();
-    const V4 out0 = _mm256_cmp_pd(d0, zero, _CMP_GT_OQ), out1 = _mm256_cmp_pd(d1, zero, _CMP_GT_OQ);
-    om = bits(out0, out1) & ((1u << nb) - 1u);
-    // Lane i+1 of vertex i is the next lane, and vertex 0 for i = nb−1.
-    V4 xn0, yn0, dn0, xn1 = x1, yn1 = y1, dn1 = d1;
-    if (nb <= 4) {
-      xn0 = permute4(x0, nb, 1), yn0 = permute4(y0, nb, 1), dn0 = permute4(d0, nb, 1);
-    } else {
-      xn0 = next_low(x0, x1), yn0 = next_low(y0, y1), dn0 = next_low(d0, d1);
-      const V4 wrap = lane_mask(1u << (nb - 5));
-      xn1 = next_high(x0, x1, nb, wrap), yn1 = next_high(y0, y1, nb, wrap), dn1 = next_high(d0, d1, nb, wrap);
-    }
-    crossings_into(x0, y0, d0, out0, xn0, yn0, dn0, fxc, fyc);
-    if (nb > 4) crossings_into(x1, y1, d1, out1, xn1, yn1, dn1, fxc + 4, fyc + 4);
+// Stage 2: b in a's body frame, its distances from the facing line (clip_line's) and the crossing
+// on every edge i → i+1 with it (lanes_rest's), so that the first clip only picks two and its
+// divisions run beside the bit work that finds them.
+[[gnu::always_inline]] RATCHET_AVX2 inline void lanes_facing(PairLanes& S) {
+  const ConvexPolygon::Lanes& al = S.a->lanes();
+  const ConvexPolygon::Lanes& bl = S.b->lanes();
+  const int nb = S.b->size();
+  const overlap_detail::PairFrame& f = S.f;
+  const V4 bx0 = _mm256_load_pd(bl.vx), by0 = _mm256_load_pd(bl.vy);
+  const V4 bx1 = _mm256_load_pd(bl.vx + 4), by1 = _mm256_load_pd(bl.vy + 4);
+  const V4 rc = _mm256_set1_pd(f.rel.c), rs = _mm256_set1_pd(f.rel.s);
+  const V4 drx = _mm256_set1_pd(f.drx), dry = _mm256_set1_pd(f.dry);
+  const V4 x0 = to_frame_x(rc, rs, drx, bx0, by0), y0 = to_frame_y(rc, rs, dry, bx0, by0);
+  const V4 x1 = to_frame_x(rc, rs, drx, bx1, by1), y1 = to_frame_y(rc, rs, dry, bx1, by1);
+  _mm256_store_pd(S.bx, x0), _mm256_store_pd(S.by, y0);
+  _mm256_store_pd(S.bx + 4, x1), _mm256_store_pd(S.by + 4, y1);
+  const V4 nx = _mm256_set1_pd(al.nx[S.facing]), ny = _mm256_set1_pd(al.ny[S.facing]);
+  const V4 c = _mm256_set1_pd(al.off[S.facing]);
+  const V4 d0 = _mm256_sub_pd(_mm256_add_pd(_mm256_mul_pd(nx, x0), _mm256_mul_pd(ny, y0)), c);
+  const V4 d1 = _mm256_sub_pd(_mm256_add_pd(_mm256_mul_pd(nx, x1), _mm256_mul_pd(ny, y1)), c);
+  const V4 zero = _mm256_setzero_pd();
+  const V4 out0 = _mm256_cmp_pd(d0, zero, _CMP_GT_OQ), out1 = _mm256_cmp_pd(d1, zero, _CMP_GT_OQ);
+  S.om = bits(out0, out1) & ((1u << nb) - 1u);
+  // Lane i+1 of vertex i is the next lane, and vertex 0 for i = nb−1.
+  V4 xn0, yn0, dn0, xn1 = x1, yn1 = y1, dn1 = d1;
+  if (nb <= 4) {
+    xn0 = permute4(x0, nb, 1), yn0 = permute4(y0, nb, 1), dn0 = permute4(d0, nb, 1);
+  } else {
+    xn0 = next_low(x0, x1), yn0 = next_low(y0, y1), dn0 = next_low(d0, d1);
+    const V4 wrap = lane_mask(1u << (nb - 5));
+    xn1 = next_high(x0, x1, nb, wrap), yn1 = next_high(y0, y1, nb, wrap), dn1 = next_high(d0, d1, nb, wrap);
   }
+  crossings_into(x0, y0, d0, out0, xn0, yn0, dn0, S.fxc, S.fyc);
+  if (nb > 4) crossings_into(x1, y1, d1, out1, xn1, yn1, dn1, S.fxc + 4, S.fyc + 4);
+}
 
-  // The facing line's clip (clip_known's fast path, value for value), when it leaves at most 4
-  // vertices: b's edges, then the clipper's from the leaving crossing.
-  const unsigned all = (1u << nb) - 1u;
-  if (om == 0 || om == all) return Lanes::kScalar;
+// Stage 3: the facing line's clip (clip_known's fast path, value for value), when it leaves at
+// most 4 vertices: b's edges, then the clipper's from the leaving crossing.
+[[gnu::always_inline]] RATCHET_AVX2 inline void lanes_first_clip(PairLanes& S) {
+  const int nb = S.b->size();
+  const unsigned om = S.om, all = (1u << nb) - 1u;
+  S.go = false;
+  if (om == 0 || om == all) return;
   const InsideRun r = overlap_detail::inside_run_small(om, nb);
   const int e = r.enter, l = r.leave, run = r.run;
-  if (!r.single || run > 2) return Lanes::kScalar;
-  todo &= todo - 1;
+  if (!r.single || run > 2) return;
+  S.todo &= S.todo - 1;
   const int e1 = e + 1 == nb ? 0 : e + 1;
-  const double xi = fxc[e], yi = fyc[e], xo = fxc[l], yo = fyc[l];
-  Lanes4 p;
+  const double xi = S.fxc[e], yi = S.fyc[e], xo = S.fxc[l], yo = S.fyc[l];
   if (run == 1) {  // e+1 = l
-    p.x = _mm256_setr_pd(xi, bx[e1], xo, xi);
-    p.y = _mm256_setr_pd(yi, by[e1], yo, yi);
+    S.p.x = _mm256_setr_pd(xi, S.bx[e1], xo, xi);
+    S.p.y = _mm256_setr_pd(yi, S.by[e1], yo, yi);
   } else {
     const int e2 = e1 + 1 == nb ? 0 : e1 + 1;  // = l
-    p.x = _mm256_setr_pd(xi, bx[e1], bx[e2], xo);
-    p.y = _mm256_setr_pd(yi, by[e1], by[e2], yo);
+    S.p.x = _mm256_setr_pd(xi, S.bx[e1], S.bx[e2], xo);
+    S.p.y = _mm256_setr_pd(yi, S.by[e1], S.by[e2], yo);
   }
-  p.n = run + 2;
-  p.owner = 1u << (run + 1);
-  const Lanes done = lanes_rest(p, a, pa, b, f, facing, todo, wide, out);
-  if (done == Lanes::kWide) wide.facing = facing, wide.f = f;
-  return done;
+  S.p.n = run + 2;
+  S.p.owner = 1u << (run + 1);
+  S.go = true;
+}
+
+// Stage 4: the clips left (lanes_clips), then S.st says how they ended.
+[[gnu::always_inline]] RATCHET_AVX2 inline void lanes_later_clips(PairLanes& S, Wide& wide, Overlap& out) {
+  S.st = lanes_clips(S.p, *S.a, S.f, S.facing, S.todo, wide, out);
+}
+
+// The rest of a pair after stage 4 (or after a stage that left the path): the fan and finish, the
+// clips in two registers a coordinate, or the wider path and the scalar code.
+[[gnu::always_inline]] RATCHET_AVX2 inline void lanes_complete(PairLanes& S, Wide& wide, Overlap& out) {
+  Lanes r = S.st;
+  if (r == Lanes::kOpen) r = lanes_fan(S.p, *S.a, *S.pa, *S.b, S.f, out);
+  if (r == Lanes::kDone) return;
+  if (r == Lanes::kWide) {
+    wide.facing = S.facing, wide.f = S.f;
+    if (lanes8_rest(wide, *S.a, *S.pa, *S.b, out)) return;
+  } else if (overlap_detail::overlap_avx2_wide(*S.a, *S.pa, *S.b, *S.pb, out)) {
+    // Off lanes_pair's path (a facing clip that keeps 3–6 of b's vertices, among others): the
+    // prologue again from memory, which takes those to two registers a coordinate.
+    return;
+  }
+  overlap_scalar_into(*S.a, *S.pa, *S.b, *S.pb, out);  // `out` is still the default Overlap
+}
+
+// The whole pair in registers, on the scalar code's common path: the stages in turn.
+[[gnu::always_inline]] RATCHET_AVX2 inline void lanes_pair(const ConvexPolygon& a, const Pose& pa,
+                                                           const ConvexPolygon& b, const Pose& pb,
+                                                           Overlap& out) {
+  PairLanes S;
+  S.a = &a, S.pa = &pa, S.b = &b, S.pb = &pb;
+  Wide wide;
+  lanes_frame(S, out);
+  if (S.go) lanes_facing(S);
+  if (S.go) lanes_first_clip(S);
+  if (S.go) lanes_later_clips(S, wide, out);
+  lanes_complete(S, wide, out);
 }
 
 // lanes_pair for a pair with a polygon of 9–16 vertices (in bench step's sample, 6 grains of 9 and
@@ -1165,13 +1256,7 @@ namespace overlap_detail {
 [[gnu::always_inline]] RATCHET_AVX2 inline void avx2_small_into(const ConvexPolygon& a, const Pose& pa,
                                                                 const ConvexPolygon& b, const Pose& pb,
                                                                 Overlap& out) {
-  Wide wide;
-  const Lanes r = lanes_pair(a, pa, b, pb, wide, out);
-  if (r == Lanes::kDone || (r == Lanes::kWide && lanes8_rest(wide, a, pa, b, out))) return;
-  // Off lanes_pair's path (a facing clip that keeps 3–6 of b's vertices, among others): the
-  // prologue again from memory, which takes those to two registers a coordinate.
-  if (r == Lanes::kScalar && overlap_avx2_wide(a, pa, b, pb, out)) return;
-  overlap_scalar_into(a, pa, b, pb, out);  // `out` is still the default Overlap
+  lanes_pair(a, pa, b, pb, out);
 }
 
 RATCHET_AVX2 bool overlap_avx2_wide(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b,
@@ -1198,6 +1283,32 @@ RATCHET_AVX2 Overlap overlap_avx2_small(const ConvexPolygon& a, const Pose& pa, 
   return out;
 }
 
+// lanes_pair's stages for pair 0, then for pair 1, each stage in turn; the two pairs' completions
+// one after the other (their branches are each pair's own, and the fan's operations overlap the
+// other pair's anyway).
+RATCHET_AVX2 void overlap_two_avx2_small(const ConvexPolygon& a0, const Pose& pa0, const ConvexPolygon& b0,
+                                         const Pose& pb0, const ConvexPolygon& a1, const Pose& pa1,
+                                         const ConvexPolygon& b1, const Pose& pb1, Overlap& out0,
+                                         Overlap& out1) {
+  PairLanes S0, S1;
+  S0.a = &a0, S0.pa = &pa0, S0.b = &b0, S0.pb = &pb0;
+  S1.a = &a1, S1.pa = &pa1, S1.b = &b1, S1.pb = &pb1;
+  Wide wide0, wide1;
+  lanes_frame(S0, out0);
+  lanes_frame(S1, out1);
+  if (S0.go) lanes_facing(S0);
+  if (S1.go) lanes_facing(S1);
+  if (S0.go) lanes_first_clip(S0);
+  if (S1.go) lanes_first_clip(S1);
+  if (S0.go) lanes_later_clips(S0, wide0, out0);
+  if (S1.go) lanes_later_clips(S1, wide1, out1);
+  PairLanes* S[2] = {&S0, &S1};
+  Wide* W[2] = {&wide0, &wide1};
+  Overlap* O[2] = {&out0, &out1};
+#pragma GCC unroll 1
+  for (int k = 0; k < 2; ++k) lanes_complete(*S[k], *W[k], *O[k]);
+}
+
 }  // namespace overlap_detail
 
 #else
@@ -1214,6 +1325,12 @@ Overlap overlap_avx2_small(const ConvexPolygon& a, const Pose& pa, const ConvexP
   Overlap out;
   overlap_scalar_into(a, pa, b, pb, out);
   return out;
+}
+void overlap_two_avx2_small(const ConvexPolygon& a0, const Pose& pa0, const ConvexPolygon& b0,
+                            const Pose& pb0, const ConvexPolygon& a1, const Pose& pa1,
+                            const ConvexPolygon& b1, const Pose& pb1, Overlap& out0, Overlap& out1) {
+  overlap_scalar_into(a0, pa0, b0, pb0, out0);
+  overlap_scalar_into(a1, pa1, b1, pb1, out1);
 }
 }  // namespace overlap_detail
 

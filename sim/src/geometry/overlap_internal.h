@@ -231,6 +231,12 @@ bool overlap_avx2_wide(const ConvexPolygon& a, const Pose& pa, const ConvexPolyg
 /// overlap_avx2 for a pair known to have at most 8 vertices each, returning the result: what
 /// overlap() calls on an AVX2 processor without AVX-512.
 Overlap overlap_avx2_small(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb);
+/// overlap_avx2_small for two pairs at once, out0 for (a0, b0) and out1 for (a1, b1), both default
+/// Overlaps: the two pairs' stages interleaved, each result bitwise overlap_avx2_small's. What
+/// overlap_two() and the engine's contact loop call.
+void overlap_two_avx2_small(const ConvexPolygon& a0, const Pose& pa0, const ConvexPolygon& b0,
+                            const Pose& pb0, const ConvexPolygon& a1, const Pose& pa1,
+                            const ConvexPolygon& b1, const Pose& pb1, Overlap& out0, Overlap& out1);
 /// Whether overlap() takes pairs of at most 8 vertices each to overlap_avx2_small here (decided
 /// once: AVX2 without AVX-512, and RATCHET_SIMD not "off").
 bool small_pairs_take_avx2();

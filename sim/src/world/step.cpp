@@ -100,26 +100,61 @@ void contact_loop(World::Impl& w, double dt_memory, World::Impl::Range pairs, Th
   const bool small_avx2 = w.small_pairs_avx2;
   std::int64_t active = 0, skipped = 0;
   std::int64_t bad = std::numeric_limits<std::int64_t>::max();
-  {
-    // The thread's own block of pairs (World::Impl::pair_split). Each pair's slots are its own and
-    // the tallies do not depend on order, so the split changes no result.
-    for (std::int64_t p = pairs.begin; p < pairs.end; ++p) {
+  // The thread's own block of pairs (World::Impl::pair_split). Each pair's slots are its own and
+  // the tallies do not depend on order, so the split changes no result, nor does the batching:
+  // the pairs not proven apart are taken kBatch at a time, their overlaps first — small pairs two
+  // at a time (overlap_two_avx2_small, whose stages interleave the two pairs' chains of dependent
+  // operations: less time a pair than one pair a call) — then each pair's law in turn.
+  constexpr int kBatch = 16;
+  std::int64_t need[kBatch];
+  for (std::int64_t next = pairs.begin; next < pairs.end;) {
+    int m = 0;
+    for (; next < pairs.end && m < kBatch; ++next) {
+      const std::int64_t p = next;
       const std::uint32_t i = detail::key_first(keys[p]), j = detail::key_second(keys[p]);
-      World::Impl::Apart& apart = apart_p[p];
-      const double travelled = travel[i] + travel[j];
-      if (travelled < apart.limit) {  // still proven apart: nothing to compute or write
+      if (travel[i] + travel[j] < apart_p[p].limit) {  // still proven apart: nothing to compute or write
         ++skipped;
         continue;
       }
-      PairOut& out = pair_out[p];
+      need[m++] = p;
+    }
+    Overlap ov[kBatch];  // default Overlaps (separate), as the overlap paths take them
+    int waiting = -1;    // a small pair's index in `need`, waiting for a second one
+    for (int k = 0; k < m; ++k) {
+      const std::int64_t p = need[k];
+      const std::uint32_t i = detail::key_first(keys[p]), j = detail::key_second(keys[p]);
       const Vec2 rij = pose[i].r - pose[j].r;
       const double reach = radius[i] + radius[j];
-      // Initialised from the call (no copy of the 200-byte result into a default one).
+      if (!(rij.squaredNorm() < reach * reach)) continue;  // apart: ov[k] stays separate
       const ConvexPolygon &a = grain[i].shape, &b = grain[j].shape;
-      const Overlap o = !(rij.squaredNorm() < reach * reach) ? Overlap{}
-                        : small_avx2 && a.size() <= 8 && b.size() <= 8
-                            ? overlap_detail::overlap_avx2_small(a, pose[i], b, pose[j])
-                            : overlap(a, pose[i], b, pose[j]);
+      if (!(small_avx2 && a.size() <= 8 && b.size() <= 8)) {
+        ov[k] = overlap(a, pose[i], b, pose[j]);
+        continue;
+      }
+      if (waiting < 0) {
+        waiting = k;
+        continue;
+      }
+      const std::int64_t q = need[waiting];
+      const std::uint32_t qi = detail::key_first(keys[q]), qj = detail::key_second(keys[q]);
+      overlap_detail::overlap_two_avx2_small(grain[qi].shape, pose[qi], grain[qj].shape, pose[qj], a, pose[i],
+                                             b, pose[j], ov[waiting], ov[k]);
+      waiting = -1;
+    }
+    if (waiting >= 0) {
+      const std::int64_t q = need[waiting];
+      const std::uint32_t qi = detail::key_first(keys[q]), qj = detail::key_second(keys[q]);
+      overlap_detail::overlap_avx2(grain[qi].shape, pose[qi], grain[qj].shape, pose[qj], ov[waiting]);
+    }
+
+    for (int k = 0; k < m; ++k) {
+      const std::int64_t p = need[k];
+      const std::uint32_t i = detail::key_first(keys[p]), j = detail::key_second(keys[p]);
+      World::Impl::Apart& apart = apart_p[p];
+      const double travelled = travel[i] + travel[j];
+      PairOut& out = pair_out[p];
+      const Vec2 rij = pose[i].r - pose[j].r;
+      const Overlap& o = ov[k];
       if (!o.normal_is_reliable() && o.kind != OverlapKind::kDegenerate &&
           o.kind != OverlapKind::kContainment) {
         // Separate or touching: no force, and the contact's memory is dropped. Most candidate

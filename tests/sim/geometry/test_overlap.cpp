@@ -579,6 +579,53 @@ TEST_CASE("overlap: the AVX2 path is bitwise the scalar path", "[geometry][overl
         0);
 }
 
+TEST_CASE("overlap_two: two pairs a call are bitwise two overlap() calls, whichever paths they take",
+          "[geometry][overlap][simd]") {
+  // overlap_two interleaves the stages of two pairs (on the AVX2 path); each pair may leave the
+  // common path at any stage (apart, a facing clip that keeps more of b, a clip to 5 vertices, more
+  // than 8 vertices, the scalar code) while the other goes on. Every varied pair of two samples,
+  // in both orders, is taken together with the one before it, in both positions: each result must
+  // be overlap()'s for that pair, bit for bit.
+  struct Case {
+    ConvexPolygon a, b;
+    Pose pa, pb;
+    std::string what;
+  };
+  std::vector<Case> prev;  // at most one: the case before
+  long compared = 0, differ = 0, wide = 0;
+  for_each_varied_pair(
+      {4, 5}, 5, 21,
+      [&](const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb,
+          const std::string& what) {
+        both_orders(
+            a, pa, b, pb,
+            [&](const ConvexPolygon& p, const Pose& pp, const ConvexPolygon& q, const Pose& pq, int swap) {
+              const Overlap one = overlap(p, pp, q, pq);
+              if (!prev.empty()) {
+                const Case& c = prev.front();
+                const Overlap before = overlap(c.a, c.pa, c.b, c.pb);
+                INFO(c.what << " with " << what << " swap " << swap);
+                const auto two = trapped([&] { return overlap_two(c.a, c.pa, c.b, c.pb, p, pp, q, pq); });
+                REQUIRE(bitwise_same(two[0], before));
+                REQUIRE(bitwise_same(two[1], one));
+                const auto back = trapped([&] { return overlap_two(p, pp, q, pq, c.a, c.pa, c.b, c.pb); });
+                REQUIRE(bitwise_same(back[0], one));
+                REQUIRE(bitwise_same(back[1], before));
+                compared += 2;
+                differ += before.kind != one.kind ? 1 : 0;
+                wide += std::max({c.a.size(), c.b.size(), p.size(), q.size()}) > 8 ? 1 : 0;
+              }
+              prev.clear();
+              prev.push_back(Case{p, q, pp, pq, what + " swap " + std::to_string(swap)});
+            });
+      });
+  INFO(compared << " pairs of pairs compared, " << differ << " with two kinds, " << wide
+                << " with a polygon of more than 8 vertices");
+  CHECK(compared >= 10000);
+  CHECK(differ > compared / 100);  // pairs on different paths, not only two plain contacts
+  CHECK(wide > 0);
+}
+
 TEST_CASE(
     "overlap: pairs with a polygon of 9-16 vertices take the four-register path, bitwise the scalar one",
     "[geometry][overlap][simd]") {

@@ -82,6 +82,16 @@ struct OverlapTolerance {
 /// RATCHET_SIMD=off in the environment turns the vector paths off.
 Overlap overlap(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb);
 
+/// overlap() of two pairs at once: {overlap(a0, pa0, b0, pb0), overlap(a1, pa1, b1, pb1)}, bit for
+/// bit. On the AVX2 path the two pairs' steps are interleaved, so that the chain
+/// of dependent operations of one (its facing line, the clip by it, the next clip) runs beside the
+/// other's; a loop over many pairs takes less time per pair calling this for two at a time than
+/// calling overlap() for each (`ratchet bench contacts` measures both). Elsewhere it is two
+/// overlap() calls.
+std::array<Overlap, 2> overlap_two(const ConvexPolygon& a0, const Pose& pa0, const ConvexPolygon& b0,
+                                   const Pose& pb0, const ConvexPolygon& a1, const Pose& pa1,
+                                   const ConvexPolygon& b1, const Pose& pb1);
+
 /// The same overlap by the portable scalar path alone: the reference the vectorised path is
 /// tested against.
 Overlap overlap_scalar(const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b, const Pose& pb);
