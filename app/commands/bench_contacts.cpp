@@ -7,6 +7,7 @@
 #include <array>
 #include <chrono>
 #include <cstdio>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -106,56 +107,65 @@ int run_bench(const BenchOptions& o) {
 #endif
 
   volatile double sink = 0.0;
-  std::vector<double> t_ours, t_one, t_scalar, t_world, t_box2d;
-  for (int r = 0; r <= o.reps; ++r) {  // repetition 0 warms up and is not counted
-    double acc = 0.0;
-    const double a = time_ns_per_pair(pairs.size(), [&] {
-      std::size_t k = 0;
-      for (; k + 1 < pairs.size(); k += 2) {
-        const GrainPair &p = pairs[k], &q = pairs[k + 1];
-        const std::array<Overlap, 2> two = overlap_two(sample.grains[p.a], p.pa, sample.grains[p.b], p.pb,
-                                                       sample.grains[q.a], q.pa, sample.grains[q.b], q.pb);
-        acc += two[0].area + two[1].area;
-      }
-      if (k < pairs.size())
-        acc += overlap(sample.grains[pairs[k].a], pairs[k].pa, sample.grains[pairs[k].b], pairs[k].pb).area;
-    });
-    const double a_one = time_ns_per_pair(pairs.size(), [&] {
-      for (const auto& p : pairs) acc += overlap(sample.grains[p.a], p.pa, sample.grains[p.b], p.pb).area;
-    });
-    const double a_scalar = time_ns_per_pair(pairs.size(), [&] {
-      for (const auto& p : pairs)
-        acc += overlap_scalar(sample.grains[p.a], p.pa, sample.grains[p.b], p.pb).area;
-    });
-    const double b = time_ns_per_pair(pairs.size(), [&] {
-      for (const auto& p : pairs) acc += world_frame_sh(sample.grains[p.a], p.pa, sample.grains[p.b], p.pb);
-    });
+  double acc = 0.0;
+  // The methods, each one pass over the pairs.
+  auto ours = [&] {
+    std::size_t k = 0;
+    for (; k + 1 < pairs.size(); k += 2) {
+      const GrainPair &p = pairs[k], &q = pairs[k + 1];
+      const std::array<Overlap, 2> two = overlap_two(sample.grains[p.a], p.pa, sample.grains[p.b], p.pb,
+                                                     sample.grains[q.a], q.pa, sample.grains[q.b], q.pb);
+      acc += two[0].area + two[1].area;
+    }
+    if (k < pairs.size())
+      acc += overlap(sample.grains[pairs[k].a], pairs[k].pa, sample.grains[pairs[k].b], pairs[k].pb).area;
+  };
+  auto one = [&] {
+    for (const auto& p : pairs) acc += overlap(sample.grains[p.a], p.pa, sample.grains[p.b], p.pb).area;
+  };
+  auto scalar = [&] {
+    for (const auto& p : pairs)
+      acc += overlap_scalar(sample.grains[p.a], p.pa, sample.grains[p.b], p.pb).area;
+  };
+  auto world = [&] {
+    for (const auto& p : pairs) acc += world_frame_sh(sample.grains[p.a], p.pa, sample.grains[p.b], p.pb);
+  };
+  auto box2d = [&] {
 #ifdef RATCHET_HAVE_BOX2D
     int points = 0;
-    const double c = time_ns_per_pair(pairs.size(), [&] {
-      b2Manifold m;
-      for (std::size_t i = 0; i < pairs.size(); ++i) {
-        b2CollidePolygons(&m, &shapes[pairs[i].a], xfs[i].first, &shapes[pairs[i].b], xfs[i].second);
-        points += m.pointCount;
-      }
-    });
+    b2Manifold m;
+    for (std::size_t i = 0; i < pairs.size(); ++i) {
+      b2CollidePolygons(&m, &shapes[pairs[i].a], xfs[i].first, &shapes[pairs[i].b], xfs[i].second);
+      points += m.pointCount;
+    }
     acc += points;
-#else
-    const double c = 0.0;
+#endif
+  };
+  constexpr int kMethods = 5;
+  const std::function<void()> method[kMethods] = {ours, one, scalar, world, box2d};
+  std::vector<double> t[kMethods];
+  std::vector<double>&t_ours = t[0], &t_one = t[1], &t_scalar = t[2], &t_world = t[3], &t_box2d = t[4];
+  for (int r = 0; r <= o.reps; ++r) {  // repetition 0 warms up and is not counted
+    // The methods run back to back, the first one turning with the repetition: whichever runs
+    // first after another method's pass meets cooler caches and branch history (measured, 5-10 %),
+    // and the turn gives every method each place alike.
+    double ns[kMethods] = {};
+    for (int k = 0; k < kMethods; ++k) {
+      const int m = (r + k) % kMethods;
+      ns[m] = time_ns_per_pair(pairs.size(), method[m]);
+    }
+#ifndef RATCHET_HAVE_BOX2D
+    ns[4] = 0.0;
 #endif
     sink = sink + acc;
     if (r == 0) continue;
-    t_ours.push_back(a);
-    t_one.push_back(a_one);
-    t_scalar.push_back(a_scalar);
-    t_world.push_back(b);
-    t_box2d.push_back(c);
+    for (int m = 0; m < kMethods; ++m) t[m].push_back(ns[m]);
   }
   (void)sink;
 
   const double mo = median(t_ours), m1 = median(t_one), ms = median(t_scalar), mw = median(t_world),
                mb = median(t_box2d);
-  // The ratios are taken within each repetition (the four methods run back to back in it) and
+  // The ratios are taken within each repetition (the methods run back to back in it) and
   // their median reported: a slow stretch of a shared machine then moves both sides of a ratio.
   auto ratio = [&](const std::vector<double>& t) {
     std::vector<double> r;

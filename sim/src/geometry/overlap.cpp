@@ -1283,9 +1283,10 @@ RATCHET_AVX2 Overlap overlap_avx2_small(const ConvexPolygon& a, const Pose& pa, 
   return out;
 }
 
-// lanes_pair's stages for pair 0, then for pair 1, each stage in turn; the two pairs' completions
-// one after the other (their branches are each pair's own, and the fan's operations overlap the
-// other pair's anyway).
+// lanes_pair's stages for two pairs: the frames and the facing lines' distances of both, then
+// pair 0's clips and pair 1's, then the two completions in a loop. (Out of tree, on the benchmark's
+// pairs: this order took 2-3 % less time than the facing clips of both before the later clips of
+// either; the completions inlined once each instead of the loop, 4-8 % more.)
 RATCHET_AVX2 void overlap_two_avx2_small(const ConvexPolygon& a0, const Pose& pa0, const ConvexPolygon& b0,
                                          const Pose& pb0, const ConvexPolygon& a1, const Pose& pa1,
                                          const ConvexPolygon& b1, const Pose& pb1, Overlap& out0,
@@ -1299,8 +1300,8 @@ RATCHET_AVX2 void overlap_two_avx2_small(const ConvexPolygon& a0, const Pose& pa
   if (S0.go) lanes_facing(S0);
   if (S1.go) lanes_facing(S1);
   if (S0.go) lanes_first_clip(S0);
-  if (S1.go) lanes_first_clip(S1);
   if (S0.go) lanes_later_clips(S0, wide0, out0);
+  if (S1.go) lanes_first_clip(S1);
   if (S1.go) lanes_later_clips(S1, wide1, out1);
   PairLanes* S[2] = {&S0, &S1};
   Wide* W[2] = {&wide0, &wide1};
