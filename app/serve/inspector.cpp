@@ -113,10 +113,18 @@ void Inspector::advance() {
   }
   // Step until the frame's steps are done, the time budget is spent, or input arrives: a frame
   // never waits for a whole speed batch.
+  // The steps in one LiveSim::advance (with several threads the team stays together across
+  // them); after each, the work step_once does and the same tests.
   const Clock::time_point start = Clock::now();
-  while (steps_left_ > 0 && !ended() && !ex_.has_input() && ms_since(start) < o_.step_budget_ms) {
-    step_once();
-    --steps_left_;
+  if (steps_left_ > 0 && !ended() && !ex_.has_input() && ms_since(start) < o_.step_budget_ms) {
+    std::int64_t called = 0;
+    const std::int64_t taken = sim().advance(steps_left_, [&] {
+      ++called;
+      after_step();
+      --steps_left_;
+      return steps_left_ > 0 && !ex_.has_input() && ms_since(start) < o_.step_budget_ms;
+    });
+    if (taken > called) after_step(), --steps_left_;  // a failed step: the world changed too
   }
   if (ended()) controls_.playing = before_.playing = false;
 }
@@ -143,6 +151,10 @@ milliseconds Inspector::idle_wait() const {
 void Inspector::step_once() {
   if (!live()) return;
   if (!sim().step()) return;
+  after_step();
+}
+
+void Inspector::after_step() {
   world_stale_ = true;
   ++rate_steps_;
   if (selection_.kind == Selection::Kind::kContact &&

@@ -76,6 +76,7 @@ class Inspector {
   bool frame_due() const;
   std::chrono::milliseconds idle_wait() const;
   void step_once();
+  void after_step();  // a step's bookkeeping: the picture is stale, the rate, the history
   void draw_and_publish(bool input);
   void render_world();
   void render_panel(double dt);

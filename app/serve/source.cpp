@@ -57,6 +57,30 @@ bool LiveSim::step() {
     ended_ = "numerical failure: " + world_.failure()->message;
     return true;
   }
+  after_step();
+  return true;
+}
+
+std::int64_t LiveSim::advance(std::int64_t steps, const std::function<bool()>& after_each) {
+  if (!ended_.empty() || steps <= 0) return 0;
+  std::int64_t taken = 0;
+  if (exp_) exp_->protocol().prepare(world_);
+  const bool healthy = world_.advance(steps, [&] {
+    ++taken;
+    after_step();
+    const bool more = after_each();
+    if (!more || !ended_.empty() || taken == steps) return false;
+    if (exp_) exp_->protocol().prepare(world_);  // the next step's loads
+    return true;
+  });
+  if (!healthy) {
+    ended_ = "numerical failure: " + world_.failure()->message;
+    ++taken;  // the failed step, as step() counts it
+  }
+  return taken;
+}
+
+void LiveSim::after_step() {
   if (exp_) {
     try {
       const ProtocolEvents ev = exp_->after_step(world_, rows_);
@@ -71,7 +95,6 @@ bool LiveSim::step() {
   } else if (world_.step_count() >= file_->steps) {
     ended_ = "the scene's run is done (" + std::to_string(file_->steps) + " steps)";
   }
-  return true;
 }
 
 Frame LiveSim::frame() const {

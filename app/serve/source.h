@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -40,6 +41,10 @@ class LiveSim {
   const World& world() const { return world_; }
   /// One step with the protocol's loads. False (and nothing done) once the run has ended.
   bool step();
+  /// Up to `steps` steps as step() takes them, in one World::advance (so that with several
+  /// threads the team stays together across them), calling `after_each` after every step on this
+  /// thread; it stops when that returns false or the run ends. Returns the steps taken.
+  std::int64_t advance(std::int64_t steps, const std::function<bool()>& after_each);
   /// Why the run ended (the protocol is done, the scene's steps are done, a failure); "" running.
   const std::string& ended() const { return ended_; }
   /// A Frame of the current state, with the experiment's references (displacement since the
@@ -60,6 +65,8 @@ class LiveSim {
   ExperimentRows rows_;  // the experiment's table rows: not written anywhere here
   std::shared_ptr<const std::vector<ConvexPolygon>> shapes_;
   std::string ended_;
+
+  void after_step();  // the protocol's events after a step, and whether the run has ended
 };
 
 /// A finished run: its recorded cycle ends. Not thread-safe.
