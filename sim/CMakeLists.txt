@@ -38,3 +38,7 @@ target_link_libraries(ratchet_sim_voronoi PUBLIC ratchet_sim PRIVATE CGAL::CGAL)
 # auto-vectorisation there (GCC 12 turns some two-component expressions into FMA-based vector code
 # under an AVX-512 target, -ffp-contract=off notwithstanding).
 set_source_files_properties(src/geometry/overlap_avx512.cpp PROPERTIES COMPILE_OPTIONS "-fno-tree-vectorize")
+# The clipper's functions start on a 64-byte line, so that where the linker puts them does not move
+# their loops across fetch and op-cache boundaries: with GCC's 16-byte default, the same code ran
+# 5-10 % slower in `ratchet` than in a harness beside it (bench contacts' (a), the same code).
+set_source_files_properties(src/geometry/overlap.cpp PROPERTIES COMPILE_OPTIONS "-falign-functions=64")
