@@ -184,22 +184,22 @@ int run_step_bench(const StepBenchOptions& o) {
   measure(configs, o.steps, o.rounds, probe, capacity, transfer_ns);
 
   std::printf("\n%-13s %7s %9s %11s %11s %8s   %s\n", "variant", "threads", "us/step", "updates/s",
-              "checks/s", "speedup", "phases (us/step): predict neighbours contacts walls integrate");
+              "checks/s", "speedup", "phases (us/step): predict neighbours contacts walls integrate wait");
   StepProfile full_one;  // the full model on one thread, all rounds, for the pair counts below
   double full_updates_one = 0.0, full_speedup = 0.0;  // for the targets' verdict
   for (std::size_t k = 0; k < configs.size(); ++k) {
     const Config& c = configs[k];
     const Config& one = configs[k - k % 2];  // the same variant on one thread
     StepProfile sum;
-    std::vector<double> ratio, phase[5];
+    std::vector<double> ratio, phase[6];
     for (std::size_t r = 0; r < c.us.size(); ++r) {
       const StepProfile& p = c.profile[r];
       sum.steps += p.steps, sum.pair_checks += p.pair_checks, sum.contact_updates += p.contact_updates;
       sum.pairs_apart += p.pairs_apart, sum.wall_contacts += p.wall_contacts;
       ratio.push_back(one.us[r] / c.us[r]);
       const double per = 1e6 / static_cast<double>(std::max<std::int64_t>(p.steps, 1));
-      const double ph[5] = {p.predict, p.neighbours, p.contacts, p.walls, p.integrate};
-      for (int q = 0; q < 5; ++q) phase[q].push_back(ph[q] * per);
+      const double ph[6] = {p.predict, p.neighbours, p.contacts, p.walls, p.integrate, p.waits};
+      for (int q = 0; q < 6; ++q) phase[q].push_back(ph[q] * per);
     }
     if (k == 0) full_one = sum;
     if (k == 1) full_speedup = median(ratio);
@@ -208,9 +208,9 @@ int run_step_bench(const StepBenchOptions& o) {
     const double updates = static_cast<double>(sum.contact_updates) / steps / (us * 1e-6);
     const double checks = static_cast<double>(sum.pair_checks) / steps / (us * 1e-6);
     if (k == 0) full_updates_one = updates;
-    std::printf("%-13s %7d %9.1f %10.2fM %10.2fM %7.2fx   %.1f %.1f %.1f %.1f %.1f\n", c.name, c.threads, us,
-                updates / 1e6, checks / 1e6, median(ratio), median(phase[0]), median(phase[1]),
-                median(phase[2]), median(phase[3]), median(phase[4]));
+    std::printf("%-13s %7d %9.1f %10.2fM %10.2fM %7.2fx   %.1f %.1f %.1f %.1f %.1f %.1f\n", c.name, c.threads,
+                us, updates / 1e6, checks / 1e6, median(ratio), median(phase[0]), median(phase[1]),
+                median(phase[2]), median(phase[3]), median(phase[4]), median(phase[5]));
   }
   std::printf(
       "\nmedians of %d rounds of %lld steps each; the configurations take turns round by round, and the\n"
@@ -233,7 +233,8 @@ int run_step_bench(const StepBenchOptions& o) {
   std::printf(
       "\nupdates/s: overlapping grain-grain pairs whose force and memory were updated; checks/s: candidate "
       "pairs\n"
-      "of the neighbour list tested.\n");
+      "of the neighbour list tested. phases: thread 0's own work; wait: its time at the step's two barriers\n"
+      "(after the poses and before the force sums), where the other thread's share took longer.\n");
   std::printf(
       "\ntargets (issue 3), full model: one core >= 8 M updates/s: %s (%.2f M); two threads >= 1.7x: %s "
       "(%.2fx)\n",

@@ -769,7 +769,7 @@ class Run {
     field("profile_seconds",
           "{\"predict\": " + format("%.6g", p.predict) + ", \"neighbours\": " + format("%.6g", p.neighbours) +
               ", \"contacts\": " + format("%.6g", p.contacts) + ", \"walls\": " + format("%.6g", p.walls) +
-              ", \"integrate\": " + format("%.6g", p.integrate) +
+              ", \"integrate\": " + format("%.6g", p.integrate) + ", \"waits\": " + format("%.6g", p.waits) +
               ", \"total\": " + format("%.6g", p.total()) + "}");
     field("profile_counts",
           "{\"steps\": " + std::to_string(p.steps) + ", \"pair_checks\": " + std::to_string(p.pair_checks) +

@@ -71,7 +71,7 @@ case $check in
     for v in "full model" frictionless undamped; do
       [ "$(grep -c "^$v " "$work/out.txt")" -eq 2 ] || fail "rows for '$v' missing"
     done
-    grep -q "phases (us/step): predict neighbours contacts walls integrate" "$work/out.txt" || fail "phase header missing"
+    grep -q "phases (us/step): predict neighbours contacts walls integrate wait" "$work/out.txt" || fail "phase header missing"
     # The machine's two cores, probed in every round, and the verdict on the targets.
     grep -Eq "^  compute capacity  [0-9]+\.[0-9]{2}x \([0-9.]+-[0-9.]+x\)" "$work/out.txt" || fail "capacity line missing"
     grep -Eq "^  cache-line transfer between the cores  [0-9]+ ns \([0-9]+-[0-9]+ ns\)" "$work/out.txt" || fail "transfer line missing"

@@ -464,6 +464,7 @@ void World::Impl::forces_begin(ForcePass& pass) {
   split_work();
   pass.rebuild_seconds = 0.0;
   pass.t0 = pass.t_poses = pass.t_contacts = pass.t_correct = pass.t_end = Clock::now();
+  pass.wait_poses = pass.wait_sums = 0.0;
 }
 
 // All the per-step loops, run by each thread of a team on its own blocks: a parallel region costs
@@ -503,7 +504,13 @@ void World::Impl::forces_body(ForcePass& pass, detail::SpinBarrier& barrier, int
     }
     poses_and_travel(*this, grains);
   });
-  barrier.wait(sense);
+  if (t == 0) {
+    const auto t_wait = Clock::now();
+    barrier.wait(sense);
+    pass.wait_poses = seconds_since(t_wait);
+  } else {
+    barrier.wait(sense);
+  }
   if (advance) {
     detail::NeighbourList::Farthest moved;
     for (int u = 0; u < team; ++u) {
@@ -531,7 +538,13 @@ void World::Impl::forces_body(ForcePass& pass, detail::SpinBarrier& barrier, int
     wall_kernel(*this, dt_memory, grains, mine, wall_terms[static_cast<std::size_t>(b)]);
   });
   mine.busy = seconds_since(t_mine);
-  barrier.wait(sense);
+  if (t == 0) {
+    const auto t_wait = Clock::now();
+    barrier.wait(sense);
+    pass.wait_sums = seconds_since(t_wait);
+  } else {
+    barrier.wait(sense);
+  }
   // Per grain: forces in key order, then the wall slots, then gravity.
   each_block([&](Range grains, int) {
     for (auto i = grains.begin; i < grains.end; ++i) {
@@ -665,7 +678,11 @@ void World::Impl::forces_end(const ForcePass& pass) {
   bad_pair = sum.bad_pair == kNone ? -1 : sum.bad_pair;
   bad_wall = sum.bad_wall == kNone ? -1 : sum.bad_wall;
   const double correct_seconds = std::chrono::duration<double>(pass.t_end - pass.t_correct).count();
-  profile.predict += std::chrono::duration<double>(pass.t_poses - pass.t0).count() - pass.rebuild_seconds;
+  // Thread 0's wait at the poses' barrier falls between t0 and t_poses, at the sums' barrier
+  // between t_contacts and t_correct: counted apart, so that the phases are its own work.
+  profile.waits += pass.wait_poses + pass.wait_sums;
+  profile.predict +=
+      std::chrono::duration<double>(pass.t_poses - pass.t0).count() - pass.rebuild_seconds - pass.wait_poses;
   profile.neighbours += pass.rebuild_seconds;
   profile.integrate += correct_seconds;
   profile.contacts += std::chrono::duration<double>(pass.t_contacts - pass.t_poses).count();
@@ -698,7 +715,7 @@ void World::Impl::forces_end(const ForcePass& pass) {
     wall_acc_new[k] = force / scene.walls[k]->mass;
   }
   profile.wall_contacts += wall_contacts;
-  profile.walls += seconds_since(pass.t_contacts) - correct_seconds;
+  profile.walls += seconds_since(pass.t_contacts) - correct_seconds - pass.wait_sums;
 }
 
 void World::Impl::correct_grains(std::size_t lo, std::size_t m) {

@@ -297,6 +297,7 @@ struct World::Impl {
     double dt_memory = 0.0;
     bool advance = false;
     Clock::time_point t0{}, t_poses{}, t_contacts{}, t_correct{}, t_end{};  ///< thread 0's phase clock
+    double wait_poses = 0.0, wait_sums = 0.0;  ///< thread 0's time at the two barriers
     double rebuild_seconds = 0.0;
     bool keep = false;  ///< the last check's blocks are pending: each thread copies its own first
   };

@@ -25,13 +25,16 @@ namespace ratchet {
 /// Where the time of the steps so far went (unit: seconds), and what was done.
 struct StepProfile {
   double predict = 0.0, neighbours = 0.0, contacts = 0.0, walls = 0.0, integrate = 0.0;
+  /// Thread 0's time at the step's two barriers, waiting for the other threads (0 on one thread):
+  /// with several threads, the phases above are thread 0's own work.
+  double waits = 0.0;
   std::int64_t steps = 0;
   std::int64_t pair_checks = 0;      ///< candidate pairs tested (grain–grain)
   std::int64_t contact_updates = 0;  ///< grain–grain contacts with an overlap, force and memory updated
   std::int64_t pairs_apart = 0;      ///< candidate pairs skipped as proven apart (no overlap computed)
   std::int64_t wall_contacts = 0;    ///< grain–wall contacts updated
   std::int64_t rebuilds = 0;         ///< neighbour-list builds
-  double total() const { return predict + neighbours + contacts + walls + integrate; }
+  double total() const { return predict + neighbours + contacts + walls + integrate + waits; }
 };
 
 /// A numerical failure: the run must stop. `message` names the step, the grains and the likely cause.
