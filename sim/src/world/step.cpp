@@ -504,7 +504,7 @@ void World::Impl::forces_body(ForcePass& pass, detail::SpinBarrier& barrier, int
     }
     poses_and_travel(*this, grains);
   });
-  if (t == 0) {
+  if (t == 0 && team > 1) {  // (one thread does not wait: no clock)
     const auto t_wait = Clock::now();
     barrier.wait(sense);
     pass.wait_poses = seconds_since(t_wait);
@@ -538,7 +538,7 @@ void World::Impl::forces_body(ForcePass& pass, detail::SpinBarrier& barrier, int
     wall_kernel(*this, dt_memory, grains, mine, wall_terms[static_cast<std::size_t>(b)]);
   });
   mine.busy = seconds_since(t_mine);
-  if (t == 0) {
+  if (t == 0 && team > 1) {  // (one thread does not wait: no clock)
     const auto t_wait = Clock::now();
     barrier.wait(sense);
     pass.wait_sums = seconds_since(t_wait);
