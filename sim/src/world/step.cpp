@@ -489,6 +489,13 @@ void World::Impl::forces_body(ForcePass& pass, detail::SpinBarrier& barrier, int
   const auto blocks = static_cast<int>(grain_split.size()) - 1;
   ThreadTally& mine = tally[static_cast<std::size_t>(t)];
   if (t == 0) team_size = team;
+  // A barrier of the step; thread 0 times its wait there (one thread does not wait: no clock).
+  auto wait = [&](double& seconds) {
+    if (t != 0 || team == 1) return barrier.wait(sense);
+    const auto t_wait = Clock::now();
+    barrier.wait(sense);
+    seconds = seconds_since(t_wait);
+  };
   // This thread's blocks: every team-th from its own (one, when the team is as asked).
   auto each_block = [&](auto&& f) {
     for (int b = t; b < blocks; b += team) f(Range{grain_split[b], grain_split[b + 1]}, b);
@@ -504,13 +511,7 @@ void World::Impl::forces_body(ForcePass& pass, detail::SpinBarrier& barrier, int
     }
     poses_and_travel(*this, grains);
   });
-  if (t == 0 && team > 1) {  // (one thread does not wait: no clock)
-    const auto t_wait = Clock::now();
-    barrier.wait(sense);
-    pass.wait_poses = seconds_since(t_wait);
-  } else {
-    barrier.wait(sense);
-  }
+  wait(pass.wait_poses);
   if (advance) {
     detail::NeighbourList::Farthest moved;
     for (int u = 0; u < team; ++u) {
@@ -538,13 +539,7 @@ void World::Impl::forces_body(ForcePass& pass, detail::SpinBarrier& barrier, int
     wall_kernel(*this, dt_memory, grains, mine, wall_terms[static_cast<std::size_t>(b)]);
   });
   mine.busy = seconds_since(t_mine);
-  if (t == 0 && team > 1) {  // (one thread does not wait: no clock)
-    const auto t_wait = Clock::now();
-    barrier.wait(sense);
-    pass.wait_sums = seconds_since(t_wait);
-  } else {
-    barrier.wait(sense);
-  }
+  wait(pass.wait_sums);
   // Per grain: forces in key order, then the wall slots, then gravity.
   each_block([&](Range grains, int) {
     for (auto i = grains.begin; i < grains.end; ++i) {
