@@ -202,6 +202,27 @@ TEST_CASE("neighbours: the list is rebuilt when grains have moved by the skin", 
   CHECK(w.velocity(1).x() > 0.05);
 }
 
+TEST_CASE("profile: thread 0's barrier waits apart from the phases, none on one thread", "[world][threads]") {
+  // StepProfile::waits is thread 0's time at the step's two barriers: no clock on one thread (so
+  // exactly 0), and some time on two (each wait is at least a clock read); total() counts it.
+  SceneDef s;
+  for (int k = 0; k < 16; ++k)
+    s.grains.push_back(grain(rectangle(0.9, 0.9), Vec2(1.0 * (k % 4), 1.0 * (k / 4)), Vec2(0.01, 0.0)));
+  s.dt = 0.01;
+  for (int threads : {1, 2}) {
+    World w = make_world(s);
+    w.set_threads(threads);
+    REQUIRE(w.advance(50));
+    const StepProfile& p = w.profile();
+    INFO(threads << " threads: waits " << p.waits << " s");
+    if (threads == 1)
+      CHECK(p.waits == 0.0);
+    else
+      CHECK(p.waits > 0.0);
+    CHECK(p.total() == p.predict + p.neighbours + p.contacts + p.walls + p.integrate + p.waits);
+  }
+}
+
 TEST_CASE("checkpoint: resuming gives bitwise the same trajectory", "[world][checkpoint]") {
   for (IntegratorKind integrator : {IntegratorKind::kGear5, IntegratorKind::kVerlet}) {
     SceneDef s = voronoi_box(6, 6, 8);
