@@ -574,13 +574,6 @@ namespace {
 
 using V4 = __m256d;
 
-// Lane j of the result set when j < n − base, for −4 ≤ n − base ≤ 8: a window on a row of eight
-// set lanes and eight clear ones.
-alignas(64) constexpr std::int64_t kLaneWindow[16] = {-1, -1, -1, -1, -1, -1, -1, -1, 0, 0, 0, 0, 0, 0, 0, 0};
-RATCHET_AVX2 inline __m256i lanes_below(int n, int base) {
-  return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(kLaneWindow + 8 - (n - base)));
-}
-
 // Bit j of the result: the sign of lane j of m0, bit 4 + j that of m1.
 RATCHET_AVX2 inline unsigned bits(V4 m0, V4 m1) {
   return static_cast<unsigned>(_mm256_movemask_pd(m0)) | static_cast<unsigned>(_mm256_movemask_pd(m1)) << 4;
@@ -768,6 +761,10 @@ RATCHET_AVX2 inline void fan_columns(V4 px, V4 py, V4 qx, V4 qy, V4 c[4]) {
 
 // The clips after the facing line, for a polygon of at most 4 vertices in lanes: kOpen with the
 // clipped polygon in p, or how the pair ended.
+//
+// kWrap: line facing + j may be past a's last; without it a has at most 8 lines, and lane
+// facing + j is line facing + j mod na (ConvexPolygon::Lanes).
+template <bool kWrap>
 [[gnu::always_inline]] RATCHET_AVX2 inline Lanes lanes_clips(Lanes4& p, const ConvexPolygon& a,
                                                              const overlap_detail::PairFrame& f, int facing,
                                                              std::uint64_t todo, Wide& wide, Overlap& out) {
@@ -777,11 +774,11 @@ RATCHET_AVX2 inline void fan_columns(V4 px, V4 py, V4 qx, V4 qy, V4 c[4]) {
   const double sure = overlap_detail::sure_outside(f.ra, f.rb);
   const V4 zero = _mm256_setzero_pd(), vsure = _mm256_set1_pd(sure);
   alignas(32) double xs[4], ys[4];
+  int n = p.n;
+  unsigned all = (1u << n) - 1u;
   while (todo != 0) {
     int k = facing + __builtin_ctzll(todo);
-    k -= (k >= na) ? na : 0;
-    const int n = p.n;
-    const unsigned all = (1u << n) - 1u;
+    if constexpr (kWrap) k -= (k >= na) ? na : 0;
     const V4 d = _mm256_sub_pd(_mm256_add_pd(_mm256_mul_pd(_mm256_set1_pd(al.nx[k]), p.x),
                                              _mm256_mul_pd(_mm256_set1_pd(al.ny[k]), p.y)),
                                _mm256_set1_pd(al.off[k]));
@@ -818,7 +815,8 @@ RATCHET_AVX2 inline void fan_columns(V4 px, V4 py, V4 qx, V4 qy, V4 c[4]) {
                            _mm256_broadcast_sd(&ys[l]), last);
     const unsigned rot = ((p.owner >> e) | (p.owner << (n - e))) & all;
     p.owner = (rot & ((1u << (run + 1)) - 1u)) | (1u << (run + 1));
-    p.n = run + 2;
+    p.n = n = run + 2;
+    all = (1u << n) - 1u;
   }
   return Lanes::kOpen;
 }
@@ -848,7 +846,7 @@ RATCHET_AVX2 inline void fan_columns(V4 px, V4 py, V4 qx, V4 qy, V4 c[4]) {
                                                             const ConvexPolygon& b,
                                                             const overlap_detail::PairFrame& f, int facing,
                                                             std::uint64_t todo, Wide& wide, Overlap& out) {
-  const Lanes r = lanes_clips(p, a, f, facing, todo, wide, out);
+  const Lanes r = lanes_clips<true>(p, a, f, facing, todo, wide, out);
   return r == Lanes::kOpen ? lanes_fan(p, a, pa, b, f, out) : r;
 }
 
@@ -1002,34 +1000,34 @@ struct PairLanes {
     return;
   }
   S.st = Lanes::kScalar;
+  // A frame that is not finite: the scalar loop's order decides (n·dr could be NaN, and the
+  // largest of it undefined). One test of both coordinates: NaN fails it, and so does infinity.
+  if (!(std::abs(f.drx) + std::abs(f.dry) <= std::numeric_limits<double>::max())) return;
   const ConvexPolygon::Lanes& al = a.lanes();
   int facing;
-  std::uint64_t reach_mask;
+  unsigned reach_mask;
+  const unsigned valid = (1u << na) - 1u;
   {
+    // Lanes from na on repeat a's lines (ConvexPolygon::Lanes): the largest over the two
+    // registers is the largest over the lines, and its first lane is the line it repeats.
     const V4 nx0 = _mm256_load_pd(al.nx), ny0 = _mm256_load_pd(al.ny);
     const V4 nx1 = _mm256_load_pd(al.nx + 4), ny1 = _mm256_load_pd(al.ny + 4);
     const V4 off0 = _mm256_load_pd(al.off), off1 = _mm256_load_pd(al.off + 4);
-    const __m256i valid0 = lanes_below(na, 0), valid1 = lanes_below(na, 4);
     const V4 drx = _mm256_set1_pd(f.drx), dry = _mm256_set1_pd(f.dry);
     const V4 v0 = _mm256_add_pd(_mm256_mul_pd(nx0, drx), _mm256_mul_pd(ny0, dry));
     const V4 v1 = _mm256_add_pd(_mm256_mul_pd(nx1, drx), _mm256_mul_pd(ny1, dry));
-    const unsigned valid = (1u << na) - 1u;
-    if ((bits(_mm256_cmp_pd(v0, v0, _CMP_UNORD_Q), _mm256_cmp_pd(v1, v1, _CMP_UNORD_Q)) & valid) != 0)
-      return;  // a NaN: the scalar loop's order decides
-    const V4 lowest = _mm256_set1_pd(-std::numeric_limits<double>::infinity());
-    const V4 w0 = _mm256_blendv_pd(lowest, v0, _mm256_castsi256_pd(valid0));
-    const V4 w1 = _mm256_blendv_pd(lowest, v1, _mm256_castsi256_pd(valid1));
-    V4 m = _mm256_max_pd(w0, w1);
+    V4 m = _mm256_max_pd(v0, v1);
     m = _mm256_max_pd(m, _mm256_permute2f128_pd(m, m, 1));
     m = _mm256_max_pd(m, _mm256_permute_pd(m, 0b0101));  // the largest in every lane
-    facing = __builtin_ctz(bits(_mm256_cmp_pd(w0, m, _CMP_EQ_OQ), _mm256_cmp_pd(w1, m, _CMP_EQ_OQ)) & valid);
+    facing = __builtin_ctz(bits(_mm256_cmp_pd(v0, m, _CMP_EQ_OQ), _mm256_cmp_pd(v1, m, _CMP_EQ_OQ)));
     const V4 minus_rb = _mm256_set1_pd(-f.rb);
     reach_mask = bits(_mm256_cmp_pd(_mm256_sub_pd(v0, off0), minus_rb, _CMP_GT_OQ),
                       _mm256_cmp_pd(_mm256_sub_pd(v1, off1), minus_rb, _CMP_GT_OQ)) &
                  valid;
   }
   // The reaching lines in the order facing, facing + 1, …; the facing line must cut first.
-  const std::uint64_t todo = overlap_detail::rotate_lines(reach_mask, facing, na);
+  // rotate_lines for na ≤ 8, by a shift of the mask written out twice.
+  const std::uint64_t todo = ((reach_mask | (reach_mask << na)) >> facing) & valid;
   if ((todo & 1) == 0) return;
   S.facing = facing, S.todo = todo, S.go = true;
 }
@@ -1098,7 +1096,7 @@ struct PairLanes {
 
 // Stage 4: the clips left (lanes_clips), then S.st says how they ended.
 [[gnu::always_inline]] RATCHET_AVX2 inline void lanes_later_clips(PairLanes& S, Wide& wide, Overlap& out) {
-  S.st = lanes_clips(S.p, *S.a, S.f, S.facing, S.todo, wide, out);
+  S.st = lanes_clips<false>(S.p, *S.a, S.f, S.facing, S.todo, wide, out);
 }
 
 // The rest of a pair after stage 4 (or after a stage that left the path): the fan and finish, the

@@ -100,12 +100,14 @@ Result<ConvexPolygon> ConvexPolygon::from_vertices(std::span<const Vec2> in, Vec
   poly.polar_moment_ = j / 12.0;
   poly.bounding_radius_ = radius;
   poly.size_ = n;
-  if (n <= kLaneCount)
-    for (int k = 0; k < n; ++k) {
+  if (n <= kLaneCount) {
+    for (int k = 0; k < n; ++k)
       poly.lanes_.vx[k] = poly.vertices_[k].x(), poly.lanes_.vy[k] = poly.vertices_[k].y();
-      poly.lanes_.nx[k] = poly.normals_[k].x(), poly.lanes_.ny[k] = poly.normals_[k].y();
-      poly.lanes_.off[k] = poly.offsets_[k];
+    for (int k = 0; k < kLaneCount; ++k) {  // the lines again from lane n on (Lanes)
+      poly.lanes_.nx[k] = poly.normals_[k % n].x(), poly.lanes_.ny[k] = poly.normals_[k % n].y();
+      poly.lanes_.off[k] = poly.offsets_[k % n];
     }
+  }
   if (centroid_out) *centroid_out = centroid;
   return poly;
 }

@@ -105,10 +105,12 @@ TEST_CASE("polygon: near-degenerate but valid grains are accepted", "[geometry][
       ConvexPolygon::from_vertices(std::vector<Vec2>{{0, 0}, {1, 0}, {1, 1}, {0.5, 1 + rise}, {0, 1}}).ok());
 }
 
-TEST_CASE("polygon: the lanes hold the vertices, normals and offsets, zero beyond the last",
+TEST_CASE("polygon: the lanes hold the vertices (zero beyond the last) and the edges (repeated)",
           "[geometry][polygon]") {
-  // The vector overlap paths load whole registers from the lanes and rely on the padding being 0.
-  for (int n : {3, 4, 5, 8, 9}) {
+  // The vector overlap paths load whole registers from the lanes: vertex padding 0 keeps b's
+  // spare lanes finite; the repeated edges let the small path index line f + j without a
+  // wrap-around and take a maximum over a register without masking its spare lanes.
+  for (int n : {3, 4, 5, 7, 8, 9, 16, 17}) {
     std::vector<Vec2> v;
     for (int k = 0; k < n; ++k) {
       const double t = 2.0 * std::numbers::pi * (k + 0.3) / n;
@@ -125,9 +127,10 @@ TEST_CASE("polygon: the lanes hold the vertices, normals and offsets, zero beyon
       const bool in = held && k < n;
       CHECK(l.vx[k] == (in ? g.vertex(k).x() : 0.0));
       CHECK(l.vy[k] == (in ? g.vertex(k).y() : 0.0));
-      CHECK(l.nx[k] == (in ? g.normal(k).x() : 0.0));
-      CHECK(l.ny[k] == (in ? g.normal(k).y() : 0.0));
-      CHECK(l.off[k] == (in ? g.offset(k) : 0.0));
+      // Edge lanes from n on repeat the edges: lane k holds edge k mod n.
+      CHECK(l.nx[k] == (held ? g.normal(k % n).x() : 0.0));
+      CHECK(l.ny[k] == (held ? g.normal(k % n).y() : 0.0));
+      CHECK(l.off[k] == (held ? g.offset(k % n) : 0.0));
     }
   }
 }

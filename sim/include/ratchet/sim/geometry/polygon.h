@@ -52,9 +52,12 @@ class ConvexPolygon {
 
   /// Polygons of at most this many vertices also keep their vertices, normals and offsets in lanes.
   static constexpr int kLaneCount = 16;
-  /// The vertices, normals and offsets deinterleaved (x of vertex k at vx[k], …), lanes from
-  /// size() on 0: what the vector overlap paths load as whole registers, where a load from the
-  /// interleaved arrays needed masks and shuffles. All 0 for a polygon of more than kLaneCount.
+  /// The vertices, normals and offsets deinterleaved (x of vertex k at vx[k], …): what the vector
+  /// overlap paths load as whole registers, where a load from the interleaved arrays needed masks
+  /// and shuffles. Vertex lanes from size() on are 0; edge lane k ≥ size() holds edge k mod size(),
+  /// so that line f + j (f, j < size() ≤ 8) is at lane f + j without a wrap-around, and the
+  /// lanes of a register beyond size() repeat lines before them (a maximum over the register, and
+  /// its first lane, are the valid lanes'). All 0 for a polygon of more than kLaneCount.
   struct Lanes {
     alignas(32) double vx[kLaneCount], vy[kLaneCount];
     alignas(32) double nx[kLaneCount], ny[kLaneCount], off[kLaneCount];
