@@ -983,8 +983,8 @@ struct PairLanes {
   bool go;             // still on the path: the next stage runs
   Lanes st;            // how the pair ended when go is false
   Lanes4 p;            // after the facing clip: the polygon in lanes
-  // b in a's frame, and the distances of its vertices from the facing line.
-  alignas(32) double bx[8], by[8], bd[8];
+  // b in a's frame, and the crossings of its edges i → i+1 with the facing line.
+  alignas(32) double bx[8], by[8], fxc[8], fyc[8];
 };
 
 // Stage 1: the frame, the facing line (the first largest n_k·dr) and the lines b's bounding circle
@@ -1032,7 +1032,9 @@ struct PairLanes {
   S.facing = facing, S.todo = todo, S.go = true;
 }
 
-// Stage 2: b in a's body frame and its distances from the facing line (clip_line's).
+// Stage 2: b in a's body frame, its distances from the facing line (clip_line's) and the crossing
+// on every edge i → i+1 with it (lanes_rest's), so that the first clip only picks two and its
+// divisions run beside the bit work that finds them.
 [[gnu::always_inline]] RATCHET_AVX2 inline void lanes_facing(PairLanes& S) {
   const ConvexPolygon::Lanes& al = S.a->lanes();
   const ConvexPolygon::Lanes& bl = S.b->lanes();
@@ -1050,17 +1052,24 @@ struct PairLanes {
   const V4 c = _mm256_set1_pd(al.off[S.facing]);
   const V4 d0 = _mm256_sub_pd(_mm256_add_pd(_mm256_mul_pd(nx, x0), _mm256_mul_pd(ny, y0)), c);
   const V4 d1 = _mm256_sub_pd(_mm256_add_pd(_mm256_mul_pd(nx, x1), _mm256_mul_pd(ny, y1)), c);
-  _mm256_store_pd(S.bd, d0), _mm256_store_pd(S.bd + 4, d1);
   const V4 zero = _mm256_setzero_pd();
-  S.om = bits(_mm256_cmp_pd(d0, zero, _CMP_GT_OQ), _mm256_cmp_pd(d1, zero, _CMP_GT_OQ)) & ((1u << nb) - 1u);
+  const V4 out0 = _mm256_cmp_pd(d0, zero, _CMP_GT_OQ), out1 = _mm256_cmp_pd(d1, zero, _CMP_GT_OQ);
+  S.om = bits(out0, out1) & ((1u << nb) - 1u);
+  // Lane i+1 of vertex i is the next lane, and vertex 0 for i = nb−1.
+  V4 xn0, yn0, dn0, xn1 = x1, yn1 = y1, dn1 = d1;
+  if (nb <= 4) {
+    xn0 = permute4(x0, nb, 1), yn0 = permute4(y0, nb, 1), dn0 = permute4(d0, nb, 1);
+  } else {
+    xn0 = next_low(x0, x1), yn0 = next_low(y0, y1), dn0 = next_low(d0, d1);
+    const V4 wrap = lane_mask(1u << (nb - 5));
+    xn1 = next_high(x0, x1, nb, wrap), yn1 = next_high(y0, y1, nb, wrap), dn1 = next_high(d0, d1, nb, wrap);
+  }
+  crossings_into(x0, y0, d0, out0, xn0, yn0, dn0, S.fxc, S.fyc);
+  if (nb > 4) crossings_into(x1, y1, d1, out1, xn1, yn1, dn1, S.fxc + 4, S.fyc + 4);
 }
 
 // Stage 3: the facing line's clip (clip_known's fast path, value for value), when it leaves at
-// most 4 vertices: b's edges, then the clipper's from the leaving crossing. Only the two
-// crossings it keeps are computed, the entering one in lane 0 and the leaving one in lane 1, by
-// the scalar clip's operations: t = d / (d − dn), then x + t (xn − x). (The crossings on all of
-// b's edges at once, before the bit work had found the two, took 40 instructions a pair more;
-// with two pairs interleaved, instructions cost more time than the longer chain.)
+// most 4 vertices: b's edges, then the clipper's from the leaving crossing.
 [[gnu::always_inline]] RATCHET_AVX2 inline void lanes_first_clip(PairLanes& S) {
   const int nb = S.b->size();
   const unsigned om = S.om, all = (1u << nb) - 1u;
@@ -1070,17 +1079,8 @@ struct PairLanes {
   const int e = r.enter, l = r.leave, run = r.run;
   if (!r.single || run > 2) return;
   S.todo &= S.todo - 1;
-  const int e1 = e + 1 == nb ? 0 : e + 1, l1 = l + 1 == nb ? 0 : l + 1;
-  // Edge e runs from outside (d > 0) to inside, edge l from inside to outside: neither
-  // difference is 0.
-  const __m128d d = _mm_setr_pd(S.bd[e], S.bd[l]), dn = _mm_setr_pd(S.bd[e1], S.bd[l1]);
-  const __m128d x = _mm_setr_pd(S.bx[e], S.bx[l]), xn = _mm_setr_pd(S.bx[e1], S.bx[l1]);
-  const __m128d y = _mm_setr_pd(S.by[e], S.by[l]), yn = _mm_setr_pd(S.by[e1], S.by[l1]);
-  const __m128d t = _mm_div_pd(d, _mm_sub_pd(d, dn));
-  const __m128d xc = _mm_add_pd(x, _mm_mul_pd(t, _mm_sub_pd(xn, x)));
-  const __m128d yc = _mm_add_pd(y, _mm_mul_pd(t, _mm_sub_pd(yn, y)));
-  const double xi = _mm_cvtsd_f64(xc), yi = _mm_cvtsd_f64(yc);
-  const double xo = _mm_cvtsd_f64(_mm_unpackhi_pd(xc, xc)), yo = _mm_cvtsd_f64(_mm_unpackhi_pd(yc, yc));
+  const int e1 = e + 1 == nb ? 0 : e + 1;
+  const double xi = S.fxc[e], yi = S.fyc[e], xo = S.fxc[l], yo = S.fyc[l];
   if (run == 1) {  // e+1 = l
     S.p.x = _mm256_setr_pd(xi, S.bx[e1], xo, xi);
     S.p.y = _mm256_setr_pd(yi, S.by[e1], yo, yi);
