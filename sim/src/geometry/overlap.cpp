@@ -728,81 +728,34 @@ RATCHET_AVX2 inline void fan_columns(V4 px, V4 py, V4 qx, V4 qy, V4 c[4]) {
   c[3] = _mm256_permute2f128_pd(t1, t3, 0x31);
 }
 
-// Two points (x0, y0, x1, y1) turned by (c, s), given c in every lane and sn = (−s, s, −s, s).
-RATCHET_AVX2 inline V4 turn_pairs(V4 c, V4 sn, V4 v) {
-  return _mm256_add_pd(_mm256_mul_pd(c, v), _mm256_mul_pd(sn, _mm256_permute_pd(v, 0b0101)));
-}
-
 // Area, centroid and, for one chain, normal, tangent and kind, from the fan sums a2, cx, cy (lanes
 // 0–2 of `sums`, read from the register: through memory they would put a store forwarding on the
 // pair's chain) of the polygon whose vertices are xs, ys and owner bits `owner`; kScalar (with
 // `out` untouched) when the scalar finish must decide: not one chain, a chord within the debris
 // length, an area too small to divide by.
-//
-// The values are those of the scalar finish (finish_overlap_one), by its operations: the
-// centroid's two divisions and the chord normal's two in one register; the four points (centroid,
-// normal, the chain's ends) turned into world axes two to a register, as (c x + (−s) y, c y + s x),
-// which is c x − s y and s x + c y bit for bit (negation is exact, addition commutes). Callgrind,
-// the benchmark's pairs: 19 instructions a pair fewer than the scalar statements.
 [[gnu::always_inline]] RATCHET_AVX2 inline Lanes finish_lanes(V4 sums, const double* xs, const double* ys,
                                                               unsigned owner, int n, const ConvexPolygon& a,
                                                               const Pose& pa, const ConvexPolygon& b,
                                                               const overlap_detail::PairFrame& f,
                                                               Overlap& out) {
-  const double a2 = _mm256_cvtsd_f64(sums);
+  const double a2 = _mm256_cvtsd_f64(sums), cx = _mm256_cvtsd_f64(_mm256_permute_pd(sums, 1)),
+               cy = _mm_cvtsd_f64(_mm256_extractf128_pd(sums, 1));
   // One chain: the owner changes exactly twice, from the clipper to b at `start`, back at `end`.
   int start, end;
   const bool two = overlap_detail::one_chain_small(owner, n, start, end);
-  const __m128d ps = _mm_setr_pd(xs[start], ys[start]), pe = _mm_setr_pd(xs[end], ys[end]);
-  const __m128d ch = _mm_sub_pd(pe, ps);  // the chain sum, end − start
-  const double chx = _mm_cvtsd_f64(ch), chy = _mm_cvtsd_f64(_mm_unpackhi_pd(ch, ch));
+  const double chx = xs[end] - xs[start], chy = ys[end] - ys[start];
   const double tol = f.tol;
-  const double q = chx * chx + chy * chy;
-  if (!two || !(q > 16.0 * tol * tol) || !(a2 > 1e-290)) return Lanes::kScalar;
-  const double area = 0.5 * a2, len = std::sqrt(q);  // len: the chain sum's norm
-  if (!(area > 0.0) || !(len > tol)) {               // (not reached: the test above rules both out)
-    const double cx = _mm256_cvtsd_f64(_mm256_permute_pd(sums, 1)),
-                 cy = _mm_cvtsd_f64(_mm256_extractf128_pd(sums, 1));
-    out.area = std::max(area, 0.0);
-    out.centroid = pa.q.apply(Vec2(xs[0] + cx / (3.0 * a2), ys[0] + cy / (3.0 * a2)));
-    if (!(area > 0.0)) {
-      out.area = 0.0;
-      set_normal(out, fallback_normal(-f.dr_world));
-      return Lanes::kDone;
-    }
-    overlap_detail::finish_overlap_one(out, Vec2(xs[start], ys[start]), Vec2(xs[end], ys[end]), a, pa, b,
-                                       f.dr_world, f.s, tol);
-    return Lanes::kDone;
-  }
-  // (cx, cy, chy, −chx) / (3 a2, 3 a2, len, len): the centroid from vertex 0, and perp_cw(sum) / len.
-  const V4 num = _mm256_insertf128_pd(_mm256_permute4x64_pd(sums, 0b1001),
-                                      _mm_xor_pd(_mm_permute_pd(ch, 1), _mm_setr_pd(0.0, -0.0)), 1);
-  const double a3 = 3.0 * a2;
-  const V4 r = _mm256_div_pd(num, _mm256_setr_pd(a3, a3, len, len));
-  // Vertex 0 added to the centroid; −0.0 leaves the normal's bits as they are.
-  const V4 cn = _mm256_add_pd(_mm256_setr_pd(xs[0], ys[0], -0.0, -0.0), r);
-  const V4 c = _mm256_set1_pd(pa.q.c);
-  const V4 sn = _mm256_xor_pd(_mm256_set1_pd(pa.q.s), _mm256_setr_pd(-0.0, 0.0, -0.0, 0.0));
-  const V4 cnw = turn_pairs(c, sn, cn);
-  const V4 sew = turn_pairs(c, sn, _mm256_insertf128_pd(_mm256_castpd128_pd256(ps), pe, 1));
+  if (!two || !(chx * chx + chy * chy > 16.0 * tol * tol) || !(a2 > 1e-290)) return Lanes::kScalar;
+  const double area = 0.5 * a2;
   out.area = std::max(area, 0.0);
-  _mm_storeu_pd(out.centroid.data(), _mm256_castpd256_pd128(cnw));
-  out.crossings = 2;
-  out.chain_count = 1;
-  _mm_storeu_pd(out.chains[0].start.data(), _mm256_castpd256_pd128(sew));
-  _mm_storeu_pd(out.chains[0].end.data(), _mm256_extractf128_pd(sew, 1));
-  // finish_normal_and_kind for one chain with a chord.
-  const double s = f.s;
-  if (!(out.area <= OverlapTolerance::kArea * s * s) &&
-      out.area >= OverlapTolerance::kContainment * std::min(a.area(), b.area())) {
-    out.kind = OverlapKind::kContainment;
+  out.centroid = pa.q.apply(Vec2(xs[0] + cx / (3.0 * a2), ys[0] + cy / (3.0 * a2)));
+  if (!(area > 0.0)) {
+    out.area = 0.0;
     set_normal(out, fallback_normal(-f.dr_world));
     return Lanes::kDone;
   }
-  out.kind = out.area <= OverlapTolerance::kArea * s * s ? OverlapKind::kTouching : OverlapKind::kContact;
-  const __m128d nw = _mm256_extractf128_pd(cnw, 1);
-  _mm_storeu_pd(out.normal.data(), nw);
-  _mm_storeu_pd(out.tangent.data(), _mm_xor_pd(_mm_permute_pd(nw, 1), _mm_setr_pd(-0.0, 0.0)));  // perp
+  overlap_detail::finish_overlap_one(out, Vec2(xs[start], ys[start]), Vec2(xs[end], ys[end]), a, pa, b,
+                                     f.dr_world, f.s, tol);
   return Lanes::kDone;
 }
 
@@ -1030,6 +983,7 @@ struct PairLanes {
   bool go;             // still on the path: the next stage runs
   Lanes st;            // how the pair ended when go is false
   Lanes4 p;            // after the facing clip: the polygon in lanes
+  // b in a's frame, and the crossings of its edges i → i+1 with the facing line.
   alignas(32) double bx[8], by[8], fxc[8], fyc[8];
 };
 
