@@ -63,8 +63,10 @@ target_sources(ratchet PRIVATE
 target_link_libraries(ratchet PRIVATE JPEG::JPEG ${RATCHET_HTTPLIB} Threads::Threads)
 
 # `ratchet bench accuracy` (issue 7): the study as a library, so that its test can run it in-process
-# (atomic_file.cpp is compiled in too; in the executable its own copy is the one linked).
-add_library(ratchet_accuracy STATIC commands/accuracy/study.cpp commands/accuracy/report.cpp io/atomic_file.cpp)
+# (atomic_file.cpp is compiled in too; in the executable its own copy is the one linked; the
+# executable's prepared_state.cpp takes state_check.cpp from here).
+add_library(ratchet_accuracy STATIC commands/accuracy/study.cpp commands/accuracy/report.cpp commands/state_check.cpp
+            io/atomic_file.cpp)
 target_include_directories(ratchet_accuracy PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ratchet_accuracy PUBLIC ratchet_scene ratchet_sim ratchet_sim_voronoi ratchet_render)
 target_compile_definitions(ratchet_accuracy PRIVATE RATCHET_VERSION="${PROJECT_VERSION}")

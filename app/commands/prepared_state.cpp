@@ -6,7 +6,9 @@
 #include <span>
 #include <stdexcept>
 
+#include "commands/state_check.h"
 #include "io/atomic_file.h"
+#include "io/text.h"
 #include "ratchet/sim/protocol/protocol.h"
 
 namespace ratchet::app {
@@ -17,6 +19,22 @@ World create_or_throw(const SceneDef& s) {
   if (!w) throw std::runtime_error("prepare: " + w.error());
   return std::move(w).value();
 }
+
+// A cached state is reused only if this build steps it as the build that cached it did (its key
+// holds state_check_line), and if it was prepared from this scene file's text (a changed
+// [protocol] or step count prepares again; the state's own scene hash covers the grains, walls
+// and effects). Before, a state cached by an older build was taken as it was: two builds compared
+// in turn then ran on different samples.
+std::string cache_key(const SceneFile& file, std::int64_t steps_without_protocol,
+                      std::span<const std::uint8_t> state) {
+  return "scene file " + io::text::hex(io::text::fnv1a(file.text)) + "\npreparation " +
+         (file.protocol ? std::string("stages") : std::to_string(steps_without_protocol) + " steps") + "\n" +
+         state_check_line(file.scene, state);
+}
+
+std::span<const std::uint8_t> as_bytes(const std::string& s) {
+  return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
+}
 }  // namespace
 
 World prepared_state(const SceneFile& file, std::int64_t steps_without_protocol,
@@ -26,12 +44,19 @@ World prepared_state(const SceneFile& file, std::int64_t steps_without_protocol,
                                ? "prepared-stages.bin"
                                : "prepared-" + std::to_string(steps_without_protocol) + "-steps.bin";
   const std::filesystem::path cache = cache_dir / name;
+  std::filesystem::path key_file = cache;
+  key_file.replace_extension(".key");
   World w = create_or_throw(file.scene);
   std::error_code ec;
   if (std::filesystem::exists(cache, ec)) {
     const std::string bytes = io::read_file(cache);
-    const auto* p = reinterpret_cast<const std::uint8_t*>(bytes.data());
-    if (w.restore_state(std::span<const std::uint8_t>(p, bytes.size())).ok()) return w;  // scene hash checked
+    if (w.restore_state(as_bytes(bytes)).ok()) {  // the scene hash checked
+      if (std::filesystem::exists(key_file, ec) &&
+          io::read_file(key_file) == cache_key(file, steps_without_protocol, as_bytes(bytes)))
+        return w;
+      std::printf("the cached state in %s was not written by this build from this scene file\n",
+                  cache.c_str());
+    }
     w = create_or_throw(file.scene);
   }
   w.set_threads(2);
@@ -60,6 +85,7 @@ World prepared_state(const SceneFile& file, std::int64_t steps_without_protocol,
   io::ensure_directory(cache_dir);
   const std::vector<std::uint8_t> bytes = w.save_state();
   io::write_atomic(cache, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+  io::write_atomic(key_file, cache_key(file, steps_without_protocol, bytes));  // after the state
   return w;
 }
 

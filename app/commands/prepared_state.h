@@ -12,8 +12,9 @@
 
 namespace ratchet::app {
 
-/// The prepared World: from `cache_dir` if a cache of this scene's preparation is there, otherwise
-/// prepared (2 threads; progress on stdout) and cached. With a [protocol] the World ends with the
+/// The prepared World: from `cache_dir` if a cache of this scene file's preparation is there and
+/// this build steps it as the build that wrote it did (a key file beside the state says so),
+/// otherwise prepared (2 threads; progress on stdout) and cached. With a [protocol] the World ends with the
 /// loads of the start of cycling. Throws std::runtime_error (exit 1) on a numerical failure.
 World prepared_state(const SceneFile& file, std::int64_t steps_without_protocol,
                      const std::filesystem::path& cache_dir);

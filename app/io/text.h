@@ -56,6 +56,13 @@ inline std::string json_string(std::string_view text) {
   return s + '"';
 }
 
+/// FNV-1a (64 bits) of `bytes`, continuing from `h`: a digest for cache keys, not a checksum
+/// against tampering.
+inline std::uint64_t fnv1a(std::string_view bytes, std::uint64_t h = 1469598103934665603ull) {
+  for (const char c : bytes) h = (h ^ static_cast<unsigned char>(c)) * 1099511628211ull;
+  return h;
+}
+
 inline std::string hex(std::uint64_t h) {
   char buf[24];
   std::snprintf(buf, sizeof buf, "0x%016" PRIx64, h);

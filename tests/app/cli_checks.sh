@@ -79,6 +79,18 @@ case $check in
     [ -s "$work/cache/prepared-200-steps.bin" ] || fail "compressed state not cached"
     "$ratchet" bench step --scene "$scenes/lattice.toml" --prepare-steps 200 --steps 50 --cache "$work/cache" >"$work/out2.txt" || fail "second bench step exited $?"
     grep -q "preparing" "$work/out2.txt" && fail "cached state not reused"
+    # The key beside the state: another scene file's text, or a state another build would step
+    # differently (its check hash changed here by hand), is prepared again.
+    key="$work/cache/prepared-200-steps.key"
+    grep -Eq "^after 20 steps 0x[0-9a-f]{16}$" "$key" || fail "no check hash in the cache key: $(cat "$key")"
+    { cat "$scenes/lattice.toml"; echo "# the same scene, another file"; } >"$work/lattice_copy.toml"
+    "$ratchet" bench step --scene "$work/lattice_copy.toml" --prepare-steps 200 --steps 50 --cache "$work/cache" >"$work/out3.txt" || fail "third bench step exited $?"
+    grep -q "^preparing" "$work/out3.txt" || fail "a cache from another scene file was reused"
+    sed -i 's/^after 20 steps 0x.*/after 20 steps 0x0123456789abcdef/' "$key"
+    "$ratchet" bench step --scene "$work/lattice_copy.toml" --prepare-steps 200 --steps 50 --cache "$work/cache" >"$work/out4.txt" || fail "fourth bench step exited $?"
+    grep -q "was not written by this build from this scene file" "$work/out4.txt" || fail "no word of the stale cache"
+    grep -q "^preparing" "$work/out4.txt" || fail "a cache another build would step differently was reused"
+    grep -q "0x0123456789abcdef" "$key" && fail "the stale key was not replaced"
     exit 0 ;;
   run_analytic_scenes)
     for s in resting_grain column impact wall_bounce incline tipping lattice; do

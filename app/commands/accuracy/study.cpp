@@ -22,6 +22,7 @@
 #include <stdexcept>
 
 #include "commands/commands.h"
+#include "commands/state_check.h"
 #include "io/atomic_file.h"
 #include "io/text.h"
 #include "ratchet/sim/frame.h"
@@ -208,11 +209,6 @@ World create_or_throw(const SceneDef& s, const char* what) {
   return std::move(w).value();
 }
 
-std::uint64_t fnv1a(std::string_view bytes, std::uint64_t h = 1469598103934665603ull) {
-  for (const char c : bytes) h = (h ^ static_cast<unsigned char>(c)) * 1099511628211ull;
-  return h;
-}
-
 /// Bumped when what a setting's run measures changes, so that older cached outcomes are not reused.
 constexpr int kStudyFormat = 2;
 
@@ -227,16 +223,23 @@ struct Prepared {
 };
 
 /// The scene's stages before its first cycling stage, at the scene's own dt and integrator: from
-/// DIR/prepared.bin if it was written from this scene text and Ratchet version, else run and cached.
+/// DIR/prepared.bin if it was written from this scene text and Ratchet version, and this build
+/// steps it as the one that wrote it did (state_check_line), else run and cached.
 Prepared prepare(const SceneFile& file, const fs::path& dir, int threads, std::FILE* log) {
   const fs::path bin = dir / "prepared.bin", key_file = dir / "prepared.key";
-  const std::string key = "scene " + hex(fnv1a(file.text)) + " version " RATCHET_VERSION "\n";
+  auto key = [&](const std::string& bytes) {
+    return "scene " + hex(fnv1a(file.text)) + " version " RATCHET_VERSION "\n" +
+           state_check_line(file.scene,
+                            std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(bytes.data()),
+                                                          bytes.size()));
+  };
   World w = create_or_throw(file.scene, "the scene");
   std::error_code ec;
-  if (fs::exists(bin, ec) && fs::exists(key_file, ec) && io::read_file(key_file) == key) {
+  if (fs::exists(bin, ec) && fs::exists(key_file, ec)) {
     std::string bytes = io::read_file(bin);
     const auto* p = reinterpret_cast<const std::uint8_t*>(bytes.data());
-    if (w.restore_state(std::span<const std::uint8_t>(p, bytes.size())).ok()) {
+    if (io::read_file(key_file) == key(bytes) &&
+        w.restore_state(std::span<const std::uint8_t>(p, bytes.size())).ok()) {
       std::fprintf(log, "prepared sample: %s (cached)\n", bin.c_str());
       return Prepared{std::move(w), std::move(bytes), 0.0};
     }
@@ -267,7 +270,7 @@ Prepared prepare(const SceneFile& file, const fs::path& dir, int threads, std::F
   std::string bytes(reinterpret_cast<const char*>(raw.data()), raw.size());
   io::ensure_directory(dir);
   io::write_atomic(bin, bytes);
-  io::write_atomic(key_file, key);
+  io::write_atomic(key_file, key(bytes));  // after the state
   return Prepared{std::move(w), std::move(bytes), seconds};
 }
 
