@@ -192,8 +192,13 @@ void World::Impl::keep_last_good_parts(std::size_t parts) {
 }
 
 void World::Impl::keep_last_good_block(Range grains, Range pairs, std::size_t part) {
+  // Walked as the block is (walks_down).
   auto copy = [](auto& kept, const auto& live, Range r) {
-    if (!live.empty()) std::copy(live.begin() + r.begin, live.begin() + r.end, kept.begin() + r.begin);
+    if (live.empty()) return;
+    if (r.down)
+      std::copy_backward(live.begin() + r.begin, live.begin() + r.end, kept.begin() + r.end);
+    else
+      std::copy(live.begin() + r.begin, live.begin() + r.end, kept.begin() + r.begin);
   };
   copy(last_good.g.x, g.x, grains), copy(last_good.g.v, g.v, grains), copy(last_good.g.a, g.a, grains);
   copy(last_good.g.b, g.b, grains), copy(last_good.g.c, g.c, grains), copy(last_good.g.d, g.d, grains);
@@ -203,17 +208,21 @@ void World::Impl::keep_last_good_block(Range grains, Range pairs, std::size_t pa
   copy(last_good.memory, memory, pairs), copy(last_good.keys, nl.keys, pairs);
   // The contacts and memories save() writes: pairs with an area; the wall slots of the grains
   // touching a wall (wall_hit: a slot holds a contact or a memory only there).
-  for (auto p = static_cast<std::size_t>(pairs.begin); p < static_cast<std::size_t>(pairs.end); ++p)
+  // (Kept by index: in either order.)
+  each_index(pairs, [&](std::int64_t q) {
+    const auto p = static_cast<std::size_t>(q);
     if (pair_out[p].area > 0.0) last_good.pair_out.keep(part, p, pair_out[p]);
-  for (auto i = static_cast<std::size_t>(grains.begin); i < static_cast<std::size_t>(grains.end); ++i) {
-    if (wall_hit[i] == 0) continue;
+  });
+  each_index(grains, [&](std::int64_t grain) {
+    const auto i = static_cast<std::size_t>(grain);
+    if (wall_hit[i] == 0) return;
     for (int k = 0; k < kWallCount; ++k) {
       const auto q = i * kWallCount + static_cast<std::size_t>(k);
       if (wall_out[q].area > 0.0) last_good.wall_out.keep(part, q, wall_out[q]);
       if (!wall_memory.empty() && !is_zero(wall_memory[q]))
         last_good.wall_memory.keep(part, q, wall_memory[q]);
     }
-  }
+  });
 }
 
 std::vector<std::uint8_t> World::Impl::sealed_last_good() const {

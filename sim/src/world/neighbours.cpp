@@ -78,9 +78,13 @@ void NeighbourList::Farthest::add(double d) {
     d2 = d;
 }
 
-void NeighbourList::farthest(std::span<const Vec2> centroid, std::size_t begin, std::size_t end,
+void NeighbourList::farthest(std::span<const Vec2> centroid, std::size_t begin, std::size_t end, bool down,
                              Farthest& f) const {
   if (built_at.size() != centroid.size()) return;  // stale_after says so
+  if (down) {
+    for (std::size_t i = end; i-- > begin;) f.add((centroid[i] - built_at[i]).squaredNorm());
+    return;
+  }
   for (std::size_t i = begin; i < end; ++i) f.add((centroid[i] - built_at[i]).squaredNorm());
 }
 

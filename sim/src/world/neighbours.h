@@ -49,7 +49,9 @@ struct NeighbourList {
     double d1 = 0.0, d2 = 0.0;
     void add(double d);
   };
-  void farthest(std::span<const Vec2> centroid, std::size_t begin, std::size_t end, Farthest& f) const;
+  /// `down`: from end − 1 to begin (World::Impl::walks_down); the two largest are the same.
+  void farthest(std::span<const Vec2> centroid, std::size_t begin, std::size_t end, bool down,
+                Farthest& f) const;
   bool stale_after(std::span<const Vec2> centroid, const Farthest& f) const;
 };
 

@@ -57,21 +57,38 @@ int team_threads() {
 /// build the odometers start again from these poses.
 void poses_and_travel(World::Impl& w, World::Impl::Range grains) {
   const bool reset = w.travel_reset;
-  constexpr std::int64_t kChunk = 64;  // the rotations of this many grains at a time, on the stack
+  // The rotations of this many grains at a time, on the stack; walking down, a line of angles at a
+  // time, so that no run of ascending lines ends at the block's top.
+  constexpr std::int64_t kChunk = 64;
+  const std::int64_t chunk = grains.down ? World::Impl::kGrainLine : kChunk;
   Rot q[kChunk];
-  for (auto first = grains.begin; first < grains.end; first += kChunk) {
-    const auto count = std::min(kChunk, grains.end - first);
-    detail::rotations(w.g.th.data() + first, static_cast<std::size_t>(count), q);
-    for (std::int64_t k = 0; k < count; ++k) {
-      const auto i = static_cast<std::size_t>(first + k);
-      const Pose now{w.g.x[i], q[k]};
-      w.pose[i] = now;
-      Pose& seen = w.travel_pose[i];
-      if (reset) seen = now;
-      w.travel[i] += std::abs(now.r.x() - seen.r.x()) + std::abs(now.r.y() - seen.r.y()) +
-                     w.radius[i] * (std::abs(now.q.c - seen.q.c) + std::abs(now.q.s - seen.q.s));
-      seen = now;
+  auto pose_of = [&](std::int64_t first, std::int64_t k) {
+    const auto i = static_cast<std::size_t>(first + k);
+    const Pose now{w.g.x[i], q[k]};
+    w.pose[i] = now;
+    Pose& seen = w.travel_pose[i];
+    if (reset) seen = now;
+    w.travel[i] += std::abs(now.r.x() - seen.r.x()) + std::abs(now.r.y() - seen.r.y()) +
+                   w.radius[i] * (std::abs(now.q.c - seen.q.c) + std::abs(now.q.s - seen.q.s));
+    seen = now;
+  };
+  const auto count_of = [&](std::int64_t first) { return std::min(chunk, grains.end - first); };
+  if (grains.down) {
+    // The chunks from the top (lines: the blocks' boundaries are whole lines); the top one may be
+    // short.
+    const std::int64_t span = grains.end - grains.begin;
+    for (auto first = grains.begin + (span - 1) / chunk * chunk; span > 0 && first >= grains.begin;
+         first -= chunk) {
+      const auto count = count_of(first);
+      detail::rotations(w.g.th.data() + first, static_cast<std::size_t>(count), q);
+      for (auto k = count; k-- > 0;) pose_of(first, k);
     }
+    return;
+  }
+  for (auto first = grains.begin; first < grains.end; first += chunk) {
+    const auto count = count_of(first);
+    detail::rotations(w.g.th.data() + first, static_cast<std::size_t>(count), q);
+    for (std::int64_t k = 0; k < count; ++k) pose_of(first, k);
   }
 }
 
@@ -104,12 +121,16 @@ void contact_loop(World::Impl& w, double dt_memory, World::Impl::Range pairs, Th
   // the tallies do not depend on order, so the split changes no result, nor does the batching:
   // the pairs not proven apart are taken kBatch at a time, their overlaps first — small pairs two
   // at a time (overlap_two_avx2_small, whose stages interleave the two pairs' chains of dependent
-  // operations: less time a pair than one pair a call) — then each pair's law in turn.
+  // operations: less time a pair than one pair a call) — then each pair's law in turn. A block
+  // that walks down (World::Impl::walks_down) takes its pairs from the last.
   constexpr int kBatch = 16;
   std::int64_t need[kBatch];
-  for (std::int64_t next = pairs.begin; next < pairs.end;) {
+  const bool down = pairs.down;
+  const std::int64_t step_by = down ? -1 : 1;
+  auto more = [&](std::int64_t p) { return down ? p >= pairs.begin : p < pairs.end; };
+  for (std::int64_t next = down ? pairs.end - 1 : pairs.begin; more(next);) {
     int m = 0;
-    for (; next < pairs.end && m < kBatch; ++next) {
+    for (; more(next) && m < kBatch; next += step_by) {
       const std::int64_t p = next;
       const std::uint32_t i = detail::key_first(keys[p]), j = detail::key_second(keys[p]);
       if (travel[i] + travel[j] < apart_p[p].limit) {  // still proven apart: nothing to compute or write
@@ -215,11 +236,12 @@ void wall_loop(World::Impl& w, double dt_memory, World::Impl::Range grains, Thre
   std::int64_t bad = std::numeric_limits<std::int64_t>::max();
   const double wall_travel = w.wall_travel;  // advanced by evaluate_forces before the loops
   const bool cache = w.apart_cache;
-  for (int i = static_cast<int>(grains.begin); i < grains.end; ++i) {
+  each_index(grains, [&](std::int64_t grain) {
+    const auto i = static_cast<int>(grain);
     // A grain proven clear of every wall until it and the walls have moved its clearance: its
     // slots are clear already (as for pairs proven apart, nothing is computed or written).
     const double travelled = w.travel[i] + wall_travel;
-    if (travelled < w.wall_apart[i]) continue;
+    if (travelled < w.wall_apart[i]) return;
     double clearance = std::numeric_limits<double>::infinity();  // the least, over the walls
     unsigned hit = 0;
     for (int k = 0; k < kWallCount; ++k) {
@@ -275,12 +297,14 @@ void wall_loop(World::Impl& w, double dt_memory, World::Impl::Range grains, Thre
     // test above computes n·r − c to within a few units of roundoff of |r| + |c|), and 0.999 of it
     // for the odometers' own rounding, as for pairs.
     w.wall_apart[i] = 0.0;
-    if (!cache || !(clearance > 0.0) || clearance == std::numeric_limits<double>::infinity()) continue;
+    if (!cache || !(clearance > 0.0) || clearance == std::numeric_limits<double>::infinity()) return;
     const double margin = 1e-12 * (std::abs(w.pose[i].r.x()) + std::abs(w.pose[i].r.y()) + w.radius[i] +
                                    std::abs(w.plane[0].offset) + std::abs(w.plane[1].offset) +
                                    std::abs(w.plane[2].offset) + std::abs(w.plane[3].offset));
     if (clearance > margin) w.wall_apart[i] = travelled + 0.999 * (clearance - margin);
-  }
+  });
+  // The terms in grain order whichever way the block was walked: forces_end sums them in order.
+  if (grains.down) std::reverse(terms.terms.begin(), terms.terms.end());
   tally.bad_wall = std::min(tally.bad_wall, bad);
 }
 
@@ -318,22 +342,30 @@ double* flat(detail::LineVector<Vec2>& v) {
 
 }  // namespace
 
-void World::Impl::predict_grains(std::size_t lo, std::size_t m) {
+void World::Impl::predict_grains(Range grains) {
   const double h = scene.dt;
+  const auto lo = static_cast<std::size_t>(grains.begin),
+             m = static_cast<std::size_t>(grains.end - grains.begin);
+  const bool down = grains.down;
   if (gear) {
     const gear5::Predictor pred(h);
     detail::gear_predict_all(flat(g.x) + 2 * lo, flat(g.v) + 2 * lo, flat(g.a) + 2 * lo, flat(g.b) + 2 * lo,
-                             flat(g.c) + 2 * lo, flat(g.d) + 2 * lo, 2 * m, pred);
+                             flat(g.c) + 2 * lo, flat(g.d) + 2 * lo, 2 * m, down, pred);
     detail::gear_predict_all(g.th.data() + lo, g.w.data() + lo, g.al.data() + lo, g.tb.data() + lo,
-                             g.tc.data() + lo, g.td.data() + lo, m, pred);
-    const auto l = static_cast<std::ptrdiff_t>(lo), c = static_cast<std::ptrdiff_t>(m);
-    std::copy_n(g.v.begin() + l, c, vel.begin() + l);
-    std::copy_n(g.w.begin() + l, c, omega.begin() + l);
+                             g.tc.data() + lo, g.td.data() + lo, m, down, pred);
+    const auto first = static_cast<std::ptrdiff_t>(lo), last = static_cast<std::ptrdiff_t>(lo + m);
+    if (down) {
+      std::copy_backward(g.v.begin() + first, g.v.begin() + last, vel.begin() + last);
+      std::copy_backward(g.w.begin() + first, g.w.begin() + last, omega.begin() + last);
+    } else {
+      std::copy(g.v.begin() + first, g.v.begin() + last, vel.begin() + first);
+      std::copy(g.w.begin() + first, g.w.begin() + last, omega.begin() + first);
+    }
   } else {
-    for (std::size_t i = lo; i < lo + m; ++i) {
+    each_index(grains, [&](std::int64_t i) {
       vel[i] = verlet::predict(g.x[i], g.v[i], g.a[i], h);
       omega[i] = verlet::predict(g.th[i], g.w[i], g.al[i], h);
-    }
+    });
   }
 }
 
@@ -367,7 +399,7 @@ void World::Impl::predict_walls() {
 void World::Impl::rebuild_neighbours() {
   // Carry the memory of every pair that stays a candidate over to its new slot (both lists sorted).
   std::vector<std::uint64_t> old_keys;
-  std::vector<ContactMemory> old_memory;
+  detail::LineVector<ContactMemory> old_memory;
   if (friction) old_keys = nl.keys, old_memory = std::move(memory);
   nl.build(g.x, radius);  // the (predicted) centroids
   pair_out.assign(nl.keys.size(), PairOut{});
@@ -496,18 +528,22 @@ void World::Impl::forces_body(ForcePass& pass, detail::SpinBarrier& barrier, int
     barrier.wait(sense);
     seconds = seconds_since(t_wait);
   };
-  // This thread's blocks: every team-th from its own (one, when the team is as asked).
+  // This thread's blocks: every team-th from its own (one, when the team is as asked), each walked
+  // the way walks_down says; `pairs` is the block's pairs, walked the same way.
+  auto pairs_of = [&](int b) {
+    return Range{pair_split[b], pair_split[b + 1], walks_down(static_cast<std::size_t>(b))};
+  };
   auto each_block = [&](auto&& f) {
-    for (int b = t; b < blocks; b += team) f(Range{grain_split[b], grain_split[b + 1]}, b);
+    for (int b = t; b < blocks; b += team)
+      f(Range{grain_split[b], grain_split[b + 1], walks_down(static_cast<std::size_t>(b))}, b);
   };
   each_block([&](Range grains, int b) {
     // The last check's copy of this block, before this thread changes it (keep_last_good).
-    if (pass.keep)
-      keep_last_good_block(grains, {pair_split[b], pair_split[b + 1]}, static_cast<std::size_t>(b));
-    const auto lo = static_cast<std::size_t>(grains.begin), hi = static_cast<std::size_t>(grains.end);
+    if (pass.keep) keep_last_good_block(grains, pairs_of(b), static_cast<std::size_t>(b));
     if (advance) {
-      predict_grains(lo, hi - lo);
-      nl.farthest(g.x, lo, hi, mine.moved);
+      predict_grains(grains);
+      nl.farthest(g.x, static_cast<std::size_t>(grains.begin), static_cast<std::size_t>(grains.end),
+                  grains.down, mine.moved);
     }
     poses_and_travel(*this, grains);
   });
@@ -531,9 +567,7 @@ void World::Impl::forces_body(ForcePass& pass, detail::SpinBarrier& barrier, int
   }
   const auto t_mine = Clock::now();
   if (t == 0) pass.t_poses = t_mine;
-  each_block([&](Range, int b) {
-    contact_kernel(*this, dt_memory, {pair_split[b], pair_split[b + 1]}, mine);
-  });
+  each_block([&](Range, int b) { contact_kernel(*this, dt_memory, pairs_of(b), mine); });
   if (t == 0) pass.t_contacts = Clock::now();
   each_block([&](Range grains, int b) {
     wall_kernel(*this, dt_memory, grains, mine, wall_terms[static_cast<std::size_t>(b)]);
@@ -542,7 +576,7 @@ void World::Impl::forces_body(ForcePass& pass, detail::SpinBarrier& barrier, int
   wait(pass.wait_sums);
   // Per grain: forces in key order, then the wall slots, then gravity.
   each_block([&](Range grains, int) {
-    for (auto i = grains.begin; i < grains.end; ++i) {
+    each_index(grains, [&](std::int64_t i) {
       Vec2 f = Vec2::Zero();
       double tau = 0.0;
       // Key order: the pairs (j, i) with j < i, then the pairs (i, k), whose slots are consecutive.
@@ -569,15 +603,14 @@ void World::Impl::forces_body(ForcePass& pass, detail::SpinBarrier& barrier, int
       acc_new[i] = f * inv_mass[i];
       if (has_gravity) acc_new[i] += g_acc;
       alpha_new[i] = tau * inv_inertia[i];
-    }
+    });
   });
   if (t == 0) pass.t_correct = Clock::now();
   if (advance) {
     // A step that ends with a health check: each thread tests its own grains (check_health).
     const bool checking = (step + 1) % scene.health.check_every == 0;
     each_block([&](Range grains, int) {
-      correct_grains(static_cast<std::size_t>(grains.begin),
-                     static_cast<std::size_t>(grains.end - grains.begin));
+      correct_grains(grains);
       if (checking) test_grains(grains, mine);
     });
     if (checking && t == 0) tested_at = step + 1;
@@ -713,19 +746,23 @@ void World::Impl::forces_end(const ForcePass& pass) {
   profile.walls += seconds_since(pass.t_contacts) - correct_seconds - pass.wait_sums;
 }
 
-void World::Impl::correct_grains(std::size_t lo, std::size_t m) {
+void World::Impl::correct_grains(Range grains) {
   const double h = scene.dt;
+  const auto lo = static_cast<std::size_t>(grains.begin),
+             m = static_cast<std::size_t>(grains.end - grains.begin);
+  const bool down = grains.down;
   if (gear) {
     const gear5::Corrector cor(h);
     detail::gear_correct_all(flat(g.x) + 2 * lo, flat(g.v) + 2 * lo, flat(g.a) + 2 * lo, flat(g.b) + 2 * lo,
-                             flat(g.c) + 2 * lo, flat(g.d) + 2 * lo, flat(acc_new) + 2 * lo, 2 * m, cor);
+                             flat(g.c) + 2 * lo, flat(g.d) + 2 * lo, flat(acc_new) + 2 * lo, 2 * m, down,
+                             cor);
     detail::gear_correct_all(g.th.data() + lo, g.w.data() + lo, g.al.data() + lo, g.tb.data() + lo,
-                             g.tc.data() + lo, g.td.data() + lo, alpha_new.data() + lo, m, cor);
+                             g.tc.data() + lo, g.td.data() + lo, alpha_new.data() + lo, m, down, cor);
   } else {
-    for (std::size_t i = lo; i < lo + m; ++i) {
+    each_index(grains, [&](std::int64_t i) {
       verlet::correct(g.v[i], g.a[i], acc_new[i], h);
       verlet::correct(g.w[i], g.al[i], alpha_new[i], h);
-    }
+    });
   }
 }
 
@@ -767,7 +804,9 @@ std::string World::Impl::cause_time_step() const {
 }
 
 void World::Impl::test_grains(Range grains, ThreadTally& mine) {
-  for (auto i = grains.begin; i < grains.end; ++i) {
+  // The first non-finite grain of the block, whichever way it is walked (the kinetic energy is
+  // not summed once one is found).
+  each_index(grains, [&](std::int64_t i) {
     const bool finite = std::isfinite(g.x[i].x()) && std::isfinite(g.x[i].y()) && std::isfinite(g.th[i]) &&
                         std::isfinite(g.v[i].x()) && std::isfinite(g.v[i].y()) && std::isfinite(g.w[i]);
     if (!finite) {
@@ -775,7 +814,7 @@ void World::Impl::test_grains(Range grains, ThreadTally& mine) {
       return;
     }
     ke_term[i] = 0.5 * (mass[i] * g.v[i].squaredNorm() + inertia[i] * g.w[i] * g.w[i]);
-  }
+  });
 }
 
 bool World::Impl::check_health() {

@@ -103,16 +103,16 @@ struct World::Impl {
   GrainState g;
   std::array<WallDof, kWallCount> wall{};
   std::int64_t step = 0;
-  std::vector<ContactMemory> memory;       ///< per candidate pair, only with friction
-  std::vector<ContactMemory> wall_memory;  ///< per grain × wall, only with wall friction
-  std::optional<Vec2> gravity;             ///< the scene's gravity, switched by the protocol (set_gravity)
+  detail::LineVector<ContactMemory> memory;  ///< per candidate pair, only with friction
+  std::vector<ContactMemory> wall_memory;    ///< per grain × wall, only with wall friction
+  std::optional<Vec2> gravity;               ///< the scene's gravity, switched by the protocol (set_gravity)
 
   // Per step.
   detail::NeighbourList nl;
   detail::LineVector<Pose> pose;     ///< predicted poses
   detail::LineVector<Vec2> vel;      ///< predicted velocities
   detail::LineVector<double> omega;  ///< predicted angular velocities
-  std::vector<PairOut> pair_out;
+  detail::LineVector<PairOut> pair_out;
   /// Per candidate pair, what the law needs of the two grains and does not change: L_c and the
   /// reduced mass (filled at each neighbour-list build, the same expressions as in the law's input).
   struct PairConst {
@@ -131,7 +131,7 @@ struct World::Impl {
     /// the last look found no clearance (the next is some steps later). Far past at first.
     std::int64_t since = std::numeric_limits<std::int32_t>::min();
   };
-  std::vector<Apart> apart;  ///< per candidate pair
+  detail::LineVector<Apart> apart;  ///< per candidate pair
   detail::LineVector<double> travel;
   detail::LineVector<Pose> travel_pose;
   bool travel_reset = true;  ///< the odometers start again at the next force loops' poses
@@ -173,9 +173,11 @@ struct World::Impl {
   std::array<ContactParams, kWallCount> wall_params;
   /// The force loops, one instantiation per set of effects. Every thread of evaluate_forces'
   /// parallel region calls them on its own block, with its own tally.
-  /// A pair range [begin, end) of the neighbour list, or a grain range.
+  /// A pair range [begin, end) of the neighbour list, or a grain range; `down`: walked from its
+  /// last element to its first (walks_down).
   struct Range {
     std::int64_t begin, end;
+    bool down = false;
   };
   void (*contact_kernel)(Impl&, double dt_memory, Range pairs, ThreadTally&) = nullptr;
   void (*wall_kernel)(Impl&, double dt_memory, Range grains, ThreadTally&, WallTerms&) = nullptr;
@@ -204,6 +206,13 @@ struct World::Impl {
   void split_work();       ///< even blocks for `threads`, when their count changed; pair_split from the keys
   void balance_work();     ///< a boundary a line of grains, from the threads' busy times since its last move
   void pair_first(std::size_t b);  ///< pair_split[b] from grain_split[b]
+  /// Whether block b's thread walks its grains and pairs from the last to the first: the even
+  /// blocks that have a block above. A core's prefetchers run on past the last line a loop reads;
+  /// walking up to the boundary, the thread below took the first lines of the block above into
+  /// its cache at every pass, and the owner's next write to each waited for the line to come back
+  /// (200–250 ns with the vCPUs far apart; line_vector.h). Walking down, it leaves them alone; the
+  /// thread above walks up, away from it. No result depends on the order.
+  bool walks_down(std::size_t b) const { return b % 2 == 0 && b + 2 < grain_split.size(); }
 
   std::optional<Failure> failure;
   /// Of a vector of `size` entries, those save() writes (a contact, a memory), by index; the
@@ -245,7 +254,7 @@ struct World::Impl {
     GrainState g;
     std::array<WallDof, kWallCount> wall{};
     std::optional<Vec2> gravity;
-    std::vector<ContactMemory> memory;
+    detail::LineVector<ContactMemory> memory;
     std::vector<std::uint64_t> keys;  ///< the neighbour list's, which memory and pair_out follow
     detail::LineVector<Pose> pose;
     std::array<double, kWallCount> wall_contact_force{};
@@ -289,7 +298,7 @@ struct World::Impl {
   /// neighbour list, rebuilding it when stale) and corrects them after their forces, in its one
   /// parallel region: each thread's grains are its own from one step to the next.
   void predict_walls();
-  void predict_grains(std::size_t first, std::size_t count);
+  void predict_grains(Range grains);
   void evaluate_forces(double dt_memory, bool advance = false);  ///< contacts + walls + loads → acc_new
   /// evaluate_forces in three parts: forces_begin and forces_end on one thread, forces_body on each
   /// thread t of a team of `team` between them (advance_team keeps one team for many steps).
@@ -311,7 +320,7 @@ struct World::Impl {
   /// `steps` steps with one team of `threads` threads for all of them: the force loops' threads
   /// wait at a spin barrier while thread 0 runs a step's serial parts, instead of a region a step.
   bool advance_team(std::int64_t steps, const std::function<bool()>& after_each);
-  void correct_grains(std::size_t first, std::size_t count);
+  void correct_grains(Range grains);
   void correct_walls();
   bool check_health();
   void update_planes();
@@ -327,6 +336,16 @@ struct World::Impl {
   double dt_recommended() const;
   std::string cause_time_step() const;
 };
+
+/// f(i) for each index of `r`, from its last to its first when r.down (World::Impl::walks_down).
+template <class F>
+inline void each_index(World::Impl::Range r, F&& f) {
+  if (r.down) {
+    for (auto i = r.end; i-- > r.begin;) f(i);
+  } else {
+    for (auto i = r.begin; i < r.end; ++i) f(i);
+  }
+}
 
 /// Picks the kernel instantiations for the scene's effects (step.cpp).
 void choose_kernels(World::Impl& w);

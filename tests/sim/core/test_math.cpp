@@ -151,40 +151,44 @@ TEST_CASE("Gear-5 over arrays: the vector loops give one gear5 call per element 
   auto value = [&] { return mantissa(rng) * std::pow(10.0, exponent(rng)); };
   const auto bits = [](double v) { return std::bit_cast<std::uint64_t>(v); };
   long compared = 0, differ = 0;
-  for (const double h : {1e-3, 0.0123, 0.5})
-    for (const std::size_t m :
-         {std::size_t{0}, std::size_t{1}, std::size_t{3}, std::size_t{4}, std::size_t{5}, std::size_t{7},
-          std::size_t{8}, std::size_t{9}, std::size_t{33}, std::size_t{1200}}) {
-      std::vector<std::vector<double>> in(7, std::vector<double>(m));
-      for (auto& arr : in)
-        for (double& x : arr) x = value();
-      const gear5::Predictor pred(h);
-      const gear5::Corrector cor(h);
-      // The reference: one call per element. Then the dispatching and the baseline loops.
-      auto ref = in, fast = in, base = in;
-      for (std::size_t k = 0; k < m; ++k) {
-        pred.apply(ref[0][k], ref[1][k], ref[2][k], ref[3][k], ref[4][k], ref[5][k]);
-        cor.apply(ref[0][k], ref[1][k], ref[2][k], ref[3][k], ref[4][k], ref[5][k], ref[6][k]);
-      }
-      detail::gear_predict_all(fast[0].data(), fast[1].data(), fast[2].data(), fast[3].data(), fast[4].data(),
-                               fast[5].data(), m, pred);
-      detail::gear_correct_all(fast[0].data(), fast[1].data(), fast[2].data(), fast[3].data(), fast[4].data(),
-                               fast[5].data(), fast[6].data(), m, cor);
-      detail::gear_predict_all_baseline(base[0].data(), base[1].data(), base[2].data(), base[3].data(),
-                                        base[4].data(), base[5].data(), m, pred);
-      detail::gear_correct_all_baseline(base[0].data(), base[1].data(), base[2].data(), base[3].data(),
-                                        base[4].data(), base[5].data(), base[6].data(), m, cor);
-      for (std::size_t a = 0; a < 6; ++a)
+  // Walking down (World::Impl::walks_down: a line of 8 at a time from the top) as well as up.
+  for (const bool down : {false, true})
+    for (const double h : {1e-3, 0.0123, 0.5})
+      for (const std::size_t m :
+           {std::size_t{0}, std::size_t{1}, std::size_t{3}, std::size_t{4}, std::size_t{5}, std::size_t{7},
+            std::size_t{8}, std::size_t{9}, std::size_t{15}, std::size_t{16}, std::size_t{17},
+            std::size_t{33}, std::size_t{1200}}) {
+        std::vector<std::vector<double>> in(7, std::vector<double>(m));
+        for (auto& arr : in)
+          for (double& x : arr) x = value();
+        const gear5::Predictor pred(h);
+        const gear5::Corrector cor(h);
+        // The reference: one call per element. Then the dispatching and the baseline loops.
+        auto ref = in, fast = in, base = in;
         for (std::size_t k = 0; k < m; ++k) {
-          ++compared;
-          if (bits(fast[a][k]) != bits(ref[a][k]) || bits(base[a][k]) != bits(ref[a][k])) {
-            if (differ++ < 5)
-              UNSCOPED_INFO("h = " << h << ", m = " << m << ", array " << a << ", element " << k);
-          }
+          pred.apply(ref[0][k], ref[1][k], ref[2][k], ref[3][k], ref[4][k], ref[5][k]);
+          cor.apply(ref[0][k], ref[1][k], ref[2][k], ref[3][k], ref[4][k], ref[5][k], ref[6][k]);
         }
-    }
+        detail::gear_predict_all(fast[0].data(), fast[1].data(), fast[2].data(), fast[3].data(),
+                                 fast[4].data(), fast[5].data(), m, down, pred);
+        detail::gear_correct_all(fast[0].data(), fast[1].data(), fast[2].data(), fast[3].data(),
+                                 fast[4].data(), fast[5].data(), fast[6].data(), m, down, cor);
+        detail::gear_predict_all_baseline(base[0].data(), base[1].data(), base[2].data(), base[3].data(),
+                                          base[4].data(), base[5].data(), m, down, pred);
+        detail::gear_correct_all_baseline(base[0].data(), base[1].data(), base[2].data(), base[3].data(),
+                                          base[4].data(), base[5].data(), base[6].data(), m, down, cor);
+        for (std::size_t a = 0; a < 6; ++a)
+          for (std::size_t k = 0; k < m; ++k) {
+            ++compared;
+            if (bits(fast[a][k]) != bits(ref[a][k]) || bits(base[a][k]) != bits(ref[a][k])) {
+              if (differ++ < 5)
+                UNSCOPED_INFO("h = " << h << ", m = " << m << (down ? ", down" : ", up") << ", array " << a
+                                     << ", element " << k);
+            }
+          }
+      }
   CHECK(differ == 0);
-  CHECK(compared > 20000);
+  CHECK(compared > 40000);
 }
 
 }  // namespace ratchet
