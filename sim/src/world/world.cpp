@@ -111,8 +111,7 @@ void World::Impl::gear_startup() {
   const double h = scene.dt;
   const GrainState start = g;
   const auto wall_start = wall;
-  const auto memory_start = memory;
-  const auto wall_memory_start = wall_memory;
+  const auto memory_start = memory, wall_memory_start = wall_memory;
   std::array<detail::LineVector<Vec2>, 4> acc;
   std::array<detail::LineVector<double>, 4> alpha;
   std::array<std::array<double, kWallCount>, 4> wacc{};

@@ -103,9 +103,9 @@ struct World::Impl {
   GrainState g;
   std::array<WallDof, kWallCount> wall{};
   std::int64_t step = 0;
-  detail::LineVector<ContactMemory> memory;  ///< per candidate pair, only with friction
-  std::vector<ContactMemory> wall_memory;    ///< per grain × wall, only with wall friction
-  std::optional<Vec2> gravity;               ///< the scene's gravity, switched by the protocol (set_gravity)
+  detail::LineVector<ContactMemory> memory;       ///< per candidate pair, only with friction
+  detail::LineVector<ContactMemory> wall_memory;  ///< per grain × wall, only with wall friction
+  std::optional<Vec2> gravity;  ///< the scene's gravity, switched by the protocol (set_gravity)
 
   // Per step.
   detail::NeighbourList nl;
