@@ -66,7 +66,8 @@ endforeach()
 
 # The experiment (issue 4) on the small paper scene: stages, tables, tracking, resume, stage checkpoints.
 set(_exp ${CMAKE_CURRENT_SOURCE_DIR}/app/experiment_checks.sh)
-foreach(check experiment_stages_and_tables experiment_auto_tracked_slid experiment_resume_identical experiment_start_from_stage
+foreach(check experiment_stages_and_tables experiment_auto_tracked_slid experiment_choice_at_last_cycle
+              experiment_resume_identical experiment_start_from_stage
               sweep_rates_and_restart figures_from_run_and_sweep
               render_sequence inspect_contacts run_writes_frames)
   add_test(NAME "cli: ${check}" COMMAND bash ${_exp} ${check} $<TARGET_FILE:ratchet> ${CMAKE_CURRENT_BINARY_DIR}/cli_${check} ${CMAKE_SOURCE_DIR})

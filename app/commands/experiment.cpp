@@ -270,9 +270,16 @@ void Experiment::sample_tracked(const World& world, ExperimentRows& out) {
   world.for_each_contact([&](const ContactView& c) {
     if (c.wall >= 0) return;
     const std::uint64_t key = pair_key(c.i, c.j);
-    const Sample s{
-        world.step_count(), world.time(), t_stage / st.t0, protocol_.sigma1_at(t_stage), c.fn, c.ft,
-        c.xi_elastic,       c.xi_total,   c.sliding};
+    const Sample s{world.step_count(),
+                   world.time(),
+                   t_stage / st.t0,
+                   protocol_.sigma1_at(t_stage),
+                   c.fn,
+                   c.ft,
+                   c.xi_elastic,
+                   c.xi_total,
+                   c.sliding,
+                   cycle};
     if (!tracked_chosen_) {
       window_[key].push_back(s);
       const double xi = c.plastic_slip();
@@ -311,9 +318,8 @@ void Experiment::choose_tracked(ExperimentRows& out) {
   }
   std::sort(rows.begin(), rows.end(),
             [](const Row& a, const Row& b) { return std::tie(a.step, a.order) < std::tie(b.step, b.order); });
-  const std::int64_t spc = protocol_.steps_per_cycle();
-  const std::int64_t start = protocol_.state().stage_start_step;
-  for (const Row& r : rows) append_sample(r.key, *r.s, static_cast<int>((r.step - start) / spc), out.tracked);
+  // Each row's cycle as taken: at the end of the last cycle the protocol has moved on (no cycles).
+  for (const Row& r : rows) append_sample(r.key, *r.s, r.s->cycle, out.tracked);
   tracked_chosen_ = true;
   window_.clear(), slip_score_.clear(), last_xi_.clear();
 }

@@ -95,6 +95,7 @@ class Experiment {
     std::int64_t step;
     double t, t_over_t0, sigma1, fn, ft, xi_elastic, xi_total;
     bool sliding;
+    int cycle;  ///< the cycle it was taken in (choose_tracked may run after the stage has ended)
   };
   void begin_cycling(const World& world, ExperimentRows& out);
   void cycle_end(const World& world, int n, ExperimentRows& out);

@@ -55,6 +55,16 @@ case $check in
     awk -v a="$min_chosen" -v b="$max_other" 'BEGIN {exit !(a > 0 && a >= b)}' ||
       fail "tracked contacts slid $min_chosen, another contact $max_other"
     exit 0 ;;
+  experiment_choice_at_last_cycle)
+    # The tracked contacts chosen at the end of the run's last cycle (track_select_cycles = 1 and one
+    # cycle): the protocol has ended by then. This used to divide by the cycle length of no stage.
+    "$ratchet" run "$scene" -o "$work/A" --cycles 1 >/dev/null 2>"$work/err.txt" || fail "run exited $?: $(cat "$work/err.txt")"
+    tracked=$(json_field "$work/A" tracked)
+    [ "$tracked" != "[]" ] && [ -n "$tracked" ] || fail "no tracked contacts"
+    # Every row is of cycle 0 (the first cycle's samples) or 1 (the state at its end), as taken.
+    [ "$(rows "$work/A/tracked.csv" | wc -l)" -ge 100 ] || fail "too few tracked rows"
+    rows "$work/A/tracked.csv" | awk -F, '$3 != 0 && $3 != 1 {exit 1}' || fail "a tracked row outside cycles 0-1"
+    exit 0 ;;
   experiment_resume_identical)
     "$ratchet" run "$scene" -o "$work/A" >/dev/null 2>&1 || fail "run A exited $?"
     start=$(rows "$work/A/cycles.csv" | head -1 | cut -d, -f1)
