@@ -530,12 +530,12 @@ void World::Impl::forces_body(ForcePass& pass, detail::SpinBarrier& barrier, int
   };
   // This thread's blocks: every team-th from its own (one, when the team is as asked), each walked
   // the way walks_down says; `pairs` is the block's pairs, walked the same way.
-  auto pairs_of = [&](int b) {
-    return Range{pair_split[b], pair_split[b + 1], walks_down(static_cast<std::size_t>(b))};
+  auto of_block = [&](const std::vector<std::int64_t>& split, int b) {
+    return Range{split[b], split[b + 1], walks_down(static_cast<std::size_t>(b))};
   };
+  auto pairs_of = [&](int b) { return of_block(pair_split, b); };
   auto each_block = [&](auto&& f) {
-    for (int b = t; b < blocks; b += team)
-      f(Range{grain_split[b], grain_split[b + 1], walks_down(static_cast<std::size_t>(b))}, b);
+    for (int b = t; b < blocks; b += team) f(of_block(grain_split, b), b);
   };
   each_block([&](Range grains, int b) {
     // The last check's copy of this block, before this thread changes it (keep_last_good).
