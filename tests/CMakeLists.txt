@@ -60,7 +60,7 @@ catch_discover_tests(ratchet_app_tests TEST_PREFIX "unit: ")
 set(_cli ${CMAKE_CURRENT_SOURCE_DIR}/app/cli_checks.sh)
 foreach(check sample_writes_polygons sample_statistics_beside_paper bad_usage_exits_2 version bench_contacts_prints_all bench_step_prints_all
               run_analytic_scenes run_bad_scene_exits_2 run_resume_identical run_numerical_failure_exits_1 run_threads_identical
-              run_simd_identical run_again_keeps_earlier)
+              run_threads_beyond_cpus_warns run_simd_identical run_again_keeps_earlier)
   add_test(NAME "cli: ${check}" COMMAND bash ${_cli} ${check} $<TARGET_FILE:ratchet> ${CMAKE_CURRENT_BINARY_DIR}/cli_${check} ${CMAKE_SOURCE_DIR})
 endforeach()
 

@@ -25,6 +25,7 @@ struct AccuracyCli {
 
 int run_accuracy(AccuracyCli& c) {
   c.o.tolerance = accuracy::parse_tolerance(c.tolerance);
+  warn_if_oversubscribed(c.o.threads);
   for (const std::string& k : c.integrators) {
     if (k == "gear5")
       c.o.integrators.push_back(IntegratorKind::kGear5);

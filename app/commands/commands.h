@@ -13,6 +13,10 @@ struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// One line on stderr when `threads` (of the option `option`) is more than the CPUs this process
+/// may run on (World::usable_cpus): the results stay the same, the run gets slower.
+void warn_if_oversubscribed(int threads, const char* option = "--threads");
+
 void add_sample_command(CLI::App& app, Runner& run);
 void add_bench_contacts_command(CLI::App& bench, Runner& run);
 void add_run_command(CLI::App& app, Runner& run);

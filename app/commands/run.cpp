@@ -913,11 +913,21 @@ int run_scene(RunOptions o) {
   if (!made) throw UsageError(o.scene + ": " + made.error());
   World world = std::move(made).value();
   world.set_threads(o.threads);
+  warn_if_oversubscribed(o.threads);
   Run run(o, std::move(file), std::move(world));
   return run.start();
 }
 
 }  // namespace
+
+void warn_if_oversubscribed(int threads, const char* option) {
+  const int cpus = World::usable_cpus();
+  if (threads <= cpus) return;
+  std::fprintf(stderr,
+               "ratchet: warning: %s %d is more than the %d CPU%s this process may run on: the results are "
+               "the same, but the threads take turns on the CPUs and the run is slower than with %d\n",
+               option, threads, cpus, cpus == 1 ? "" : "s", cpus);
+}
 
 void add_run_command(CLI::App& app, Runner& run) {
   auto opts = std::make_shared<RunOptions>();

@@ -255,6 +255,7 @@ Inspector::Source open_source(const ServeOptions& o) {
   if (std::filesystem::is_directory(o.target, ec)) return std::make_unique<Replay>(o.target);
   if (!std::filesystem::exists(o.target, ec))
     throw UsageError(o.target + ": no such scene file or run directory");
+  warn_if_oversubscribed(o.threads);
   return std::make_unique<LiveSim>(o.target, o.threads);
 }
 

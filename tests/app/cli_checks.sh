@@ -194,6 +194,19 @@ case $check in
       same_run "$work/$s-1" "$work/$s-2"
     done
     exit 0 ;;
+  run_threads_beyond_cpus_warns)
+    # Pinned to one CPU, two threads: one warning line on stderr, and the results of one thread.
+    command -v taskset >/dev/null || fail "taskset (util-linux) not found"
+    taskset -c 0 "$ratchet" run "$scenes/lattice.toml" -o "$work/one" --threads 1 >/dev/null 2>"$work/err1.txt" ||
+      fail "--threads 1 exited $?"
+    [ ! -s "$work/err1.txt" ] || fail "--threads 1 on one CPU printed: $(cat "$work/err1.txt")"
+    taskset -c 0 "$ratchet" run "$scenes/lattice.toml" -o "$work/two" --threads 2 >/dev/null 2>"$work/err2.txt" ||
+      fail "--threads 2 exited $?"
+    one_line "$work/err2.txt" "run --threads 2 on one CPU"
+    grep -q "^ratchet: warning: --threads 2 is more than the 1 CPU this process may run on" "$work/err2.txt" ||
+      fail "no warning: $(cat "$work/err2.txt")"
+    same_run "$work/one" "$work/two"
+    exit 0 ;;
   run_simd_identical)
     # The AVX-512 overlap path against the scalar one, a whole run: 64 Voronoi grains settling
     # under gravity into a box for 6000 steps, contacts forming and sliding all the way.

@@ -16,9 +16,8 @@
 #include <atomic>
 #include <chrono>
 #include <thread>
-#if defined(__linux__)
-#include <sched.h>
-#endif
+
+#include "ratchet/sim/world/world.h"
 
 namespace ratchet::detail {
 
@@ -28,7 +27,7 @@ class SpinBarrier {
   /// (the region may have fewer threads than were asked for).
   void set_team(int team) {
     team_.store(team, std::memory_order_relaxed);
-    spin_limit_.store(team > usable_cpus() ? 0 : kSpins, std::memory_order_relaxed);
+    spin_limit_.store(team > World::usable_cpus() ? 0 : kSpins, std::memory_order_relaxed);
   }
 
   /// Waits for the team. `sense` is the calling thread's own, 0 at the start of the region. What a
@@ -59,18 +58,6 @@ class SpinBarrier {
   static constexpr long kBareSpins = 1L << 16;
   static constexpr long kSpins = 1L << 14;
   static constexpr long kYields = 1L << 11;
-  /// The CPUs this process may run on (its affinity mask; all online ones elsewhere), read once.
-  static int usable_cpus() {
-    static const int count = [] {
-#if defined(__linux__)
-      cpu_set_t set;
-      if (sched_getaffinity(0, sizeof(set), &set) == 0 && CPU_COUNT(&set) > 0) return CPU_COUNT(&set);
-#endif
-      const unsigned n = std::thread::hardware_concurrency();
-      return n > 0 ? static_cast<int>(n) : 1;
-    }();
-    return count;
-  }
   static void pause() {
 #if defined(__x86_64__) || defined(__i386__)
     __builtin_ia32_pause();

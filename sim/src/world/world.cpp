@@ -9,7 +9,11 @@
 #include <cstdlib>
 #include <cstring>
 #include <sstream>
+#include <thread>
 #include <tuple>
+#if defined(__linux__)
+#include <sched.h>
+#endif
 
 #include "geometry/overlap_internal.h"
 #include "ratchet/sim/integrate/gear5.h"
@@ -230,6 +234,18 @@ bool World::advance(std::int64_t steps, const std::function<bool()>& after_each)
 const std::optional<Failure>& World::failure() const {
   return impl_->failure;
 }
+int World::usable_cpus() {
+  static const int count = [] {
+#if defined(__linux__)
+    cpu_set_t set;
+    if (sched_getaffinity(0, sizeof(set), &set) == 0 && CPU_COUNT(&set) > 0) return CPU_COUNT(&set);
+#endif
+    const unsigned n = std::thread::hardware_concurrency();
+    return n > 0 ? static_cast<int>(n) : 1;
+  }();
+  return count;
+}
+
 void World::set_threads(int threads) {
   impl_->threads = std::max(1, threads);
 }

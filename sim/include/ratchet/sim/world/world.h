@@ -96,6 +96,10 @@ class World {
   /// Threads for the contact loop (OpenMP); results are bitwise the same for any count.
   void set_threads(int threads);
   int threads() const;
+  /// The CPUs this process may run on (its affinity mask; all online ones elsewhere), read once.
+  /// More threads than this give the same results but take turns on the CPUs at every barrier of
+  /// a step: paper_small.toml took 2.8 s on 8 threads against 0.6 s on 2 on a 2-CPU machine.
+  static int usable_cpus();
 
   // [SECTION] state
   const SceneDef& scene() const;
