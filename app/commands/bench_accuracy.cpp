@@ -63,7 +63,7 @@ void add_bench_accuracy_command(CLI::App& bench, Runner& run) {
   cmd->add_option("--hold", c->o.hold,
                   "t_s at the loads of the start of cycling before the cycles (rebuilds the contact memory)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_number());
   cmd->add_option("--tolerance", c->tolerance,
                   "tolerance on the relative error of gamma_K for the recommendation (1% or 0.01)")
       ->capture_default_str();
@@ -76,7 +76,7 @@ void add_bench_accuracy_command(CLI::App& bench, Runner& run) {
   cmd->add_option("--integrators", c->integrators, "gear5 and/or verlet (default both)")->delimiter(',');
   cmd->add_option("--dt-sweep-t0", c->dt_sweep_t0,
                   "t0 of the dt and skin sweeps, t_s (default: the smallest t0)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   cmd->add_flag("--quick", c->o.quick,
                 "a small grid: dt 0.1,0.05,0.025; t0 x 1/2, 1; skin 0.02 and the scene's");
   cmd->add_flag("--verify-reference", c->o.verify_reference,

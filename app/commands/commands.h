@@ -2,7 +2,10 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdlib>
 #include <functional>
+#include <string>
 
 namespace ratchet::app {
 
@@ -12,6 +15,29 @@ using Runner = std::function<int()>;
 struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
+
+/// A number option's check: finite and > 0 (positive_number) or ≥ 0 (non_negative_number).
+/// CLI11's PositiveNumber and NonNegativeNumber said "Value -1 not in range 0.000000 to 1797…"
+/// (the largest double written out in full, the smallest positive one as 0.000000).
+inline CLI::Validator number_check(bool allow_zero) {
+  return CLI::Validator(
+      [allow_zero](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        if (end == text.c_str() || *end != '\0' || !std::isfinite(v))
+          return "\"" + text + "\" is not a finite number";
+        if (allow_zero ? v < 0.0 : v <= 0.0)
+          return std::string(allow_zero ? "must be >= 0" : "must be > 0") + ", got " + text;
+        return std::string();
+      },
+      allow_zero ? "NONNEGATIVE" : "POSITIVE");
+}
+inline CLI::Validator positive_number() {
+  return number_check(false);
+}
+inline CLI::Validator non_negative_number() {
+  return number_check(true);
+}
 
 /// One line on stderr when `threads` (of the option `option`) is more than the CPUs this process
 /// may run on (World::usable_cpus): the results stay the same, the run gets slower.

@@ -372,7 +372,7 @@ void add_figures_command(CLI::App& app, Runner& run) {
   sub->add_option("--cycle", o->cycle, "Fig. 4: the cycle whose ratchet field is drawn (default: the last)")
       ->check(CLI::Range(1, 100000000));
   sub->add_option("--gain", o->gain, "Fig. 4: arrow length per unit of plastic slip")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   sub->add_flag("--dark", o->dark, "dark theme");
   sub->footer(

@@ -189,12 +189,12 @@ void add_render_command(CLI::App& app, Runner& run) {
       ->check(CLI::Range(1, 1000000))
       ->capture_default_str();
   sub->add_option("--gain", o->gain, "ratchet arrows: length per unit of plastic slip")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   sub->add_flag("--dark", o->dark, "dark theme");
   sub->add_flag("--mp4", o->mp4, "assemble the frames into RUN_DIR/frames.mp4 with ffmpeg");
   sub->add_option("--fps", o->fps, "frames per second of the video")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   sub->footer(
       "Example: ratchet render out/paper --layers grains,walls,forces,sliding --fill stress --mp4\n"

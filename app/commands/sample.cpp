@@ -116,7 +116,7 @@ void add_sample_command(CLI::App& app, Runner& run) {
   sub->add_option("--nx", opts->nx, "lattice columns")->check(CLI::Range(1, 2000))->capture_default_str();
   sub->add_option("--ny", opts->ny, "lattice rows")->check(CLI::Range(1, 2000))->capture_default_str();
   sub->add_option("--cell", opts->cell, "lattice side (unit: l)")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   sub->add_option("--seed", opts->seed, "random seed of the first sample")->capture_default_str();
   sub->add_option("--seeds", opts->seeds, "number of samples (seeds seed, seed+1, ...) to average over")

@@ -256,12 +256,12 @@ void add_sweep_command(CLI::App& app, Runner& run) {
       ->capture_default_str();
   sub->add_option("--amplitudes", o->amplitudes, "load amplitudes dsigma/p0 (0: an unloaded control)")
       ->delimiter(',')
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_number())
       ->capture_default_str();
   sub->add_option("--cycles", o->cycles, "cycles per run (default: the scene's)")
       ->check(CLI::Range(1, 100000000));
   sub->add_option("--t0", o->t0, "loading half-period t0 in t_s (default: the scene's)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   sub->add_option("--jobs", o->jobs, "runs at a time (each on one thread)")
       ->check(CLI::Range(1, 256))
       ->capture_default_str();

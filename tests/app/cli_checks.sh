@@ -48,6 +48,17 @@ case $check in
       [ $rc -eq 2 ] || fail "'ratchet $args' exited $rc, expected 2"
       [ "$(wc -l <"$work/err.txt")" -eq 1 ] || fail "'ratchet $args' printed $(wc -l <"$work/err.txt") error lines, expected 1"
     done
+    # A number out of its range says so in a few words (CLI11's own check wrote out the largest
+    # double, 309 digits).
+    for args in "sample --cell 0" "sample --cell -1" "sample --cell inf" "sweep --amplitudes -0.5 s.toml" \
+                "figures $work --gain 0" "render $work --fps 0" "bench accuracy --hold -1 s.toml"; do
+      # shellcheck disable=SC2086
+      "$ratchet" $args >"$work/out.txt" 2>"$work/err.txt"
+      rc=$?
+      [ $rc -eq 2 ] || fail "'ratchet $args' exited $rc, expected 2"
+      grep -Eq '(must be >=? 0, got|is not a finite number)' "$work/err.txt" && [ "$(wc -c <"$work/err.txt")" -lt 100 ] ||
+        fail "'ratchet $args': $(cat "$work/err.txt")"
+    done
     # An output directory that cannot be created is a failed run (1), not bad usage.
     touch "$work/file"
     "$ratchet" sample -o "$work/file/sub" >/dev/null 2>&1
