@@ -48,3 +48,13 @@ target_link_libraries(ratchet_render
   PRIVATE PkgConfig::OSMESA PkgConfig::IMGUI ZLIB::ZLIB Threads::Threads)
 # Third-party source: no warnings from it (the project's -Werror stays on for everything else).
 set_source_files_properties(src/canvas/imgui_gl3_backend.cpp PROPERTIES COMPILE_OPTIONS "-w")
+# Debian's ImGui 1.86 GL loader fills `union GL3WProcs { ptr[53]; struct { 54 function pointers } }`
+# from 54 names, so its last store indexes ptr[53]: still inside the union, but UBSan's bounds check
+# stopped every sanitizer run that drew a frame (imgui_impl_opengl3_loader.h:751). That check
+# alone is off for this file in the sanitizer build.
+# And OSMesa's own allocations that it never frees are kept out of LeakSanitizer's report
+# (canvas.cpp).
+if(RATCHET_SANITIZE)
+  set_property(SOURCE src/canvas/imgui_gl3_backend.cpp APPEND PROPERTY COMPILE_OPTIONS -fno-sanitize=bounds)
+  target_compile_definitions(ratchet_render PRIVATE RATCHET_SANITIZE_BUILD=1)
+endif()

@@ -20,6 +20,19 @@
 #include "canvas_impl.h"
 #include "gl_loader.h"
 
+#if defined(RATCHET_SANITIZE_BUILD)
+// OSMesa keeps a few hundred bytes a context that it never frees (allocated in
+// OSMesaMakeCurrent). LeakSanitizer reported them at exit and so failed every sanitizer run that
+// drew a frame. They are Mesa's, not ours: suppressed here (LeakSanitizer asks for this function).
+extern "C" const char* __lsan_default_suppressions() {
+  return "leak:libOSMesa.so\n";
+}
+// Without the table of suppressions used, printed at exit: a command's stderr stays its one line.
+extern "C" const char* __lsan_default_options() {
+  return "print_suppressions=0";
+}
+#endif
+
 namespace ratchet::render {
 
 // [SECTION] frame lock
