@@ -39,9 +39,9 @@ inline CLI::Validator non_negative_number() {
   return number_check(true);
 }
 
-/// One line on stderr when `threads` (of the option `option`) is more than the CPUs this process
-/// may run on (World::usable_cpus): the results stay the same, the run gets slower.
-void warn_if_oversubscribed(int threads, const char* option = "--threads");
+/// One line on stderr when `threads` (the option --threads) is more than the CPUs this process may
+/// run on (World::usable_cpus): the results stay the same, the run gets slower.
+void warn_if_oversubscribed(int threads);
 
 void add_sample_command(CLI::App& app, Runner& run);
 void add_bench_contacts_command(CLI::App& bench, Runner& run);

@@ -921,13 +921,14 @@ int run_scene(RunOptions o) {
 
 }  // namespace
 
-void warn_if_oversubscribed(int threads, const char* option) {
+void warn_if_oversubscribed(int threads) {
   const int cpus = World::usable_cpus();
   if (threads <= cpus) return;
-  std::fprintf(stderr,
-               "ratchet: warning: %s %d is more than the %d CPU%s this process may run on: the results are "
-               "the same, but the threads take turns on the CPUs and the run is slower than with %d\n",
-               option, threads, cpus, cpus == 1 ? "" : "s", cpus);
+  std::fprintf(
+      stderr,
+      "ratchet: warning: --threads %d is more than the %d CPU%s this process may run on: the results "
+      "are the same, but the threads take turns on the CPUs and the run is slower than with %d\n",
+      threads, cpus, cpus == 1 ? "" : "s", cpus);
 }
 
 void add_run_command(CLI::App& app, Runner& run) {
