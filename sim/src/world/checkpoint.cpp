@@ -194,11 +194,7 @@ void World::Impl::keep_last_good_parts(std::size_t parts) {
 void World::Impl::keep_last_good_block(Range grains, Range pairs, std::size_t part) {
   // Walked as the block is (walks_down).
   auto copy = [](auto& kept, const auto& live, Range r) {
-    if (live.empty()) return;
-    if (r.down)
-      std::copy_backward(live.begin() + r.begin, live.begin() + r.end, kept.begin() + r.end);
-    else
-      std::copy(live.begin() + r.begin, live.begin() + r.end, kept.begin() + r.begin);
+    if (!live.empty()) copy_range(live, kept, r);
   };
   copy(last_good.g.x, g.x, grains), copy(last_good.g.v, g.v, grains), copy(last_good.g.a, g.a, grains);
   copy(last_good.g.b, g.b, grains), copy(last_good.g.c, g.c, grains), copy(last_good.g.d, g.d, grains);

@@ -353,14 +353,8 @@ void World::Impl::predict_grains(Range grains) {
                              flat(g.c) + 2 * lo, flat(g.d) + 2 * lo, 2 * m, down, pred);
     detail::gear_predict_all(g.th.data() + lo, g.w.data() + lo, g.al.data() + lo, g.tb.data() + lo,
                              g.tc.data() + lo, g.td.data() + lo, m, down, pred);
-    const auto first = static_cast<std::ptrdiff_t>(lo), last = static_cast<std::ptrdiff_t>(lo + m);
-    if (down) {
-      std::copy_backward(g.v.begin() + first, g.v.begin() + last, vel.begin() + last);
-      std::copy_backward(g.w.begin() + first, g.w.begin() + last, omega.begin() + last);
-    } else {
-      std::copy(g.v.begin() + first, g.v.begin() + last, vel.begin() + first);
-      std::copy(g.w.begin() + first, g.w.begin() + last, omega.begin() + first);
-    }
+    copy_range(g.v, vel, grains);
+    copy_range(g.w, omega, grains);
   } else {
     each_index(grains, [&](std::int64_t i) {
       vel[i] = verlet::predict(g.x[i], g.v[i], g.a[i], h);

@@ -7,6 +7,7 @@
 //   World::Impl everything, plus the kernels chosen once from the scene's effects
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstdint>
@@ -345,6 +346,15 @@ inline void each_index(World::Impl::Range r, F&& f) {
   } else {
     for (auto i = r.begin; i < r.end; ++i) f(i);
   }
+}
+
+/// live[r] copied into the same indices of kept, walked the way r says (walks_down).
+template <class Live, class Kept>
+inline void copy_range(const Live& live, Kept& kept, World::Impl::Range r) {
+  if (r.down)
+    std::copy_backward(live.begin() + r.begin, live.begin() + r.end, kept.begin() + r.end);
+  else
+    std::copy(live.begin() + r.begin, live.begin() + r.end, kept.begin() + r.begin);
 }
 
 /// Picks the kernel instantiations for the scene's effects (step.cpp).
