@@ -115,12 +115,15 @@ int run_sweep(const SweepOptions& o) {
   const std::string exe = fs::read_symlink("/proc/self/exe").string();
 
   std::vector<Job> jobs;
+  // Each run's scene.toml, written once every run directory is known to hold nothing or a run of
+  // that same scene: a sweep started again with another scene, t0 or cycle count would otherwise
+  // skip the completed runs and report their old results under the new scene files.
+  std::vector<std::pair<fs::path, std::string>> scenes;  // (run directory, its scene.toml's text)
   for (const std::int64_t seed : o.seeds) {
     const fs::path sdir = dir / ("seed-" + std::to_string(seed));
-    io::ensure_directory(sdir);
     SceneVariant prep_v;
     prep_v.seed = seed;
-    io::write_atomic(sdir / "scene.toml", scene_variant(text, o.scene, prep_v));
+    scenes.emplace_back(sdir / "prepare", scene_variant(text, o.scene, prep_v));
     Job prep{"seed " + std::to_string(seed) + " prepare",
              sdir / "prepare",
              {"run", (sdir / "scene.toml").string(), "-o", (sdir / "prepare").string(), "--stop-after-stage",
@@ -133,8 +136,7 @@ int run_sweep(const SweepOptions& o) {
       if (o.t0 > 0.0) v.t0 = o.t0;
       if (o.cycles > 0) v.cycles = o.cycles;
       const fs::path adir = sdir / amp_name(a);
-      io::ensure_directory(adir);
-      io::write_atomic(adir / "scene.toml", scene_variant(text, o.scene, v));
+      scenes.emplace_back(adir, scene_variant(text, o.scene, v));
       Job j{"seed " + std::to_string(seed) + " " + amp_name(a),
             adir,
             {"run", (adir / "scene.toml").string(), "-o", adir.string(), "--start-from",
@@ -142,6 +144,24 @@ int run_sweep(const SweepOptions& o) {
             prep_index};
       jobs.push_back(j);
     }
+  }
+  // The scene file of a prepared sample is its seed directory's, of a cycling run its own.
+  auto scene_file = [](const fs::path& run) {
+    return run.filename() == "prepare" ? run.parent_path() / "scene.toml" : run / "scene.toml";
+  };
+  for (const auto& [run, scene_text] : scenes) {
+    if (run_status(run).empty()) continue;
+    std::error_code ec;
+    const fs::path f = scene_file(run);
+    if (!fs::exists(f, ec) || io::read_file(f) != scene_text)
+      throw UsageError(
+          "sweep: " + run.string() +
+          " holds a run of another scene (the scene file, --t0 or --cycles changed): remove it, or "
+          "sweep into another -o");
+  }
+  for (const auto& [run, scene_text] : scenes) {
+    io::ensure_directory(run.filename() == "prepare" ? run.parent_path() : run);
+    io::write_atomic(scene_file(run), scene_text);
   }
   // Restart: completed runs are skipped, interrupted ones resumed.
   int skipped = 0;

@@ -129,6 +129,14 @@ case $check in
     # Started again: nothing to run; an interrupted run is resumed, not restarted.
     "$ratchet" sweep "$scene" --seeds 1,2 --amplitudes 0.01,0.6 --cycles 2 -o "$work/S" >"$work/again.txt" 2>&1 || fail "second sweep exited $?"
     grep -q '(6 runs, 6 already complete)' "$work/again.txt" || fail "completed runs were not skipped: $(head -1 "$work/again.txt")"
+    # Started again with another cycle count: refused (exit 2, one line), and the runs' scene files
+    # still say what their results were computed with.
+    cp "$work/S/seed-1/amp-0.6/scene.toml" "$work/scene-before.toml"
+    "$ratchet" sweep "$scene" --seeds 1,2 --amplitudes 0.01,0.6 --cycles 3 -o "$work/S" >"$work/out3.txt" 2>"$work/err3.txt"
+    rc=$?
+    [ $rc -eq 2 ] && [ "$(wc -l <"$work/err3.txt")" -eq 1 ] && grep -q 'holds a run of another scene' "$work/err3.txt" ||
+      fail "another --cycles: exit $rc, $(cat "$work/err3.txt")"
+    cmp -s "$work/scene-before.toml" "$work/S/seed-1/amp-0.6/scene.toml" || fail "another --cycles rewrote a run's scene.toml"
     exit 0 ;;
   figures_from_run_and_sweep)
     "$ratchet" run "$scene" -o "$work/A" >/dev/null 2>&1 || fail "run exited $?"
