@@ -75,6 +75,8 @@ class Experiment {
   const std::vector<std::pair<int, int>>& tracked() const { return tracked_; }
   /// Grains of the strain set (0 before cycling) and the rattlers left out of it.
   int strain_set_size() const { return gauge_ ? static_cast<int>(gauge_->ids().size()) : 0; }
+  /// The grains of the strain set (empty before it is chosen).
+  std::vector<int> strain_ids() const { return gauge_ ? gauge_->ids() : std::vector<int>{}; }
   int rattlers() const { return rattlers_; }
   /// The head-up display and references for a Frame of the current state.
   FrameHud hud(const World& world) const;

@@ -753,8 +753,11 @@ class Run {
       const double sps = wall_seconds_ > 0.0 ? static_cast<double>(this_run) / wall_seconds_ : 0.0;
       field("wall_seconds_per_cycle",
             spc > 0.0 && sps > 0.0 ? format("%.6g", spc / sps) : std::string("null"));
+      std::string ids;
+      for (const int i : exp_->strain_ids()) ids += (ids.empty() ? "" : ", ") + std::to_string(i);
       field("strain_set", "{\"grains\": " + std::to_string(exp_->strain_set_size()) +
-                              ", \"rattlers_left_out\": " + std::to_string(exp_->rattlers()) + "}");
+                              ", \"rattlers_left_out\": " + std::to_string(exp_->rattlers()) +
+                              ", \"ids\": [" + ids + "]}");
       field("gamma", json_number(exp_->last_gamma()));
       field("phi", json_number(exp_->last_phi()));
       std::string tracked;

@@ -2,6 +2,7 @@
 #include "rundir/run_dir.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <set>
 #include <sstream>
@@ -17,9 +18,12 @@ CsvTable CsvTable::read(const fs::path& path) {
   if (!fs::exists(path, ec)) throw UsageError(path.string() + ": no such file (the run did not write it)");
   CsvTable t;
   t.path_ = path;
-  std::istringstream in(io::read_file(path));
+  const std::string text = io::read_file(path);
+  std::istringstream in(text);
   std::string line;
+  std::size_t number = 0;
   while (std::getline(in, line)) {
+    ++number;
     if (line.empty() || line[0] == '#') continue;
     std::vector<std::string> f;
     std::size_t at = 0;
@@ -33,7 +37,13 @@ CsvTable CsvTable::read(const fs::path& path) {
       t.columns_ = std::move(f);
     } else if (f.size() == t.columns_.size()) {
       t.rows_.push_back(std::move(f));
-    }  // a torn last line of a running run is skipped
+      t.lines_.push_back(number);
+    } else if (!in.eof() || text.back() == '\n') {
+      // Only the last line of a running run's table may be torn (written in part, no newline yet).
+      throw UsageError(path.string() + ":" + std::to_string(number) + ": " + std::to_string(f.size()) +
+                       " fields where the header has " + std::to_string(t.columns_.size()) +
+                       " (a damaged table)");
+    }
   }
   if (t.columns_.empty()) throw UsageError(path.string() + ": no column line");
   return t;
@@ -51,7 +61,13 @@ std::size_t CsvTable::col(const std::string& column) const {
 
 double CsvTable::num(std::size_t row, std::size_t c) const {
   const std::string& s = rows_[row][c];
-  return s.empty() ? std::nan("") : std::strtod(s.c_str(), nullptr);
+  if (s.empty()) return std::nan("");
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  if (end != s.c_str() + s.size() || std::isspace(static_cast<unsigned char>(s[0])))
+    throw UsageError(path_.string() + ":" + std::to_string(lines_[row]) + ": column \"" + columns_[c] +
+                     "\" is \"" + s + "\", not a number (a damaged table)");
+  return v;
 }
 
 std::vector<double> CsvTable::column(const std::string& name) const {
@@ -99,10 +115,29 @@ std::string json_string_field(const std::string& json, const std::string& key) {
       case 'r':
         out += '\r';
         break;
-      case 'u':
-        if (at + 4 < json.size())
-          out += static_cast<char>(std::stoi(json.substr(at + 1, 4), nullptr, 16)), at += 4;
+      case 'u': {
+        // \uXXXX: four hex digits, written back as UTF-8 (Ratchet writes only control characters so).
+        unsigned code = 0;
+        for (int d = 1; d <= 4; ++d) {
+          const char h = at + d < json.size() ? json[at + d] : '\0';
+          if (!std::isxdigit(static_cast<unsigned char>(h)))
+            throw UsageError("run.json: \"" + key + "\" has a bad \\u escape (a damaged file)");
+          code = code * 16 + static_cast<unsigned>(std::isdigit(static_cast<unsigned char>(h))
+                                                       ? h - '0'
+                                                       : (h | 0x20) - 'a' + 10);
+        }
+        at += 4;
+        if (code < 0x80) {
+          out += static_cast<char>(code);
+        } else if (code < 0x800) {
+          out += static_cast<char>(0xC0 | (code >> 6)), out += static_cast<char>(0x80 | (code & 0x3F));
+        } else {
+          out += static_cast<char>(0xE0 | (code >> 12)),
+              out += static_cast<char>(0x80 | ((code >> 6) & 0x3F));
+          out += static_cast<char>(0x80 | (code & 0x3F));
+        }
         break;
+      }
       default:
         out += e;
     }
@@ -122,6 +157,23 @@ RunDir::RunDir(fs::path dir) : dir_(std::move(dir)) {
   auto shapes = std::make_shared<std::vector<ConvexPolygon>>();
   for (const GrainDef& g : scene_->scene.grains) shapes->push_back(g.shape);
   shapes_ = shapes;
+  // The strain set's grains: "strain_set": {…, "ids": [i, …]} (absent in runs of older versions
+  // and before cycling).
+  const std::size_t set = json.find("\"strain_set\": {");
+  const std::size_t ids = set == std::string::npos ? set : json.find("\"ids\": [", set);
+  if (ids != std::string::npos && ids < json.find('}', set)) {
+    std::istringstream list(json.substr(ids + 8, json.find(']', ids) - ids - 8));
+    std::string item;
+    while (std::getline(list, item, ',')) {
+      char* end = nullptr;
+      const long i = std::strtol(item.c_str(), &end, 10);
+      while (*end == ' ') ++end;
+      if (end == item.c_str() || *end != '\0' || i < 0 || i >= static_cast<long>(shapes_->size()))
+        throw UsageError((dir_ / "run.json").string() + ": strain_set ids: \"" + item +
+                         "\" is not a grain id");
+      strain_set_.push_back(static_cast<int>(i));
+    }
+  }
 }
 
 bool RunDir::has(const std::string& file) const {
@@ -148,6 +200,7 @@ Frame RunDir::cycle_frame(int n) const {
   const CsvTable& k = table("cycle_contacts.csv");
   Frame f;
   f.shapes = shapes_;
+  f.strain_set = strain_set_;
   const std::size_t count = shapes_->size();
   f.grains.resize(count);
   const std::size_t cn = g.col("N"), ci = g.col("i"), cx = g.col("x"), cy = g.col("y"), ca = g.col("angle"),

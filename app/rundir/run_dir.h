@@ -24,7 +24,9 @@ class CsvTable {
   bool has(const std::string& column) const;
   /// The index of a column; throws UsageError naming the file and the column.
   std::size_t col(const std::string& column) const;
-  /// The number in a cell (NaN when empty).
+  /// The number in a cell (NaN when empty); a cell that is not a number throws UsageError with
+  /// the file, line and column. A row with the wrong number of fields throws at read(), except a
+  /// torn last line (no newline yet: a running run's table).
   double num(std::size_t row, std::size_t col) const;
   const std::string& text(std::size_t row, std::size_t col) const { return rows_[row][col]; }
   /// A whole column as numbers.
@@ -35,6 +37,7 @@ class CsvTable {
   std::filesystem::path path_;
   std::vector<std::string> columns_;
   std::vector<std::vector<std::string>> rows_;
+  std::vector<std::size_t> lines_;  ///< each row's line number in the file
 };
 
 /// The unescaped value of a string field of run.json ("" when absent).
@@ -74,6 +77,7 @@ class RunDir {
   std::filesystem::path dir_;
   std::unique_ptr<SceneFile> scene_;
   std::shared_ptr<const std::vector<ConvexPolygon>> shapes_;
+  std::vector<int> strain_set_;  ///< run.json's strain_set ids (empty when it has none)
   mutable std::map<std::string, CsvTable> tables_;
 };
 

@@ -173,6 +173,16 @@ case $check in
     [ "$(stat -c %s "$work/plain/frame_000002.png")" -lt "$(stat -c %s "$work/A/frames/frame_000002.png")" ] || fail "grains only is not smaller"
     "$ratchet" render "$work/A" --layers grains,bogus >/dev/null 2>"$work/err.txt"
     [ $? -eq 2 ] && grep -q 'unknown layer "bogus"' "$work/err.txt" || fail "bad layer: $(cat "$work/err.txt")"
+    # The strain set's outlines, from run.json's ids: grains plus the strain layer is another picture.
+    grep -Eq '"strain_set": \{"grains": [1-9][0-9]*, "rattlers_left_out": [0-9]+, "ids": \[[0-9]' "$work/A/run.json" ||
+      fail "run.json has no strain set ids"
+    "$ratchet" render "$work/A" --layers grains,strain -o "$work/strain" >/dev/null 2>&1 || fail "strain render exited $?"
+    ! cmp -s "$work/plain/frame_000002.png" "$work/strain/frame_000002.png" || fail "the strain layer draws nothing"
+    # A damaged table is refused with its file and line, not read as other numbers.
+    sed '5s/,[^,]*$/,12abc/' "$work/A/cycle_grains.csv" >"$work/bad.csv" && cp -r "$work/A" "$work/D" && mv "$work/bad.csv" "$work/D/cycle_grains.csv"
+    "$ratchet" render "$work/D" -o "$work/damaged" >/dev/null 2>"$work/err.txt"
+    [ $? -eq 2 ] && [ "$(wc -l <"$work/err.txt")" -eq 1 ] && grep -q 'cycle_grains.csv:5: column .* is "12abc", not a number' "$work/err.txt" ||
+      fail "damaged table: $(cat "$work/err.txt")"
     # --mp4 without ffmpeg on PATH: exit 1 and one line saying it is not installed, the frames kept.
     mkdir -p "$work/nopath"
     PATH=$work/nopath "$ratchet" render "$work/A" --mp4 -o "$work/nompeg" >"$work/out.txt" 2>"$work/err.txt"; rc=$?
