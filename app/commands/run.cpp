@@ -336,9 +336,21 @@ class Run {
     for (std::size_t k = 2; k < csvs_.size(); ++k) csvs_[k].rows_at_every_output = false;
     if (o_.cycles > 0 && !file_.protocol)
       throw UsageError("--cycles: " + o_.scene + " has no [protocol] stages");
-    if (file_.protocol && o_.cycles > 0)
+    if (file_.protocol && o_.cycles > 0) {
+      int cycles = 0;
       for (StageDef& st : file_.protocol->stages)
-        if (st.kind == StageKind::kCycle) st.cycles = o_.cycles;
+        if (st.kind == StageKind::kCycle) st.cycles = o_.cycles, cycles += o_.cycles;
+      // Fewer cycles than the automatic choice of tracked contacts looks at: it looks at them all.
+      OutputDef& out = file_.output;
+      if (out.track_auto > 0 && out.track_select_cycles > cycles) {
+        std::fprintf(
+            stderr,
+            "ratchet run: warning: --cycles %d is fewer than the scene's track_select_cycles = %d: the "
+            "tracked contacts are chosen after cycle %d\n",
+            cycles, out.track_select_cycles, cycles);
+        out.track_select_cycles = cycles;
+      }
+    }
     if (file_.protocol) {
       Result<Protocol> p = Protocol::create(*file_.protocol, file_.scene);
       if (!p) throw UsageError(o_.scene + ": " + p.error());

@@ -119,9 +119,9 @@ case $check in
     done
     grep -qx 'step,t,i,j,x,y,nx,ny,area,fn,ft,xi_elastic,xi_total,sliding' "$work/impact/contacts.csv" || fail "no contacts.csv header"
     [ "$(grep -c '^[0-9]' "$work/impact/contacts.csv")" -ge 1 ] || fail "impact: no contact rows"
-    # lattice: 16 grains and 4 walls every 100 of 40000 steps
-    [ "$(grep -c '^[0-9]' "$work/lattice/states.csv")" -eq $((401 * 20)) ] || fail "lattice: wrong number of state rows"
-    grep -q '^40000,2000,wall,top,,3\.4' "$work/lattice/states.csv" || fail "lattice: no top wall row at the end"
+    # lattice: 16 grains and 4 walls every 100 of 75000 steps
+    [ "$(grep -c '^[0-9]' "$work/lattice/states.csv")" -eq $((751 * 20)) ] || fail "lattice: wrong number of state rows"
+    grep -q '^75000,1500,wall,top,,3\.4' "$work/lattice/states.csv" || fail "lattice: no top wall row at the end"
     # The default run directory is out/<scene file stem>, relative to where ratchet runs.
     (cd "$work" && "$ratchet" run "$scenes/resting_grain.toml" >/dev/null) || fail "run without -o exited $?"
     [ -s "$work/out/resting_grain/states.csv" ] || fail "no default run directory out/resting_grain"

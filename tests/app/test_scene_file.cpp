@@ -509,3 +509,39 @@ TEST_CASE("[output] frames_*: cadences, size, layers and fill, each bad value at
                Contains("output.frames_per_cycle: needs a [[protocol.stage]] with kind = \"cycle\""));
   }
 }
+
+TEST_CASE(
+    "track_select_cycles beyond the protocol's cycles is an error; a variant with fewer cycles "
+    "looks at them all",
+    "[app][scene]") {
+  std::ifstream in(std::string(RATCHET_SCENES_DIR) + "/paper_small.toml");
+  REQUIRE(in);
+  std::string paper((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string key = "track_select_cycles = 1\n";
+  const std::size_t at = paper.find(key);
+  REQUIRE(at != std::string::npos);
+  const std::string line = std::to_string(std::count(paper.begin(), paper.begin() + at, '\n') + 1);
+  // Its 3 cycles: the choice after cycle 3 is fine, after cycle 4 it would track nothing.
+  std::string three = paper, four = paper;
+  three.replace(at, key.size(), "track_select_cycles = 3\n");
+  four.replace(at, key.size(), "track_select_cycles = 4\n");
+  CHECK(parse_scene(three, "t.toml").output.track_select_cycles == 3);
+  try {
+    parse_scene(four, "t.toml");
+    FAIL("no error");
+  } catch (const SceneError& e) {
+    CHECK(std::string(e.what()) ==
+          "t.toml:" + line +
+              ":23: output.track_select_cycles: 4 cycles, but the protocol has 3 (the "
+              "tracked contacts are chosen after that cycle)");
+  }
+  // A sweep's variant of 2 cycles chooses after cycle 2; one of more cycles keeps the scene's.
+  ratchet::app::SceneVariant fewer, more;
+  fewer.cycles = 2, more.cycles = 6;
+  CHECK(
+      parse_scene(ratchet::app::scene_variant(three, "t.toml", fewer), "v.toml").output.track_select_cycles ==
+      2);
+  CHECK(
+      parse_scene(ratchet::app::scene_variant(three, "t.toml", more), "v.toml").output.track_select_cycles ==
+      3);
+}
