@@ -56,9 +56,19 @@ struct Job {
   bool done = false, failed = false;
 };
 
+/// The amplitude as written in names and tables: the shortest %g that reads back as the same
+/// double, so that two amplitudes never share a directory.
+std::string amp_text(double a) {
+  for (int digits = 6;; ++digits) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.*g", digits, a);
+    const std::string s = buf;
+    if (digits == 17 || std::strtod(s.c_str(), nullptr) == a) return s;
+  }
+}
+
 std::string amp_name(double a) {
-  std::string s = format("%g", a);
-  return "amp-" + s;
+  return "amp-" + amp_text(a);
 }
 
 /// What a run directory says about itself: "completed", "running" (resumable) or "" (nothing).
@@ -113,6 +123,15 @@ int run_sweep(const SweepOptions& o) {
   if (last_prep.empty())
     throw UsageError(o.scene + ": a sweep needs preparation stages before the cycling stage");
   const std::string exe = fs::read_symlink("/proc/self/exe").string();
+  // A seed or amplitude given twice would run twice into one directory and count twice.
+  for (std::size_t k = 0; k < o.seeds.size(); ++k)
+    if (std::find(o.seeds.begin(), o.seeds.begin() + static_cast<std::ptrdiff_t>(k), o.seeds[k]) !=
+        o.seeds.begin() + static_cast<std::ptrdiff_t>(k))
+      throw UsageError("--seeds: " + std::to_string(o.seeds[k]) + " is given twice");
+  for (std::size_t k = 0; k < o.amplitudes.size(); ++k)
+    for (std::size_t m = 0; m < k; ++m)
+      if (o.amplitudes[m] == o.amplitudes[k])
+        throw UsageError("--amplitudes: " + amp_text(o.amplitudes[k]) + " is given twice");
 
   std::vector<Job> jobs;
   // Each run's scene.toml, written once every run directory is known to hold nothing or a run of
@@ -228,30 +247,41 @@ int run_sweep(const SweepOptions& o) {
       "|---|---|---|---|---|---|---|\n";
   std::printf("\n%-10s %7s %7s %24s %12s %9s %9s\n", "dsigma/p0", "samples", "cycles", "rate (mean +- sd)",
               "gamma_N", "phi_0", "phi_N");
+  bool too_short = false;  // a run of one cycle: no rate
   for (const double a : o.amplitudes) {
     std::vector<RateReading> rs;
     for (const std::int64_t seed : o.seeds) {
       const RateReading r = read_rate(dir / ("seed-" + std::to_string(seed)) / amp_name(a));
-      csv += format("%g", a) + "," + std::to_string(seed) + "," + std::to_string(r.cycles) + "," +
-             g17(r.rate) + "," + g17(r.gamma) + "," + g17(r.phi0) + "," + g17(r.phi) + "\n";
-      if (std::isfinite(r.rate)) rs.push_back(r);
+      csv += amp_text(a) + "," + std::to_string(seed) + "," + std::to_string(r.cycles) + "," + g17(r.rate) +
+             "," + g17(r.gamma) + "," + g17(r.phi0) + "," + g17(r.phi) + "\n";
+      if (r.cycles > 0) rs.push_back(r);
+      too_short = too_short || r.cycles == 1;
     }
+    // The samples are the runs that cycled; the rate is over those that have one (it needs two
+    // cycles in the second half of the run's: N >= 2).
     double mean = 0, sd = 0, g = 0, p0 = 0, p = 0;
-    for (const RateReading& r : rs) mean += r.rate, g += r.gamma, p0 += r.phi0, p += r.phi;
+    int rated = 0;
+    for (const RateReading& r : rs) {
+      g += r.gamma, p0 += r.phi0, p += r.phi;
+      if (std::isfinite(r.rate)) mean += r.rate, ++rated;
+    }
     const double n = static_cast<double>(rs.size());
-    if (n > 0) mean /= n, g /= n, p0 /= n, p /= n;
-    for (const RateReading& r : rs) sd += (r.rate - mean) * (r.rate - mean);
-    sd = n > 1 ? std::sqrt(sd / (n - 1)) : 0.0;
+    if (n > 0) g /= n, p0 /= n, p /= n;
+    if (rated > 0) mean /= rated;
+    for (const RateReading& r : rs)
+      if (std::isfinite(r.rate)) sd += (r.rate - mean) * (r.rate - mean);
+    sd = rated > 1 ? std::sqrt(sd / (rated - 1)) : 0.0;
     const int cycles = rs.empty() ? 0 : rs.front().cycles;
-    const std::string rate = rs.empty() ? "-" : format("%.3e", mean) + " +- " + format("%.1e", sd);
-    std::printf("%-10s %7zu %7d %24s %12s %9s %9s\n", format("%g", a).c_str(), rs.size(), cycles,
-                rate.c_str(), rs.empty() ? "-" : format("%.4e", g).c_str(),
-                rs.empty() ? "-" : format("%.4f", p0).c_str(), rs.empty() ? "-" : format("%.4f", p).c_str());
-    md += "| " + format("%g", a) + " | " + std::to_string(rs.size()) + " | " + std::to_string(cycles) +
-          " | " + (rs.empty() ? "-" : format("%.2e", mean) + " ± " + format("%.1e", sd)) + " | " +
+    const std::string rate = rated == 0 ? "-" : format("%.3e", mean) + " +- " + format("%.1e", sd);
+    std::printf("%-10s %7zu %7d %24s %12s %9s %9s\n", amp_text(a).c_str(), rs.size(), cycles, rate.c_str(),
+                rs.empty() ? "-" : format("%.4e", g).c_str(), rs.empty() ? "-" : format("%.4f", p0).c_str(),
+                rs.empty() ? "-" : format("%.4f", p).c_str());
+    md += "| " + amp_text(a) + " | " + std::to_string(rs.size()) + " | " + std::to_string(cycles) + " | " +
+          (rated == 0 ? "-" : format("%.2e", mean) + " ± " + format("%.1e", sd)) + " | " +
           (rs.empty() ? "-" : format("%.3e", g)) + " | " + (rs.empty() ? "-" : format("%.4f", p0)) + " | " +
           (rs.empty() ? "-" : format("%.4f", p)) + " |\n";
   }
+  if (too_short) std::printf("(rate -: a run of one cycle has no rate, which needs two: N >= 2)\n");
   io::write_atomic(dir / "rates.csv", csv);
   io::write_atomic(dir / "rates.md", md);
   std::printf("\nwrote %s and %s\n", (dir / "rates.csv").c_str(), (dir / "rates.md").c_str());

@@ -137,6 +137,17 @@ case $check in
     [ $rc -eq 2 ] && [ "$(wc -l <"$work/err3.txt")" -eq 1 ] && grep -q 'holds a run of another scene' "$work/err3.txt" ||
       fail "another --cycles: exit $rc, $(cat "$work/err3.txt")"
     cmp -s "$work/scene-before.toml" "$work/S/seed-1/amp-0.6/scene.toml" || fail "another --cycles rewrote a run's scene.toml"
+    # A seed or amplitude given twice is refused; amplitudes that print alike under %g do not share a directory.
+    for args in "--seeds 1,1 --amplitudes 0.6" "--seeds 1 --amplitudes 0.6,0.6"; do
+      "$ratchet" sweep "$scene" $args --cycles 2 -o "$work/S" >/dev/null 2>"$work/err4.txt"
+      [ $? -eq 2 ] && grep -q 'is given twice' "$work/err4.txt" || fail "$args: $(cat "$work/err4.txt")"
+    done
+    "$ratchet" sweep "$scene" --seeds 1 --amplitudes 0.6,0.6000001 --cycles 1 -o "$work/T" >"$work/out5.txt" 2>&1 ||
+      fail "close amplitudes: exit $?: $(tail -3 "$work/out5.txt")"
+    [ -d "$work/T/seed-1/amp-0.6000001" ] && [ ! -d "$work/T/seed-1/amp-0.6/backup-1" ] || fail "0.6 and 0.6000001 share a directory"
+    # One cycle: the runs are samples, without a rate, and the table says why.
+    grep -Eq '^0\.6000001 +1 +1 +- ' "$work/out5.txt" && grep -q 'a run of one cycle has no rate' "$work/out5.txt" ||
+      fail "one-cycle table: $(cat "$work/out5.txt")"
     exit 0 ;;
   figures_from_run_and_sweep)
     "$ratchet" run "$scene" -o "$work/A" >/dev/null 2>&1 || fail "run exited $?"
