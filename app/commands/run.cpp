@@ -364,7 +364,22 @@ class Run {
       throw UsageError("--stop-after-stage: " + o_.scene + " has no stage '" + o_.stop_after_stage + "'");
   }
 
-  int start() { return o_.resume ? resume() : fresh(); }
+  /// A run stopped by an error other than a numerical failure (a file it cannot write, a
+  /// measurement it cannot take) says so in run.json too, once this invocation has written it;
+  /// the error itself goes on to the caller's one line. It can be resumed from its checkpoint.
+  int start() {
+    try {
+      return o_.resume ? resume() : fresh();
+    } catch (const std::exception& e) {
+      if (json_written_) {
+        try {
+          write_json("failed: " + one_line(e.what()));
+        } catch (const std::exception&) {  // the first error is the one to report
+        }
+      }
+      throw;
+    }
+  }
 
  private:
   bool finished() const {
@@ -433,6 +448,9 @@ class Run {
   /// --start-from: the World and the measurement state of another run's stage checkpoint; the
   /// protocol continues with the stage after the one the checkpoint ended.
   void start_from_checkpoint() {
+    std::error_code ec;
+    if (!fs::is_regular_file(o_.start_from, ec))
+      throw UsageError("--start-from: " + o_.start_from + ": no such checkpoint file");
     const std::string bytes = io::read_file(o_.start_from);
     const Unpacked u = unpack_checkpoint(bytes, o_.start_from, true);
     const auto restored = world_.restore_state(u.world);
@@ -441,7 +459,15 @@ class Run {
     if (!r) throw UsageError(o_.start_from + ": " + r.error());
     if (exp_->last_completed_stage().empty())
       throw UsageError(o_.start_from + ": not taken at the end of a stage (use a stage-<name>.bin)");
-    const auto c = exp_->continue_after(exp_->last_completed_stage(), world_);
+    const std::string after = exp_->last_completed_stage();
+    const Protocol& pr = exp_->protocol();
+    if (pr.find_stage(after) + 1 >= static_cast<int>(pr.def().stages.size()))
+      throw UsageError(o_.start_from + ": taken after the last stage ('" + after +
+                       "'): nothing is left to run");
+    if (!o_.stop_after_stage.empty() && pr.find_stage(o_.stop_after_stage) <= pr.find_stage(after))
+      throw UsageError("--stop-after-stage " + o_.stop_after_stage + ": that stage is already done in " +
+                       o_.start_from + " (taken after stage '" + after + "')");
+    const auto c = exp_->continue_after(after, world_);
     if (!c) throw UsageError(o_.start_from + ": " + c.error());
     started_from_ = o_.start_from + " (after stage '" + exp_->last_completed_stage() + "', step " +
                     std::to_string(world_.step_count()) + ")";
@@ -645,6 +671,7 @@ class Run {
     std::fflush(stdout);
   }
 
+  bool json_written_ = false;  ///< run.json written by this invocation (start)
   std::vector<std::uint8_t> exp_state_vec_;
   std::string exp_state_bytes() {
     const std::vector<std::uint8_t> w = world_.save_state();
@@ -802,6 +829,7 @@ class Run {
                           "], \"written\": " + std::to_string(frames_->next_index()) + "}");
     j += "  \"scene_text\": " + json_string(file_.text) + "\n}\n";
     io::write_atomic(dir_ / kRunJson, j);
+    json_written_ = true;
   }
 
   /// The raw value of a one-line field of run.json as write_json writes it ("" if absent).

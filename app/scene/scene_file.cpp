@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <climits>
 #include <cmath>
 #include <filesystem>
@@ -513,7 +514,8 @@ std::int64_t read_run(const Table& top, double dt, bool protocol, int& checkpoin
     if (run.has("duration")) run.fail("duration", "a scene with a [protocol] runs until its stages are done");
     return 0;
   }
-  if (run.one_of("duration", "steps") == "steps") return *run.integer("steps", "", 1);
+  if (run.one_of("duration", "steps") == "steps")
+    return *run.integer("steps", "", 1, static_cast<std::int64_t>(kMaxSteps));
   const double ratio = *run.number("duration", "t_s", Bound::kPositive) / dt;
   const double nearest = std::round(ratio);
   const double steps = std::abs(ratio - nearest) <= 1e-9 * nearest ? nearest : std::ceil(ratio);
@@ -643,9 +645,14 @@ void read_measure(const Table& top, MeasureDef& m, bool protocol) {
   m.min_contacts = static_cast<int>(t->integer("min_contacts", "contacts", 0, 100).value_or(m.min_contacts));
 }
 
-StageDef read_stage(const Table& t) {
+StageDef read_stage(const Table& t, double dt) {
   StageDef st;
   st.name = *t.string("name");
+  // The name goes into file names (stage-<name>.bin) and command lines (--stop-after-stage).
+  if (st.name.empty() || st.name[0] == '.' || !std::all_of(st.name.begin(), st.name.end(), [](char c) {
+        return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.';
+      }))
+    t.fail("name", "\"" + st.name + "\": use letters, digits, '-', '_' and '.' (not first)");
   st.kind = *t.choice<StageKind>(
       "kind",
       {{"settle", StageKind::kSettle}, {"compress", StageKind::kCompress}, {"cycle", StageKind::kCycle}});
@@ -666,10 +673,34 @@ StageDef read_stage(const Table& t) {
   st.t0 = t.number("t0", "t_s", Bound::kPositive).value_or(st.t0);
   st.amplitude = t.number("amplitude", "p0", Bound::kNonNegative).value_or(st.amplitude);
   st.phase = t.number("phase", "rad").value_or(st.phase);
+  // What no run of the stage could meet, said before it runs (a key's default: at the stage).
+  const auto fail_at = [&t](const char* key, const std::string& what) {
+    if (t.has(key)) t.fail(key, what);
+    t.fail_here(std::string(key) + " (default): " + what);
+  };
+  if (rest) {
+    if (st.hold >= st.max_duration)
+      fail_at("hold", show(st.hold) + " t_s, not less than max_duration = " + show(st.max_duration) +
+                          " t_s: the stage could never stay at rest that long");
+    if (static_cast<double>(st.check_every) * dt > st.max_duration)
+      fail_at("check_every", std::to_string(st.check_every) + " steps of dt = " + show(dt) +
+                                 " t_s, longer than max_duration = " + show(st.max_duration) +
+                                 " t_s: the rest would never be checked");
+    if (!(st.max_duration / dt <= kMaxSteps))
+      fail_at("max_duration",
+              "is " + show(st.max_duration / dt) + " steps of dt = " + show(dt) + ", too many");
+  }
+  if (st.kind == StageKind::kCompress && st.gravity)
+    t.fail("gravity",
+           "a compress stage has no gravity: the bottom wall would carry the weight besides p0, and the "
+           "stress tolerance could not be met");
+  if (cycle && !(2.0 * st.t0 / dt * st.cycles <= kMaxSteps))
+    fail_at("cycles", std::to_string(st.cycles) + " cycles of 2 t0 = " + show(2.0 * st.t0) + " t_s are " +
+                          show(2.0 * st.t0 / dt * st.cycles) + " steps of dt = " + show(dt) + ", too many");
   return st;
 }
 
-std::optional<ProtocolDef> read_protocol(const Table& top) {
+std::optional<ProtocolDef> read_protocol(const Table& top, double dt) {
   const std::optional<Table> t = top.table("protocol", {"p0", "stage"}, {"p0", "stage"});
   if (!t) return std::nullopt;
   ProtocolDef p;
@@ -678,7 +709,7 @@ std::optional<ProtocolDef> read_protocol(const Table& top) {
                                    {"name", "kind", "gravity", "rest_ke", "stress_tolerance", "hold",
                                     "max_duration", "check_every", "cycles", "t0", "amplitude", "phase"},
                                    {"name", "kind"}))
-    p.stages.push_back(read_stage(st));
+    p.stages.push_back(read_stage(st, dt));
   return p;
 }
 
@@ -744,7 +775,7 @@ SceneFile parse_scene(std::string_view text, const std::string& path) {
   read_effects(top, s);
   read_integrator(top, s);
   read_health(top, s.health);
-  file.protocol = read_protocol(top);
+  file.protocol = read_protocol(top, s.dt);
   const bool protocol = file.protocol.has_value();
   file.steps = read_run(top, s.dt, protocol, file.checkpoint_cycles);
   read_output(top, file.output, protocol ? &*file.protocol : nullptr, s.dt,

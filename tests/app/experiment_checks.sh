@@ -104,6 +104,24 @@ case $check in
     [ "$(wc -l <"$work/err.txt")" -eq 1 ] && grep -q 'another scene' "$work/err.txt" || fail "message: $(cat "$work/err.txt")"
     "$ratchet" run "$scene" -o "$work/Y" --stop-after-stage nosuch >/dev/null 2>"$work/err.txt"
     [ $? -eq 2 ] && grep -q "no stage 'nosuch'" "$work/err.txt" || fail "unknown stage not refused"
+    # Refused with one line and exit code 2: no such checkpoint file, a stop after a stage the
+    # checkpoint has done already, a checkpoint after the last stage.
+    for args in "--start-from $work/nosuch.bin:no such checkpoint" "--start-from $work/P:no such checkpoint" \
+      "--start-from $work/P/stage-compress.bin --stop-after-stage settle:already done" \
+      "--start-from $work/A/stage-cycle.bin:nothing is left to run"; do
+      "$ratchet" run "$scene" -o "$work/Z" ${args%%:*} >/dev/null 2>"$work/err.txt"
+      rc=$?
+      [ $rc -eq 2 ] && [ "$(wc -l <"$work/err.txt")" -eq 1 ] && grep -q "${args#*:}" "$work/err.txt" ||
+        fail "${args%%:*}: exit $rc, $(cat "$work/err.txt")"
+    done
+    # A run stopped by an error that is not numerical (here: too few grains for the strain set)
+    # says so in run.json, and on one line.
+    sed 's/^strain_radius = 3.0$/strain_radius = 3.0\nmin_contacts = 100/' "$scene" >"$work/nostrain.toml"
+    "$ratchet" run "$work/nostrain.toml" -o "$work/N" >/dev/null 2>"$work/err.txt"
+    rc=$?
+    [ $rc -eq 1 ] && [ "$(wc -l <"$work/err.txt")" -eq 1 ] && grep -q 'cannot measure strain' "$work/err.txt" ||
+      fail "strain set error: exit $rc, $(cat "$work/err.txt")"
+    json_field "$work/N" status | grep -q '^"failed: cannot measure strain' || fail "run.json status $(json_field "$work/N" status)"
     exit 0 ;;
   sweep_rates_and_restart)
     "$ratchet" sweep "$scene" --seeds 1,2 --amplitudes 0.01,0.6 --cycles 2 -o "$work/S" --jobs 2 >"$work/out.txt" 2>&1 ||

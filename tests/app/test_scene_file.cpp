@@ -545,3 +545,46 @@ TEST_CASE(
       parse_scene(ratchet::app::scene_variant(three, "t.toml", more), "v.toml").output.track_select_cycles ==
       3);
 }
+
+TEST_CASE("protocol stages that no run could meet are refused at the key, before running", "[app][scene]") {
+  std::ifstream in(std::string(RATCHET_SCENES_DIR) + "/paper_small.toml");
+  REQUIRE(in);
+  const std::string paper((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  // paper_small.toml with `from` replaced by `to` (the first occurrence), and its error.
+  const auto error_with = [&](const std::string& from, const std::string& to) {
+    std::string text = paper;
+    const std::size_t at = text.find(from);
+    REQUIRE(at != std::string::npos);
+    text.replace(at, from.size(), to);
+    try {
+      parse_scene(text, "t.toml");
+    } catch (const SceneError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  // A name goes into stage-<name>.bin: no '/', nothing a file name or a command line would garble.
+  CHECK_THAT(error_with("name = \"settle\"", "name = \"a/b\""),
+             StartsWith("t.toml:47:8: protocol.stage[0].name: \"a/b\": use letters, digits"));
+  CHECK_THAT(error_with("name = \"settle\"", "name = \".hidden\""), Contains("protocol.stage[0].name"));
+  CHECK(error_with("name = \"settle\"", "name = \"settle-1.a_b\"") == "(no error)");
+  // At rest for longer than the stage may last; the rest checked more rarely than that.
+  CHECK(error_with("hold = 50.0", "hold = 20000.0") ==
+        "t.toml:51:8: protocol.stage[0].hold: 20000 t_s, not less than max_duration = 20000 t_s: the stage "
+        "could never stay at rest that long");
+  CHECK(
+      error_with("hold = 50.0", "hold = 50.0\ncheck_every = 200001") ==
+      "t.toml:52:15: protocol.stage[0].check_every: 200001 steps of dt = 0.1 t_s, longer than max_duration = "
+      "20000 t_s: the rest would never be checked");
+  CHECK(error_with("hold = 50.0\nmax_duration = 20000.0", "hold = 0.0\nmax_duration = 1.0") ==
+        "t.toml:46:1: protocol.stage[0]: check_every (default): 20 steps of dt = 0.1 t_s, longer than "
+        "max_duration = 1 t_s: the rest would never be checked");
+  // Compression is to p0 on every wall: gravity would load the bottom wall with the weight too.
+  CHECK_THAT(error_with("kind = \"compress\"", "kind = \"compress\"\ngravity = true"),
+             StartsWith("t.toml:57:11: protocol.stage[1].gravity: a compress stage has no gravity"));
+  // Runs beyond 1e15 steps, as run.duration and run.steps.
+  CHECK_THAT(error_with("cycles = 3\nt0 = 200.0", "cycles = 3\nt0 = 1e300"),
+             StartsWith("t.toml:75:10: protocol.stage[3].cycles: 3 cycles of 2 t0 = 2e+300 t_s are"));
+  CHECK_THAT(error_with("max_duration = 20000.0", "max_duration = 1e300"),
+             Contains("protocol.stage[0].max_duration: is 1e+301 steps of dt = 0.1, too many"));
+}
