@@ -247,12 +247,13 @@ class Progress {
   /// For a protocol run: stage, cycle, cycles per minute and time left; otherwise steps.
   void tick(const World& w, const Experiment* exp) {
     const Clock::time_point now = Clock::now();
-    if (now - last_ < (tty_ ? std::chrono::milliseconds(250) : std::chrono::milliseconds(10000))) return;
-    last_ = now;
     const std::int64_t step = w.step_count();
-    // The rate since the current stage began (stages differ in cost: a loose sample is cheaper).
+    // The rate since the current stage began (stages differ in cost: a loose sample is cheaper),
+    // its clock started at the first step of the stage, not at the first line shown.
     const int stage = exp ? exp->protocol().state().stage : 0;
     if (stage != stage_) stage_ = stage, stage_start_ = now, stage_first_ = step;
+    if (now - last_ < (tty_ ? std::chrono::milliseconds(250) : std::chrono::milliseconds(10000))) return;
+    last_ = now;
     const double elapsed = std::chrono::duration<double>(now - stage_start_).count();
     const double rate = elapsed > 0.0 ? static_cast<double>(step - stage_first_) / elapsed : 0.0;
     std::string line;
@@ -266,7 +267,7 @@ class Progress {
         const double left =
             (static_cast<double>(st.cycles) * spc - static_cast<double>(p.stage_steps(w))) / rate;
         line += ", cycle " + std::to_string(p.cycle(w) + 1) + "/" + std::to_string(st.cycles) + ", " +
-                format("%.3g", cycles_per_min) + " cycles/min, " + (rate > 0.0 ? clock_time(left) : "?") +
+                (rate > 0.0 ? format("%.3g", cycles_per_min) : std::string("?")) + " cycles/min, " + (rate > 0.0 ? clock_time(left) : "?") +
                 " left";
       } else {
         line += ", t = " + format("%.6g", p.stage_time(w)) + " t_s, kinetic energy per grain " +
