@@ -249,9 +249,10 @@ void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
       render::Layers layers = render::Layers::all(render::GrainFill::kNone);
       layers.forces = false, layers.sliding = false, layers.ratchet = true, layers.strain_set = false;
       layers.ratchet_gain = o.gain;
-      std::string csv = "# Fig. 4: plastic displacement u = " + format("%g", o.gain) +
-                        " (xi_(N+1) - xi_N) t at the contact points, cycle " + std::to_string(n) +
-                        "\nx,y,ux,uy\n";
+      std::string csv =
+          "# Fig. 4: plastic displacement u = " + format("%g", o.gain) +
+          " (xi_N - xi_(N-1)) t at the contact points: the slip during cycle N = " + std::to_string(n) +
+          " (the paper's 500 (xi_(N+1) - xi_N) over its cycle N + 1)\nx,y,ux,uy\n";
       for (const FrameContact& c : f.contacts) {
         if (!std::isfinite(c.dxi_cycle)) continue;
         const Vec2 u = o.gain * c.dxi_cycle * c.tangent();
