@@ -23,7 +23,8 @@ const char* const kSeriesHeader =
     "eps_v,"
     "phi,Z,n_s,ke\n";
 const char* const kCyclesHeader =
-    "# one row per cycle at the unloaded state (sigma1 = p0); N = 0 is the start of cycling. gamma_N, eps_v: "
+    "# one row per cycle at its boundary, the unloaded state (sigma1 = p0) at phase 0; N = 0 is the start of "
+    "cycling. gamma_N, eps_v: "
     "strain of the central set since then; dgamma = gamma_N - gamma_(N-1); n_s_mean: n_s averaged over the "
     "cycle\n"
     "step,N,t,sigma1,gamma,dgamma,eps_v,phi,Z,n_s,n_s_mean,width,height\n";
@@ -200,9 +201,12 @@ void Experiment::cycle_end(const World& world, int n, ExperimentRows& out) {
     if (file_->output.cycles) {
       out.cycles += std::to_string(step) + ',' + std::to_string(n);
       put_num(out.cycles, world.time());
-      // The applied σ1 of this state: the end of cycle n is the start of cycle n + 1 (σ1 = p0).
+      // The applied σ1 of this state, by its cycling stage's formula at a cycle boundary (p0 at
+      // phase 0). The last cycle's end comes after the protocol has moved on to the next stage.
+      const int now = protocol_.state().stage;
+      const bool cycling = !protocol_.done() && protocol_.stage().kind == StageKind::kCycle;
       put_num(out.cycles,
-              protocol_.done() ? protocol_.def().p0 : protocol_.sigma1_at(protocol_.stage_time(world)));
+              cycling ? protocol_.sigma1_at(protocol_.stage_time(world)) : protocol_.sigma1_in(now - 1, 0.0));
       for (const double v :
            {sr.gamma, n == 0 ? std::nan("") : dgamma, sr.volumetric, pk.phi, pk.coordination,
             pk.sliding_fraction, ns_count_ > 0 ? ns_sum_ / ns_count_ : std::nan(""), pk.width, pk.height})

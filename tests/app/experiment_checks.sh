@@ -37,6 +37,13 @@ case $check in
     # Δγ_N = γ_N − γ_{N−1}; Φ between 0.5 and 1.
     rows "$work/A/cycles.csv" | awk -F, 'NR>1 { d=$5-g-$6; if (d<0) d=-d; if (d>1e-12) exit 1 } { g=$5; if ($8<0.5 || $8>1) exit 1 }' ||
       fail "cycles.csv: dgamma is not the difference of gamma, or phi out of range"
+    # With a phase the boundary is not unloaded: every row, the last one too, holds the formula's σ1 there.
+    sed 's/^amplitude = 0.6 .*/amplitude = 0.6\nphase = 1.5707963267948966/' "$scene" >"$work/phase.toml"
+    "$ratchet" run "$work/phase.toml" -o "$work/Ph" >/dev/null 2>&1 || fail "phase run exited $?"
+    [ "$(rows "$work/Ph/cycles.csv" | wc -l)" -eq 4 ] || fail "phase run: not 4 cycle rows"
+    rows "$work/Ph/cycles.csv" | awk -F, -v p0=$p0 'BEGIN { f=p0 + sqrt(2)/2*0.6*p0*(1-cos(1.5707963267948966)) }
+      { if ((d=$4-f) < 0) d=-d; if (d > 1e-15) { print "N " $2 " sigma1 " $4 " formula " f; bad=1 } } END { exit bad }' ||
+      fail "phase run: cycles.csv sigma1 is not the formula at the boundaries"
     exit 0 ;;
   experiment_auto_tracked_slid)
     "$ratchet" run "$scene" -o "$work/A" >/dev/null 2>&1 || fail "run exited $?"

@@ -102,8 +102,12 @@ int Protocol::cycle(const World& world) const {
 }
 
 double Protocol::sigma1_at(double t) const {
-  if (done()) return def_.p0;
-  const StageDef& st = stage();
+  return sigma1_in(state_.stage, t);
+}
+
+double Protocol::sigma1_in(int stage, double t) const {
+  if (stage < 0 || stage >= static_cast<int>(def_.stages.size())) return def_.p0;
+  const StageDef& st = def_.stages[static_cast<std::size_t>(stage)];
   if (st.kind != StageKind::kCycle) return def_.p0;
   const double dsigma = st.amplitude * def_.p0;
   return def_.p0 +

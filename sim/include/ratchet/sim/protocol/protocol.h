@@ -108,6 +108,8 @@ class Protocol {
   int cycle(const World& world) const;
   /// The applied stresses at stage time t (unit: k_n): σ1 vertical, σ2 horizontal.
   double sigma1_at(double t) const;
+  /// σ1 of stage `stage` at `t` into it (p0 outside a cycling stage).
+  double sigma1_in(int stage, double t) const;
   double sigma2_at(double t) const;
   /// The measured stress of a wall: the grains' push over the current wall length (unit: k_n).
   static double wall_stress(const World& world, WallSide side);
