@@ -118,9 +118,8 @@ int run_render(const RenderOptions& o) {
       frames.push_back(run.cycle_frame(cycles[k]));
   } else {
     if (!run.has("states.csv"))
-      throw UsageError(
-          run.dir().string() +
-          ": no states.csv to render (the scene's [output] states_every), and no cycle_grains.csv");
+      throw UsageError(run.dir().string() + ": no states.csv to render (the scene's [output] states_every)" +
+                       (run.has("cycle_grains.csv") ? "; --source cycles draws its cycle ends" : ""));
     frames = state_frames(run, o.every);
   }
   if (frames.empty()) throw UsageError(run.dir().string() + ": no frames to render");
@@ -192,7 +191,9 @@ void add_render_command(CLI::App& app, Runner& run) {
       ->check(positive_number())
       ->capture_default_str();
   sub->add_flag("--dark", o->dark, "dark theme");
-  sub->add_flag("--mp4", o->mp4, "assemble the frames into RUN_DIR/frames.mp4 with ffmpeg");
+  sub->add_flag("--mp4", o->mp4,
+                "assemble the frames into a video beside their directory with ffmpeg (RUN_DIR/frames.mp4, or "
+                "OUT.mp4 with -o OUT)");
   sub->add_option("--fps", o->fps, "frames per second of the video")
       ->check(positive_number())
       ->capture_default_str();

@@ -267,8 +267,8 @@ class Progress {
         const double left =
             (static_cast<double>(st.cycles) * spc - static_cast<double>(p.stage_steps(w))) / rate;
         line += ", cycle " + std::to_string(p.cycle(w) + 1) + "/" + std::to_string(st.cycles) + ", " +
-                (rate > 0.0 ? format("%.3g", cycles_per_min) : std::string("?")) + " cycles/min, " + (rate > 0.0 ? clock_time(left) : "?") +
-                " left";
+                (rate > 0.0 ? format("%.3g", cycles_per_min) : std::string("?")) + " cycles/min, " +
+                (rate > 0.0 ? clock_time(left) : "?") + " left";
       } else {
         line += ", t = " + format("%.6g", p.stage_time(w)) + " t_s, kinetic energy per grain " +
                 format("%.3g", Protocol::ke_per_grain(w)) + " (at rest below " + format("%.3g", st.rest_ke) +
@@ -861,7 +861,11 @@ class Run {
     if (exp_ && exp_->cycle() > 0)
       std::printf("  cycles                %d, gamma_N %s, phi_N %s\n", exp_->cycle(),
                   format("%.6g", exp_->last_gamma()).c_str(), format("%.6g", exp_->last_phi()).c_str());
-    std::printf("  final kinetic energy  %s k_n l^2\n", format("%.6g", world_.kinetic_energy()).c_str());
+    std::printf(
+        "  final kinetic energy  %s k_n l^2 (all grains; %s per grain)\n",
+        format("%.6g", world_.kinetic_energy()).c_str(),
+        format("%.3g", world_.grain_count() > 0 ? world_.kinetic_energy() / world_.grain_count() : 0.0)
+            .c_str());
     std::printf("  final contacts        %d (%d grain-grain, %d grain-wall)\n", contacts,
                 contacts - wall_contacts, wall_contacts);
     std::printf("  state hash            %s\n", hex(world_.state_hash()).c_str());
