@@ -296,13 +296,18 @@ Result<bool> World::Impl::restore(std::span<const std::uint8_t> bytes) {
     return R::failure("checkpoint format " + std::to_string(format) + ", this ratchet reads format " +
                       std::to_string(kFormat));
   if (!r.ok || r.at + vlen > r.in.size()) return R::failure("checkpoint is truncated");
-  const std::string version(reinterpret_cast<const char*>(r.in.data() + r.at), vlen);
-  r.at += vlen;
-  if (version != RATCHET_VERSION)
-    return R::failure("checkpoint written by ratchet " + version + ", this is ratchet " + RATCHET_VERSION +
-                      " (trajectories are only bitwise reproducible within one version)");
+  // The checksum before the version: a damaged version field is damage, not another version.
   if (fnv1a(bytes.data(), bytes.size() - 8) != stored_sum)
     return R::failure("checkpoint is truncated or corrupt (checksum)");
+  const std::string version(reinterpret_cast<const char*>(r.in.data() + r.at), vlen);
+  r.at += vlen;
+  if (version != RATCHET_VERSION) {
+    const bool printable = vlen <= 32 && std::all_of(version.begin(), version.end(),
+                                                     [](char c) { return c >= 0x21 && c <= 0x7e; });
+    return R::failure("checkpoint written by ratchet " + (printable ? version : std::string("(unreadable)")) +
+                      ", this is ratchet " + RATCHET_VERSION +
+                      " (trajectories are only bitwise reproducible within one version)");
+  }
   std::uint64_t hash = 0;
   r.get(hash);
   if (hash != scene_digest)

@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <random>
 #include <tuple>
 
@@ -270,6 +271,33 @@ TEST_CASE("checkpoint: truncated, corrupt, other-scene and other-version data ar
   r = target.restore_state(other_version);
   CHECK(!r.ok());
   CHECK_THAT(r.error(), Catch::Contains("format 99"));
+
+  // Another version: its version field changed and the checksum (FNV-1a 64 of all but the last 8
+  // bytes) sealed again. Changed without the seal, it is damage, not another version; a version
+  // field that is not text is not printed.
+  const auto seal = [](std::vector<std::uint8_t> b) {
+    std::uint64_t h = 1469598103934665603ull;
+    for (std::size_t k = 0; k + 8 < b.size(); ++k) h = (h ^ b[k]) * 1099511628211ull;
+    std::memcpy(b.data() + b.size() - 8, &h, 8);
+    return b;
+  };
+  std::uint32_t vlen = 0;
+  std::memcpy(&vlen, good.data() + 12, 4);
+  REQUIRE(vlen >= 1);
+  std::vector<std::uint8_t> newer = good;
+  newer[16 + vlen - 1] = 'X';
+  r = target.restore_state(newer);
+  CHECK(!r.ok());
+  CHECK_THAT(r.error(), Catch::Contains("corrupt (checksum)"));
+  r = target.restore_state(seal(newer));
+  CHECK(!r.ok());
+  CHECK_THAT(r.error(),
+             Catch::StartsWith("checkpoint written by ratchet " +
+                               std::string(good.begin() + 16, good.begin() + 15 + vlen) + "X, this is"));
+  newer[16] = '\n';
+  r = target.restore_state(seal(newer));
+  CHECK(!r.ok());
+  CHECK_THAT(r.error(), Catch::StartsWith("checkpoint written by ratchet (unreadable), this is"));
 
   SceneDef other = s;
   other.friction->mu = 0.3;
