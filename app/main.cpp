@@ -39,6 +39,31 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
+    // A first word that names no command: say so, rather than CLI11's "A subcommand is required".
+    const CLI::App* named = nullptr;
+    for (const CLI::App* sub : app.get_subcommands({}))
+      if (argc > 1 && sub->check_name(argv[1])) named = sub;
+    if (argc > 1 && argv[1][0] != '-' && named == nullptr) {
+      std::string names;
+      for (const CLI::App* sub : app.get_subcommands({}))
+        names += (names.empty() ? "" : ", ") + sub->get_name();
+      std::fprintf(stderr, "ratchet: unknown command \"%s\" (commands: %s; see --help)\n", argv[1],
+                   names.c_str());
+      return 2;
+    }
+    if (argc > 2 && named && !named->get_subcommands({}).empty() && argv[2][0] != '-') {
+      bool known = false;
+      std::string names;
+      for (const CLI::App* sub : named->get_subcommands({})) {
+        known = known || sub->check_name(argv[2]);
+        names += (names.empty() ? "" : ", ") + sub->get_name();
+      }
+      if (!known) {
+        std::fprintf(stderr, "ratchet %s: unknown command \"%s\" (commands: %s; see --help)\n", argv[1],
+                     argv[2], names.c_str());
+        return 2;
+      }
+    }
     std::fprintf(stderr, "ratchet: %s (see --help)\n", e.what());
     return 2;
   }

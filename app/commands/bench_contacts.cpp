@@ -216,7 +216,9 @@ void add_bench_contacts_command(CLI::App& bench, Runner& run) {
   sub->add_option("--reps", opts->reps, "timed repetitions (median reported)")
       ->check(CLI::Range(1, 10000))
       ->capture_default_str();
-  sub->add_option("--seed", opts->seed, "seed of the Voronoi sample")->capture_default_str();
+  sub->add_option("--seed", opts->seed, "seed of the Voronoi sample")
+      ->check(non_negative_number())  // CLI11 would read -1 as 2^64 - 1
+      ->capture_default_str();
   sub->footer("Example: ratchet bench contacts --pairs 4000 --reps 25");
   sub->callback([opts, &run] { run = [opts] { return run_bench(*opts); }; });
 }

@@ -29,6 +29,9 @@ std::string fmt(const char* f, double v) {
 
 int run_sample(const SampleOptions& o) {
   namespace fs = std::filesystem;
+  if (static_cast<std::uint64_t>(o.seeds - 1) > std::numeric_limits<std::uint64_t>::max() - o.seed)
+    throw UsageError("--seed " + std::to_string(o.seed) + " with --seeds " + std::to_string(o.seeds) +
+                     ": the last seed would pass 2^64 - 1");
   const fs::path dir(o.out);
   io::ensure_directory(dir);
 
@@ -118,7 +121,9 @@ void add_sample_command(CLI::App& app, Runner& run) {
   sub->add_option("--cell", opts->cell, "lattice side (unit: l)")
       ->check(positive_number())
       ->capture_default_str();
-  sub->add_option("--seed", opts->seed, "random seed of the first sample")->capture_default_str();
+  sub->add_option("--seed", opts->seed, "random seed of the first sample")
+      ->check(non_negative_number())  // CLI11 would read -1 as 2^64 - 1
+      ->capture_default_str();
   sub->add_option("--seeds", opts->seeds, "number of samples (seeds seed, seed+1, ...) to average over")
       ->check(CLI::Range(1, 10000))
       ->capture_default_str();

@@ -41,13 +41,19 @@ case $check in
                 "sweep nosuch.toml" "sweep --jobs 0 s.toml" "sweep --seeds x s.toml" "render" "render $work/nosuch" \
                 "figures" "figures $work/nosuch" "inspect" "inspect $work/nosuch --top 2" "inspect $work" "serve" \
                 "serve $work/nosuch" "serve --port 70000 s.toml" "bench step --steps 1" "bench render --frames 0" \
-                "bench accuracy" "bench accuracy nosuch.toml" "sample --seeds 0"; do
+                "bench accuracy" "bench accuracy nosuch.toml" "sample --seeds 0" "sample --seed -1" \
+                "sample --seed 18446744073709551615 --seeds 2" "bench bogus"; do
       # shellcheck disable=SC2086
       "$ratchet" $args >"$work/out.txt" 2>"$work/err.txt"
       rc=$?
       [ $rc -eq 2 ] || fail "'ratchet $args' exited $rc, expected 2"
       [ "$(wc -l <"$work/err.txt")" -eq 1 ] || fail "'ratchet $args' printed $(wc -l <"$work/err.txt") error lines, expected 1"
     done
+    # A command that does not exist is named as such.
+    "$ratchet" frobnicate >/dev/null 2>"$work/err.txt"
+    grep -q 'unknown command "frobnicate" (commands: sample, run,' "$work/err.txt" || fail "unknown command: $(cat "$work/err.txt")"
+    "$ratchet" bench frobnicate >/dev/null 2>"$work/err.txt"
+    grep -q 'ratchet bench: unknown command "frobnicate"' "$work/err.txt" || fail "unknown bench command: $(cat "$work/err.txt")"
     # A number out of its range says so in a few words (CLI11's own check wrote out the largest
     # double, 309 digits).
     for args in "sample --cell 0" "sample --cell -1" "sample --cell inf" "sweep --amplitudes -0.5 s.toml" \
