@@ -32,6 +32,12 @@ inline CLI::Validator number_check(bool allow_zero) {
       },
       allow_zero ? "NONNEGATIVE" : "POSITIVE");
 }
+/// A path option's check: not empty (an empty -o would quietly mean the default directory).
+inline CLI::Validator non_empty_path() {
+  return CLI::Validator(
+      [](std::string& text) { return text.empty() ? std::string("an empty path") : std::string(); }, "PATH");
+}
+
 inline CLI::Validator positive_number() {
   return number_check(false);
 }

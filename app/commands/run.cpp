@@ -986,7 +986,8 @@ void add_run_command(CLI::App& app, Runner& run) {
   sub->add_option("scene", opts->scene,
                   "scene file (TOML, see README.md: Scene files); with --resume and no -o, a run directory")
       ->required();
-  sub->add_option("-o,--out", opts->out, "run directory (default: out/<scene file stem>)");
+  sub->add_option("-o,--out", opts->out, "run directory (default: out/<scene file stem>)")
+      ->check(non_empty_path());
   sub->add_option("--threads", opts->threads, "threads for the contact loop (results are the same for any)")
       ->check(CLI::Range(1, 1024))
       ->capture_default_str();

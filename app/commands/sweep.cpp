@@ -107,12 +107,7 @@ RateReading read_rate(const fs::path& dir) {
 
 int run_sweep(const SweepOptions& o) {
   const fs::path dir = o.out.empty() ? fs::path("out/sweep") : fs::path(o.out);
-  std::string text;
-  try {
-    text = io::read_file(o.scene);
-  } catch (const std::exception&) {  // a scene that cannot be read is bad input (exit 2), as for run
-    throw UsageError(o.scene + ": cannot read file");
-  }
+  const std::string text = read_scene_text(o.scene);  // bad input (exit 2), as for run
   const SceneFile base = parse_scene(text, o.scene);
   if (!base.protocol) throw UsageError(o.scene + ": a sweep needs a scene with [protocol] stages");
   std::string last_prep;  // the stage before the first cycling stage
@@ -300,7 +295,7 @@ void add_sweep_command(CLI::App& app, Runner& run) {
   CLI::App* sub =
       app.add_subcommand("sweep", "Run the paper's grid of samples x amplitudes and print the rate table");
   sub->add_option("scene", o->scene, "scene with [protocol] stages")->capture_default_str();
-  sub->add_option("-o,--out", o->out, "sweep directory (default: out/sweep)");
+  sub->add_option("-o,--out", o->out, "sweep directory (default: out/sweep)")->check(non_empty_path());
   sub->add_option("--seeds", o->seeds, "Voronoi seeds, one sample each")
       ->delimiter(',')
       ->capture_default_str();

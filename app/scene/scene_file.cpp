@@ -839,14 +839,27 @@ std::string scene_variant(std::string_view text, const std::string& path, const 
   return out.str();
 }
 
-SceneFile load_scene_file(const std::string& path) {
+std::string read_scene_text(const std::string& path) {
+  // A scene is a text file: not a directory, a device (/dev/zero would be read for ever) or a
+  // pipe, and not larger than any scene needs (a million explicit grains take about 100 MB).
+  constexpr std::uintmax_t kMaxBytes = 256u << 20;
   std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(status)) throw SceneError(path + ": cannot read file");
+  if (!std::filesystem::is_regular_file(status)) throw SceneError(path + ": not a regular file");
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (!ec && size > kMaxBytes)
+    throw SceneError(path + ": " + std::to_string(size) + " bytes, more than a scene file's 256 MiB");
   std::ifstream in(path, std::ios::binary);
-  if (!in || std::filesystem::is_directory(path, ec)) throw SceneError(path + ": cannot read file");
+  if (!in) throw SceneError(path + ": cannot read file");
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) throw SceneError(path + ": cannot read file");
-  return parse_scene(text.str(), path);
+  return text.str();
+}
+
+SceneFile load_scene_file(const std::string& path) {
+  return parse_scene(read_scene_text(path), path);
 }
 
 }  // namespace ratchet::app

@@ -42,13 +42,16 @@ case $check in
                 "figures" "figures $work/nosuch" "inspect" "inspect $work/nosuch --top 2" "inspect $work" "serve" \
                 "serve $work/nosuch" "serve --port 70000 s.toml" "bench step --steps 1" "bench render --frames 0" \
                 "bench accuracy" "bench accuracy nosuch.toml" "sample --seeds 0" "sample --seed -1" \
-                "sample --seed 18446744073709551615 --seeds 2" "bench bogus"; do
+                "sample --seed 18446744073709551615 --seeds 2" "bench bogus" "run /dev/zero" "sweep /dev/zero"; do
       # shellcheck disable=SC2086
       "$ratchet" $args >"$work/out.txt" 2>"$work/err.txt"
       rc=$?
       [ $rc -eq 2 ] || fail "'ratchet $args' exited $rc, expected 2"
       [ "$(wc -l <"$work/err.txt")" -eq 1 ] || fail "'ratchet $args' printed $(wc -l <"$work/err.txt") error lines, expected 1"
     done
+    # An empty -o is not taken for the default directory.
+    "$ratchet" run -o '' "$scenes/impact.toml" >/dev/null 2>"$work/err.txt"
+    [ $? -eq 2 ] && grep -q -- '--out: an empty path' "$work/err.txt" || fail "empty -o: $(cat "$work/err.txt")"
     # A command that does not exist is named as such.
     "$ratchet" frobnicate >/dev/null 2>"$work/err.txt"
     grep -q 'unknown command "frobnicate" (commands: sample, run,' "$work/err.txt" || fail "unknown command: $(cat "$work/err.txt")"
