@@ -15,6 +15,8 @@
 // render::Sequence: frames/frame_%06d.png, drawn and encoded on its threads, and frames.csv, one of
 // the growing CSVs above. A checkpoint first waits for the frames pushed so far to be on disk; a
 // resumed run numbers on from the frames.csv rows it keeps and draws the later frames again.
+#include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <array>
@@ -369,6 +371,7 @@ class Run {
   /// measurement it cannot take) says so in run.json too, once this invocation has written it;
   /// the error itself goes on to the caller's one line. It can be resumed from its checkpoint.
   int start() {
+    lock_directory();
     try {
       return o_.resume ? resume() : fresh();
     } catch (const std::exception& e) {
@@ -418,6 +421,19 @@ class Run {
     write_rows();
     checkpoint();
     return advance();
+  }
+
+  /// One run at a time in a directory: DIR/.lock, locked (flock) for as long as this process
+  /// lives, so that a second run into a directory whose run is still going is refused rather than
+  /// moving that run's files away under it (the kernel drops the lock when the process ends,
+  /// however it ends).
+  void lock_directory() {
+    io::ensure_directory(dir_);
+    const fs::path lock = dir_ / ".lock";
+    lock_fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (lock_fd_ < 0) throw std::runtime_error(lock.string() + ": cannot open: " + std::strerror(errno));
+    if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0)
+      throw UsageError(dir_.string() + ": another ratchet run is writing this directory now");
   }
 
   /// A directory that holds a run (its run.json) is not overwritten by a fresh one: what the run
@@ -673,6 +689,7 @@ class Run {
   }
 
   bool json_written_ = false;  ///< run.json written by this invocation (start)
+  int lock_fd_ = -1;           ///< DIR/.lock, held until the process ends (lock_directory)
   std::vector<std::uint8_t> exp_state_vec_;
   std::string exp_state_bytes() {
     const std::vector<std::uint8_t> w = world_.save_state();

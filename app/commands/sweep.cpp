@@ -10,10 +10,13 @@
 //
 // Rate [choice]: the least-squares slope of γ_N against N over the second half of the cycles
 // (N ≥ N_max / 2), where the paper reads its ratcheting rate.
+#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <csignal>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -80,6 +83,12 @@ std::string run_status(const fs::path& dir) {
   if (at == std::string::npos) return "";
   const std::size_t from = at + 14, end = json.find('"', from);
   return json.substr(from, end - from);
+}
+
+/// SIGINT or SIGTERM to the sweep: set by the handler, which run_sweep installs while its runs go.
+volatile std::sig_atomic_t g_stop_signal = 0;
+extern "C" void on_stop_signal(int sig) {
+  g_stop_signal = sig;
 }
 
 pid_t spawn(const std::string& exe, const std::vector<std::string>& args, const fs::path& log) {
@@ -196,11 +205,20 @@ int run_sweep(const SweepOptions& o) {
       o.seeds.size(), o.amplitudes.size(), o.scene.c_str(), dir.c_str(), jobs.size(), skipped, o.jobs);
   std::fflush(stdout);
 
+  // Stopped by SIGINT or SIGTERM: the runs going are stopped the same way (each resumes from its
+  // checkpoint when the sweep is started again), none is started, and the sweep waits for them, so
+  // that no run goes on writing its directory after the sweep has ended.
+  struct sigaction stop {};
+  stop.sa_handler = on_stop_signal;  // no SA_RESTART: wait() returns to forward the signal
+  sigemptyset(&stop.sa_mask);
+  ::sigaction(SIGINT, &stop, nullptr);
+  ::sigaction(SIGTERM, &stop, nullptr);
+  bool forwarded = false;
   const auto t_start = std::chrono::steady_clock::now();
   int running = 0, failures = 0;
   for (;;) {
     for (Job& j : jobs) {
-      if (running >= o.jobs) break;
+      if (running >= o.jobs || g_stop_signal != 0) break;
       if (j.done || j.pid != 0) continue;
       if (j.depends_on >= 0 && !jobs[static_cast<std::size_t>(j.depends_on)].done) continue;
       if (j.depends_on >= 0 && jobs[static_cast<std::size_t>(j.depends_on)].failed) {
@@ -213,26 +231,42 @@ int run_sweep(const SweepOptions& o) {
       ++running;
     }
     if (running == 0) break;
+    auto forward = [&] {
+      if (g_stop_signal == 0 || forwarded) return;
+      for (const Job& j : jobs)
+        if (j.pid > 0) ::kill(j.pid, g_stop_signal);
+      forwarded = true;
+    };
+    forward();
     int status = 0;
     const pid_t pid = ::wait(&status);
+    forward();
+    if (pid < 0 && errno == EINTR) continue;
     if (pid < 0) break;
     for (Job& j : jobs) {
       if (j.pid != pid) continue;
       j.pid = 0, j.done = true, --running;
       j.failed = !(WIFEXITED(status) && WEXITSTATUS(status) == 0);
-      failures += j.failed;
+      const bool stopped = forwarded && WIFSIGNALED(status);
+      failures += j.failed && !stopped;
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
       int finished = 0;
       for (const Job& k : jobs) finished += k.done;
       std::printf(
-          "[%s] %s %s (%d/%zu done)%s\n", clock_time(s).c_str(), j.name.c_str(), j.failed ? "FAILED" : "done",
-          finished, jobs.size(),
-          j.failed ? (" see " + (j.dir.parent_path() / (j.dir.filename().string() + ".log")).string()).c_str()
-                   : "");
+          "[%s] %s %s (%d/%zu done)%s\n", clock_time(s).c_str(), j.name.c_str(),
+          stopped ? "stopped" : (j.failed ? "FAILED" : "done"), finished, jobs.size(),
+          j.failed && !stopped
+              ? (" see " + (j.dir.parent_path() / (j.dir.filename().string() + ".log")).string()).c_str()
+              : "");
       std::fflush(stdout);
     }
   }
 
+  if (g_stop_signal != 0) {
+    std::fprintf(stderr, "ratchet: sweep: stopped by %s; started again, it resumes the runs\n",
+                 g_stop_signal == SIGINT ? "SIGINT" : "SIGTERM");
+    return 128 + g_stop_signal;
+  }
   // The rate table.
   std::string csv = "# ratchet sweep of " + o.scene +
                     ": ratcheting rate = slope of gamma_N over N >= N_max/2\n"

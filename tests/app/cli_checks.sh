@@ -49,6 +49,18 @@ case $check in
       [ $rc -eq 2 ] || fail "'ratchet $args' exited $rc, expected 2"
       [ "$(wc -l <"$work/err.txt")" -eq 1 ] || fail "'ratchet $args' printed $(wc -l <"$work/err.txt") error lines, expected 1"
     done
+    # One run at a time in a directory: a second one is refused while the first goes on, and can go
+    # once it has ended.
+    sed 's/^duration = .*/duration = 1e6/' "$scenes/column.toml" >"$work/long.toml"
+    "$ratchet" run "$work/long.toml" -o "$work/busy" >/dev/null 2>&1 &
+    first=$!
+    for _ in $(seq 1 100); do [ -s "$work/busy/run.json" ] && break; sleep 0.1; done
+    "$ratchet" run "$scenes/impact.toml" -o "$work/busy" >/dev/null 2>"$work/err.txt"
+    rc=$?
+    kill -TERM $first; wait $first
+    [ $rc -eq 2 ] && grep -q 'another ratchet run is writing this directory' "$work/err.txt" ||
+      fail "second run into a busy directory: exit $rc, $(cat "$work/err.txt")"
+    "$ratchet" run "$scenes/impact.toml" -o "$work/busy" >/dev/null 2>&1 || fail "run after the first ended exited $?"
     # An empty -o is not taken for the default directory.
     "$ratchet" run -o '' "$scenes/impact.toml" >/dev/null 2>"$work/err.txt"
     [ $? -eq 2 ] && grep -q -- '--out: an empty path' "$work/err.txt" || fail "empty -o: $(cat "$work/err.txt")"

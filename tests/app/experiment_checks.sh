@@ -170,6 +170,17 @@ case $check in
     "$ratchet" sweep "$scene" --seeds 1 --amplitudes 0.6,0.6000001 --cycles 1 -o "$work/T" >"$work/out5.txt" 2>&1 ||
       fail "close amplitudes: exit $?: $(tail -3 "$work/out5.txt")"
     [ -d "$work/T/seed-1/amp-0.6000001" ] && [ ! -d "$work/T/seed-1/amp-0.6/backup-1" ] || fail "0.6 and 0.6000001 share a directory"
+    # SIGTERM to a sweep stops its runs too (none is left writing), exit 143; started again, it goes on.
+    sed -e 's/^hold = 2000.0 .*/hold = 200000.0/' -e 's/^max_duration = 50000.0/max_duration = 500000.0/' "$scene" >"$work/slow.toml"
+    "$ratchet" sweep "$work/slow.toml" --seeds 1 --amplitudes 0.6 --cycles 2 -o "$work/W" >"$work/w.out" 2>"$work/w.err" &
+    sweep=$!
+    for _ in $(seq 1 100); do [ -s "$work/W/seed-1/prepare/run.json" ] && break; sleep 0.1; done
+    kill -TERM $sweep
+    wait $sweep
+    rc=$?
+    [ $rc -eq 143 ] && grep -q 'stopped by SIGTERM' "$work/w.err" || fail "sweep on SIGTERM: exit $rc, $(cat "$work/w.err")"
+    sleep 0.2
+    pgrep -f "run $work/W/" >/dev/null && fail "a run of the stopped sweep is still going"
     # One cycle: the runs are samples, without a rate, and the table says why.
     grep -Eq '^0\.6000001 +1 +1 +- ' "$work/out5.txt" && grep -q 'a run of one cycle has no rate' "$work/out5.txt" ||
       fail "one-cycle table: $(cat "$work/out5.txt")"
