@@ -428,6 +428,8 @@ class Run {
   /// moving that run's files away under it (the kernel drops the lock when the process ends,
   /// however it ends).
   void lock_directory() {
+    std::error_code ec;
+    if (o_.resume && !fs::is_directory(dir_, ec)) return;  // nothing to resume: resume() says so
     io::ensure_directory(dir_);
     const fs::path lock = dir_ / ".lock";
     lock_fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);

@@ -588,3 +588,18 @@ TEST_CASE("protocol stages that no run could meet are refused at the key, before
   CHECK_THAT(error_with("max_duration = 20000.0", "max_duration = 1e300"),
              Contains("protocol.stage[0].max_duration: is 1e+301 steps of dt = 0.1, too many"));
 }
+
+TEST_CASE("a time step below 1e-9 t_s is refused at integrator.dt", "[app][scene]") {
+  std::ifstream in(std::string(RATCHET_SCENES_DIR) + "/impact.toml");
+  REQUIRE(in);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::size_t at = text.find("dt = 0.02");
+  REQUIRE(at != std::string::npos);
+  text.replace(at, 9, "dt = 1e-10");
+  try {
+    parse_scene(text, "t.toml");
+    FAIL("no error");
+  } catch (const SceneError& e) {
+    CHECK_THAT(std::string(e.what()), Contains(": dt must be at least 1e-9 t_s"));
+  }
+}

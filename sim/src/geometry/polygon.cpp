@@ -41,6 +41,9 @@ Result<ConvexPolygon> ConvexPolygon::from_vertices(std::span<const Vec2> in, Vec
   double extent = 0.0;
   for (int k = 0; k < n; ++k) extent = std::max(extent, (in[k] - o).norm());
   if (!(extent > 0.0)) return R::failure("all vertices coincide");
+  // The moment of inertia grows as the size to the fourth: past about 1e75 it is no number.
+  if (!(extent <= 1e75) || !std::isfinite(a2) || !std::isfinite(c.x()) || !std::isfinite(c.y()))
+    return R::failure("the polygon is too large for its area and moment of inertia to be numbers");
   if (a2 <= 0.0) {
     // Tell a clockwise convex polygon apart from a merely degenerate or tangled one.
     if (a2 < 0.0) {

@@ -787,13 +787,23 @@ double World::Impl::dt_recommended() const {
   return dt;
 }
 
-std::string World::Impl::cause_time_step() const {
-  char buf[200];
-  std::snprintf(
-      buf, sizeof buf,
-      "likely cause: time step too large for k_n and the smallest grain mass: dt <= %.3g recommended, "
-      "dt = %.3g",
-      dt_recommended(), scene.dt);
+std::string World::Impl::likely_cause(const char* other) const {
+  // Before any step the scene itself is the cause. After, the time step when it exceeds the
+  // recommendation, else the other causes the caller names.
+  if (step == 0)
+    return "likely cause: the scene's initial state (before any step: the grains' positions, velocities and "
+           "loads as given)";
+  const double rec = dt_recommended();
+  char buf[320];
+  if (!(scene.dt <= rec))
+    std::snprintf(buf, sizeof buf,
+                  "likely cause: time step too large for k_n and the smallest grain mass: dt <= %.3g "
+                  "recommended, dt = %.3g%s%s",
+                  rec, scene.dt, *other ? ", or " : "", other);
+  else
+    std::snprintf(buf, sizeof buf,
+                  "likely cause: %s (the time step, dt = %.3g, is within the recommended dt <= %.3g)",
+                  *other ? other : "initial velocities or loads too large for k_n", scene.dt, rec);
   return buf;
 }
 
@@ -830,7 +840,7 @@ bool World::Impl::check_health() {
       else
         why << "grains " << i << " and " << j << " overlap by " << frac * 100.0
             << " % of the smaller grain (limit " << scene.health.max_overlap_fraction * 100.0 << " %); ";
-      why << cause_time_step() << ", or loads too large for k_n";
+      why << likely_cause("velocities or loads too large for k_n");
     });
   }
   if (bad_wall >= 0) {
@@ -839,7 +849,7 @@ bool World::Impl::check_health() {
       const auto k = static_cast<WallSide>(bad_wall % kWallCount);
       why << "grain " << i << " is " << wall_out[bad_wall].area / area[i] * 100.0 << " % into the "
           << to_string(k) << " wall (limit " << scene.health.max_overlap_fraction * 100.0 << " %); "
-          << cause_time_step() << ", or wall loads too large for k_n";
+          << likely_cause("wall loads too large for k_n");
     });
   }
   if (step % scene.health.check_every != 0) return true;
@@ -856,7 +866,7 @@ bool World::Impl::check_health() {
   }
   if (first_bad < n) {
     return fail([&](std::ostream& why) {
-      why << "grain " << first_bad << " has a non-finite position or velocity; " << cause_time_step();
+      why << "grain " << first_bad << " has a non-finite position or velocity; " << likely_cause("");
     });
   }
   double ke = 0.0;
@@ -865,7 +875,7 @@ bool World::Impl::check_health() {
     if (has_wall[k] && !(std::isfinite(wall[k].x) && std::isfinite(wall[k].v))) {
       return fail([&](std::ostream& why) {
         why << "the " << to_string(static_cast<WallSide>(k)) << " wall has a non-finite position; "
-            << cause_time_step() << ", or the wall mass is too small";
+            << likely_cause("the wall mass is too small");
       });
     }
   }
@@ -875,7 +885,7 @@ bool World::Impl::check_health() {
       for (int i = 1; i < n; ++i)
         if (g.v[i].squaredNorm() > g.v[fastest].squaredNorm()) fastest = i;
       why << "runaway kinetic energy, " << ke / n << " k_n l^2 per grain (limit "
-          << scene.health.max_kinetic_energy << "), fastest grain " << fastest << "; " << cause_time_step();
+          << scene.health.max_kinetic_energy << "), fastest grain " << fastest << "; " << likely_cause("");
     });
   }
   keep_last_good_shared();

@@ -335,7 +335,9 @@ struct World::Impl {
   std::uint64_t hash() const;
 
   double dt_recommended() const;
-  std::string cause_time_step() const;
+  /// "likely cause: …" of a failure: the initial state at step 0; else the time step when it is
+  /// above dt_recommended(), and `other` (may be empty) besides or instead.
+  std::string likely_cause(const char* other) const;
 };
 
 /// f(i) for each index of `r`, from its last to its first when r.down (World::Impl::walks_down).

@@ -81,6 +81,10 @@ TEST_CASE("polygon: construction refuses bad vertex lists with a reason", "[geom
   fails_with({{0, 0}, {0.5, 0}, {1, 0}, {0, 1}}, "collinear");
   fails_with({{0, 0}, {2, 0}, {1, 0.2}, {2, 2}, {0, 2}}, "not convex");
   fails_with({{0, 0}, {1, 0}, {2, 0}}, "area");
+  // Finite vertices whose area (1e400) and moment of inertia are not numbers; 1e70 still is.
+  fails_with({{-1e200, -1e200}, {1e200, -1e200}, {1e200, 1e200}, {-1e200, 1e200}}, "too large");
+  const std::vector<Vec2> large = {{-1e70, -1e70}, {1e70, -1e70}, {1e70, 1e70}, {-1e70, 1e70}};
+  CHECK(ConvexPolygon::from_vertices(large).ok());
   // A pentagram turns left at every vertex but winds twice.
   std::vector<Vec2> star;
   for (int k = 0; k < 5; ++k) {

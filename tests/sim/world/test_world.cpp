@@ -334,6 +334,39 @@ TEST_CASE("effects: a frictionless scene carries no tangential memory; friction 
   CHECK(max_ft > 0.0);
 }
 
+TEST_CASE("health: the likely cause is the scene before any step, and not the time step when it is small",
+          "[world][health]") {
+  // A grain placed 40 % into the floor: World::create refuses the initial state, blaming the scene.
+  SceneDef s;
+  s.grains.push_back(grain(rectangle(1.0, 1.0), Vec2(0.0, 0.1)));
+  wall(s, WallSide::kBottom) = fixed_wall(0.0);
+  const Result<World> made = World::create(s);
+  REQUIRE(!made);
+  CHECK_THAT(made.error(),
+             Catch::StartsWith("initial state: step 0 (t = 0): grain 0 is 40 % into the bottom wall"));
+  CHECK_THAT(made.error(),
+             Catch::EndsWith("likely cause: the scene's initial state (before any step: the grains' "
+                             "positions, velocities and loads as given)"));
+  CHECK_THAT(made.error(), !Catch::Contains("time step"));
+  // Two grains thrown at each other at a speed the contact cannot stop within 20 % of overlap, at a
+  // small time step: the cause named is the speed, with the time step cleared.
+  SceneDef t;
+  t.dt = 0.01;
+  t.grains.push_back(grain(rectangle(1.0, 1.0), Vec2(-0.51, 0.0), Vec2(0.9, 0.0)));
+  t.grains.push_back(grain(rectangle(1.0, 1.0), Vec2(0.51, 0.0), Vec2(-0.9, 0.0)));
+  World w = make_world(t);
+  bool ok = true;
+  for (int k = 0; k < 100 && ok; ++k) ok = w.step();
+  REQUIRE(!ok);
+  const std::string& m = w.failure()->message;
+  INFO(m);
+  CHECK_THAT(m, Catch::Contains("grains 0 and 1 overlap by"));
+  CHECK_THAT(
+      m, Catch::Contains(
+             "likely cause: velocities or loads too large for k_n (the time step, dt = 0.01, is within the "
+             "recommended dt <= "));
+}
+
 TEST_CASE("effects: without viscosity nothing damps; an absent gravity pulls nothing", "[world][effects]") {
   SceneDef s;
   s.grains.push_back(grain(rectangle(1.0, 1.0), Vec2(0.0, 5.0), Vec2(0.01, 0.0), 0.0, 0.001));
