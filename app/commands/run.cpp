@@ -978,7 +978,7 @@ int run_scene(RunOptions o) {
     file = load_scene_file(o.scene);
   }
   auto made = World::create(file.scene);
-  if (!made) throw UsageError(o.scene + ": " + made.error());
+  if (!made) throw UsageError(file.locate(made.error()));
   World world = std::move(made).value();
   world.set_threads(o.threads);
   warn_if_oversubscribed(o.threads);

@@ -784,6 +784,16 @@ SceneFile parse_scene(std::string_view text, const std::string& path) {
   // What needs more than one field at a time (walls that need their neighbours, …).
   if (const std::string why = validate(s); !why.empty())
     throw SceneError(location(path, nearest_node(root, subject_of(why)).source()) + why);
+  // Where each grain is in the file, for messages about a grain of the scene (SceneFile::locate).
+  if (const toml::array* list = root.at_path("grains.polygon").as_array()) {
+    for (const toml::node& entry : *list) {
+      const toml::table* t = entry.as_table();
+      const std::int64_t copies = t ? t->get("copies") ? t->get("copies")->value_or(std::int64_t{1}) : 1 : 1;
+      file.grain_at.insert(file.grain_at.end(), static_cast<std::size_t>(copies), location(path, entry.source()));
+    }
+  } else if (const toml::node* vor = root.at_path("grains.voronoi").node()) {
+    file.grain_at.assign(s.grains.size(), location(path, vor->source()));
+  }
   if (protocol) {
     const Result<Protocol> p = Protocol::create(*file.protocol, s);
     if (!p) {
@@ -805,6 +815,18 @@ SceneFile parse_scene(std::string_view text, const std::string& path) {
                        " (the tracked contacts are chosen after that cycle)");
   }
   return file;
+}
+
+std::string SceneFile::locate(const std::string& message) const {
+  // The first "grain N" of the message.
+  for (std::size_t at = message.find("grain "); at != std::string::npos; at = message.find("grain ", at + 1)) {
+    const char* digits = message.c_str() + at + 6;
+    if (!std::isdigit(static_cast<unsigned char>(*digits))) continue;
+    const unsigned long i = std::strtoul(digits, nullptr, 10);
+    if (i < grain_at.size()) return grain_at[i] + message;
+    break;
+  }
+  return path + ": " + message;
 }
 
 std::string scene_variant(std::string_view text, const std::string& path, const SceneVariant& v) {

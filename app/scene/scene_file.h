@@ -68,6 +68,10 @@ struct SceneFile {
   int checkpoint_cycles = 1;            ///< run.checkpoint_cycles: a checkpoint every this many cycles
   OutputDef output;
   MeasureDef measure;
+  /// "file:line:column: " of each grain's entry ([[grains.polygon]], or [grains.voronoi] for all).
+  std::vector<std::string> grain_at;
+  /// The message with the location of the first grain it names ("grain N"), or "path: " before it.
+  std::string locate(const std::string& message) const;
 };
 
 /// Changes to a scene, for sweeps: the Voronoi seed, and the cycling stages' amplitude, t0, cycles.
