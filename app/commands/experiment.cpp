@@ -33,12 +33,14 @@ const char* const kCycleContactsHeader =
     "x, y "
     "in l; fn, ft in k_n l; xi = xi_total - xi_elastic, the plastic slip (l); dxi = xi - xi at the end of "
     "cycle "
-    "N-1 (empty if the contact did not exist then)\n"
+    "N-1 (empty if the contact did not exist then, or opened and closed again since: its memory started "
+    "again)\n"
     "step,N,i,j,x,y,nx,ny,fn,ft,xi,dxi,sliding\n";
 const char* const kTrackedHeader =
     "# tracked contacts, sampled through the cycles; t in t_s; t_over_t0: time in the cycling stage / t0; "
-    "sigma1 in k_n; fn, ft in k_n l; xi_* in l\n"
-    "step,t,cycle,t_over_t0,i,j,sigma1,fn,ft,xi_elastic,xi_total,xi,sliding\n";
+    "sigma1 in k_n; fn, ft in k_n l; xi_* in l; formed: 1 when the contact opened and closed again since its "
+    "row before (its memory, xi, started again), else 0\n"
+    "step,t,cycle,t_over_t0,i,j,sigma1,fn,ft,xi_elastic,xi_total,xi,sliding,formed\n";
 
 const char* const kCycleGrainsHeader =
     "# every grain at the end of cycle N (N = 0: start of cycling): centroid x, y in l, angle in rad, and "
@@ -123,7 +125,26 @@ void Experiment::start(const World& world, ExperimentRows& out) {
     series_row(world, out);
 }
 
-ProtocolEvents Experiment::after_step(const World& world, ExperimentRows& out) {
+void Experiment::contacts_ended(const std::vector<std::uint64_t>& keys) {
+  // A contact whose memory started again has no slip over the cycle (ξ_N − ξ_{N−1} would be the
+  // memory lost), and its next tracked sample is marked, so that its change is not taken for slip.
+  if (keys.empty()) return;
+  std::erase_if(xi_cycle_start_,
+                [&](const auto& e) { return std::binary_search(keys.begin(), keys.end(), e.first); });
+  for (const std::uint64_t key : keys) {
+    if (!tracked_chosen_) {
+      last_xi_.erase(key);
+      reformed_.insert(key);
+    } else if (std::find(tracked_.begin(), tracked_.end(),
+                         std::pair(static_cast<int>(key >> 32), static_cast<int>(key & 0xffffffffu))) !=
+               tracked_.end()) {
+      reformed_.insert(key);
+    }
+  }
+}
+
+ProtocolEvents Experiment::after_step(World& world, ExperimentRows& out) {
+  contacts_ended(world.take_ended_contacts());
   // Samples of the cycling stage first: they read the stage's time, before the protocol moves on.
   if (cycling() && protocol_.stage_steps(world) % track_interval() == 0) {
     sample_tracked(world, out);
@@ -145,6 +166,7 @@ ProtocolEvents Experiment::after_step(const World& world, ExperimentRows& out) {
 }
 
 void Experiment::begin_cycling(const World& world, ExperimentRows& out) {
+  reformed_.clear();  // the contacts that ended before: their first samples have no row before
   has_reference_ = true;
   reference_ = positions(world);
   reference_angle_.resize(reference_.size());
@@ -261,7 +283,8 @@ void Experiment::append_sample(std::uint64_t key, const Sample& s, int cycle, st
   out += ',' + std::to_string(key >> 32) + ',' + std::to_string(key & 0xffffffffu);
   for (const double v : {s.sigma1, s.fn, s.ft, s.xi_elastic, s.xi_total, s.xi_total - s.xi_elastic})
     put_num(out, v);
-  out += s.sliding ? ",1\n" : ",0\n";
+  out += s.sliding ? ",1" : ",0";
+  out += s.formed ? ",1\n" : ",0\n";
 }
 
 void Experiment::sample_tracked(const World& world, ExperimentRows& out) {
@@ -283,7 +306,8 @@ void Experiment::sample_tracked(const World& world, ExperimentRows& out) {
                    c.xi_elastic,
                    c.xi_total,
                    c.sliding,
-                   cycle};
+                   cycle,
+                   reformed_.erase(key) > 0 && (!tracked_chosen_ || wanted.count({c.i, c.j}))};
     if (!tracked_chosen_) {
       window_[key].push_back(s);
       const double xi = c.plastic_slip();
@@ -325,7 +349,7 @@ void Experiment::choose_tracked(ExperimentRows& out) {
   // Each row's cycle as taken: at the end of the last cycle the protocol has moved on (no cycles).
   for (const Row& r : rows) append_sample(r.key, *r.s, r.s->cycle, out.tracked);
   tracked_chosen_ = true;
-  window_.clear(), slip_score_.clear(), last_xi_.clear();
+  window_.clear(), slip_score_.clear(), last_xi_.clear(), reformed_.clear();
 }
 
 void Experiment::series_row(const World& world, ExperimentRows& out) {
@@ -409,6 +433,9 @@ std::vector<std::uint8_t> Experiment::save() const {
   b.put(static_cast<std::uint8_t>(tracked_chosen_));
   b.put(static_cast<std::uint64_t>(last_completed_.size()));
   b.out.insert(b.out.end(), last_completed_.begin(), last_completed_.end());
+  // Appended later: the tracked contacts whose memory started again since their last sample.
+  b.put(static_cast<std::uint64_t>(reformed_.size()));
+  for (const std::uint64_t k : reformed_) b.put(k);
   return std::move(b.out);
 }
 
@@ -459,8 +486,16 @@ Result<bool> Experiment::restore(std::span<const std::uint8_t> bytes, const Worl
     i = a, j = b;
   }
   r.get(chosen), r.get(m);
-  if (!r.ok || r.at + m != r.in.size()) return R::failure("experiment state is truncated or corrupt");
+  if (!r.ok || r.at + m > r.in.size()) return R::failure("experiment state is truncated or corrupt");
   last_completed_.assign(reinterpret_cast<const char*>(r.in.data() + r.at), m);
+  r.at += m;
+  std::set<std::uint64_t> reformed;
+  if (r.at < r.in.size()) {  // absent in checkpoints written before it was kept
+    r.get(m);
+    if (!r.ok || m > r.in.size()) return R::failure("experiment state is corrupt");
+    for (std::uint64_t k = 0, key = 0; k < m; ++k) r.get(key), reformed.insert(key);
+  }
+  if (!r.ok || r.at != r.in.size()) return R::failure("experiment state is truncated or corrupt");
 
   protocol_.set_state(ps.value());
   has_reference_ = has_ref != 0;
@@ -471,6 +506,7 @@ Result<bool> Experiment::restore(std::span<const std::uint8_t> bytes, const Worl
   tracked_chosen_ = chosen != 0;
   gauge_.reset();
   window_.clear(), slip_score_.clear(), last_xi_.clear();
+  reformed_ = std::move(reformed);
   ns_sum_ = 0.0, ns_count_ = 0;
   if (has_reference_ && !ids.empty()) {
     Result<StrainGauge> g = StrainGauge::create_from_ids(reference_, std::move(ids));

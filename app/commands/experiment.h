@@ -23,6 +23,7 @@
 #include <cstdint>
 #include <map>
 #include <optional>
+#include <set>
 #include <span>
 #include <string>
 #include <vector>
@@ -60,7 +61,9 @@ class Experiment {
   /// Rows of the run's first state (step 0, or the step a run starts from).
   void start(const World& world, ExperimentRows& out);
   /// After each step: the protocol's events and this step's rows. Returns the events.
-  ProtocolEvents after_step(const World& world, ExperimentRows& out);
+  /// After each step; takes the World's ended contacts (World::record_ended_contacts must be on
+  /// from the first step, so that a resumed run sees what a run never stopped sees).
+  ProtocolEvents after_step(World& world, ExperimentRows& out);
 
   /// False inside the automatic tracking's selection window (its samples are in memory only).
   bool can_checkpoint() const;
@@ -97,12 +100,14 @@ class Experiment {
     std::int64_t step;
     double t, t_over_t0, sigma1, fn, ft, xi_elastic, xi_total;
     bool sliding;
-    int cycle;  ///< the cycle it was taken in (choose_tracked may run after the stage has ended)
+    int cycle;            ///< the cycle it was taken in (choose_tracked may run after the stage has ended)
+    bool formed = false;  ///< the contact's memory started again since its sample before
   };
   void begin_cycling(const World& world, ExperimentRows& out);
   void cycle_end(const World& world, int n, ExperimentRows& out);
   void sample_tracked(const World& world, ExperimentRows& out);
   void choose_tracked(ExperimentRows& out);
+  void contacts_ended(const std::vector<std::uint64_t>& keys);
   void series_row(const World& world, ExperimentRows& out);
   std::vector<Vec2> positions(const World& world) const;
   std::vector<std::pair<std::uint64_t, double>> xi_by_key(const World& world) const;
@@ -134,6 +139,9 @@ class Experiment {
   std::map<std::uint64_t, std::vector<Sample>> window_;
   std::map<std::uint64_t, double> slip_score_;
   std::map<std::uint64_t, double> last_xi_;
+  /// Contacts whose memory started again since their last sample (all while the choice of tracked
+  /// contacts is open, the tracked ones after): their next sample is `formed`.
+  std::set<std::uint64_t> reformed_;
 };
 
 }  // namespace ratchet::app

@@ -35,37 +35,47 @@ struct Sample {
   double t_over_t0, fn, ft, xi;
   int cycle;
   bool sliding;
+  bool formed;  ///< the contact's memory started again since the sample before (tracked.csv `formed`)
 };
 
 struct History {
   int i = 0, j = 0;
   std::vector<Sample> samples;
-  double net_per_cycle = 0.0, forward = 0.0, back = 0.0, sliding_fraction = 0.0;
-  int cycles = 0;
+  /// net: the sum of ξ's changes between samples, but for those across a break of the contact
+  /// (its memory, ξ, started again there: the change is memory lost, not slip).
+  double net = 0.0, net_per_cycle = 0.0, forward = 0.0, back = 0.0, sliding_fraction = 0.0;
+  int cycles = 0, breaks = 0;
 };
 
 std::vector<History> read_histories(const RunDir& run) {
   const CsvTable& t = run.table("tracked.csv");
   const std::size_t ci = t.col("i"), cj = t.col("j"), ct = t.col("t_over_t0"), cfn = t.col("fn"),
                     cft = t.col("ft"), cxi = t.col("xi"), cc = t.col("cycle"), cs = t.col("sliding");
+  const bool has_formed = t.has("formed");  // absent in runs of older versions
   std::vector<History> out;
   for (std::size_t r = 0; r < t.size(); ++r) {
     const int i = static_cast<int>(t.num(r, ci)), j = static_cast<int>(t.num(r, cj));
     auto it = std::find_if(out.begin(), out.end(), [&](const History& h) { return h.i == i && h.j == j; });
     if (it == out.end()) out.push_back({i, j, {}}), it = out.end() - 1;
     it->samples.push_back({t.num(r, ct), t.num(r, cfn), t.num(r, cft), t.num(r, cxi),
-                           static_cast<int>(t.num(r, cc)), t.text(r, cs) == "1"});
+                           static_cast<int>(t.num(r, cc)), t.text(r, cs) == "1",
+                           has_formed && t.text(r, t.col("formed")) == "1"});
   }
   for (History& h : out) {
     const Sample &a = h.samples.front(), &b = h.samples.back();
     h.cycles = std::max(1, static_cast<int>(std::floor((b.t_over_t0 - a.t_over_t0) / 2.0 + 1e-9)));
-    h.net_per_cycle = (b.xi - a.xi) / ((b.t_over_t0 - a.t_over_t0) / 2.0);
     int sliding = 0;
     for (std::size_t k = 1; k < h.samples.size(); ++k) {
+      sliding += h.samples[k].sliding;
+      if (h.samples[k].formed) {
+        ++h.breaks;
+        continue;
+      }
       const double d = h.samples[k].xi - h.samples[k - 1].xi;
       (d > 0 ? h.forward : h.back) += std::abs(d);
-      sliding += h.samples[k].sliding;
+      h.net += d;
     }
+    h.net_per_cycle = h.net / ((b.t_over_t0 - a.t_over_t0) / 2.0);
     h.sliding_fraction =
         h.samples.size() > 1 ? static_cast<double>(sliding) / static_cast<double>(h.samples.size() - 1) : 0.0;
   }
@@ -93,8 +103,12 @@ std::string summary(const History& h, double t0) {
   return "Contact " + std::to_string(h.i) + ":" + std::to_string(h.j) +
          ", followed from t = " + format("%.3g", a.t_over_t0) + " t0 to " + format("%.3g", b.t_over_t0) +
          " t0 (" + std::to_string(h.samples.size()) + " samples, t0 = " + format("%g", t0) + " t_s), " +
-         mode + ". Its net plastic slip is " + format("%.3e", b.xi - a.xi) + " l, " +
-         format("%.3e", h.net_per_cycle) + " l per cycle" +
+         mode +
+         (h.breaks > 0 ? "; it opened and closed again " + std::to_string(h.breaks) +
+                             (h.breaks == 1 ? " time" : " times") + ", its slip counted while closed"
+                       : std::string()) +
+         ". Its net plastic slip is " + format("%.3e", h.net) + " l, " + format("%.3e", h.net_per_cycle) +
+         " l per cycle" +
          (std::abs(h.net_per_cycle) > 0.0 && std::min(h.forward, h.back) > 0.1 * total
               ? ": it ratchets (forward and back slips that do not cancel)."
               : ".");

@@ -358,6 +358,7 @@ class Run {
       Result<Protocol> p = Protocol::create(*file_.protocol, file_.scene);
       if (!p) throw UsageError(o_.scene + ": " + p.error());
       exp_.emplace(file_, std::move(p).value());
+      world_.record_ended_contacts(true);  // before the first step, fresh or resumed (Experiment::after_step)
     }
     if (!exp_ && !o_.stop_after_stage.empty())
       throw UsageError("--stop-after-stage: " + o_.scene + " has no [protocol] stages");

@@ -44,6 +44,7 @@ LiveSim::LiveSim(const std::string& scene_path, int threads)
     Result<Protocol> p = Protocol::create(*file_->protocol, file_->scene);
     if (!p) throw UsageError(scene_path + ": " + p.error());
     exp_.emplace(*file_, std::move(p).value());
+    world_.record_ended_contacts(true);
     exp_->start(world_, rows_);
     rows_.clear();
   }

@@ -54,13 +54,31 @@ case $check in
     [ "${n:-0}" -ge 100 ] || fail "only $n samples in cycle 1"
     # Their slip over the first cycle, Σ|Δξ| between samples, is at least the net |Δξ| over that cycle
     # (cycle_contacts.csv, N = 1) of every contact that was not chosen: they are the ones that slid most.
-    min_chosen=$(rows "$work/A/tracked.csv" | awk -F, '$3==0 || ($3==1 && $4==2) {k=$5":"$6; if (k in x) s[k]+=($12>x[k]?$12-x[k]:x[k]-$12); x[k]=$12}
+    # (A change across a break of the contact, formed = 1, is memory lost, not slip.)
+    min_chosen=$(rows "$work/A/tracked.csv" | awk -F, '$3==0 || ($3==1 && $4==2) {k=$5":"$6; if ((k in x) && $14==0) s[k]+=($12>x[k]?$12-x[k]:x[k]-$12); x[k]=$12}
       END {m=1e300; for (k in s) if (s[k]<m) m=s[k]; print m}')
     chosen=$(rows "$work/A/tracked.csv" | cut -d, -f5,6 | sort -u | tr '\n' ' ')
     max_other=$(rows "$work/A/cycle_contacts.csv" | awk -F, -v c="$chosen" '$2==1 && $4 ~ /^[0-9]+$/ && $12!="" {
       if (index(" " c, " " $3 "," $4 " ")) next; d=$12<0?-$12:$12; if (d>m) m=d } END {print m+0}')
     awk -v a="$min_chosen" -v b="$max_other" 'BEGIN {exit !(a > 0 && a >= b)}' ||
       fail "tracked contacts slid $min_chosen, another contact $max_other"
+    # Contacts that open and close again: with 40 tracked, some do. For each tracked contact and
+    # cycle N, dxi in cycle_contacts.csv is empty if it broke during the cycle (a formed = 1 row in
+    # 2(N-1) < t/t0 <= 2N), and else xi at the cycle's end less xi at its start.
+    sed 's/^track_auto = 2$/track_auto = 40/' "$scene" >"$work/many.toml"
+    "$ratchet" run "$work/many.toml" -o "$work/M" >/dev/null 2>&1 || fail "40 tracked: run exited $?"
+    [ "$(rows "$work/M/tracked.csv" | awk -F, '$14==1' | wc -l)" -ge 1 ] || fail "no tracked contact broke: the check below says nothing"
+    rows "$work/M/tracked.csv" >"$work/M/t.rows"
+    rows "$work/M/cycle_contacts.csv" | awk -F, -v rows="$work/M/t.rows" '
+      BEGIN { while ((getline line < rows) > 0) { split(line, f, ","); k=f[5]":"f[6]; t=f[4]+0
+                if (t == int(t) && t % 2 == 0) xi[k, t/2]=f[12]
+                if (f[14]==1) broke[k, int((t + 1.999999) / 2)]=1 } }
+      $2 >= 1 && $4 ~ /^[0-9]+$/ { k=$3":"$4; n=$2
+        if (!((k, n) in xi) || !((k, n-1) in xi)) next; checked++
+        if ((k, n) in broke) { if ($12 != "") { print k " broke in cycle " n " but dxi = " $12; bad=1 }; breaks++ }
+        else { d=$12-(xi[k,n]-xi[k,n-1]); if (d<0) d=-d; if ($12=="" || d > 1e-15) { print k " cycle " n ": dxi " $12; bad=1 } } }
+      END { if (!checked || !breaks) { print "checked " checked ", breaks " breaks; bad=1 }; exit bad }' ||
+      fail "dxi of contacts that broke, or of those that did not"
     exit 0 ;;
   experiment_choice_at_last_cycle)
     # The tracked contacts chosen at the end of the run's last cycle (track_select_cycles = 1 and one
@@ -253,10 +271,11 @@ case $check in
     [ "$(grep -c '^Contact [0-9]*:[0-9]*, followed from' "$work/out.txt")" -eq 2 ] || fail "not two summaries: $(cat "$work/out.txt")"
     grep -q ' l per cycle' "$work/out.txt" || fail "no net slip per cycle"
     # The first summary is the contact with the largest |net slip| per cycle, and its net slip is the
-    # change of xi in tracked.csv from its first to its last sample.
+    # sum of the changes of xi in tracked.csv between its samples, but for those across a break
+    # (formed = 1).
     pair=$(sed -n 's/^Contact \([0-9]*\):\([0-9]*\),.*/\1 \2/p' "$work/out.txt" | head -1)
     set -- $pair
-    want=$(rows "$work/A/tracked.csv" | awk -F, -v i="$1" -v j="$2" '$5==i && $6==j {if (!n++) a=$12; b=$12} END {printf "%.3e", b-a}')
+    want=$(rows "$work/A/tracked.csv" | awk -F, -v i="$1" -v j="$2" '$5==i && $6==j {if (n++ && $14==0) s+=$12-p; p=$12} END {printf "%.3e", s}')
     grep -q "Its net plastic slip is $want l" "$work/out.txt" || fail "net slip is not $want: $(head -1 "$work/out.txt")"
     for f in loop xi; do
       [ -s "$work/A/inspect/contact-$1-$2-$f.png" ] && [ -s "$work/A/inspect/contact-$1-$2-$f.csv" ] || fail "no $f plot"

@@ -115,6 +115,7 @@ void contact_loop(World::Impl& w, double dt_memory, World::Impl::Range pairs, Th
   ContactMemory* const memory = w.memory.data();
   const GrainDef* const grain = w.scene.grains.data();
   const bool small_avx2 = w.small_pairs_avx2;
+  const bool record_ended = w.record_ended;
   std::int64_t active = 0, skipped = 0;
   std::int64_t bad = std::numeric_limits<std::int64_t>::max();
   // The thread's own block of pairs (World::Impl::pair_split). Each pair's slots are its own and
@@ -182,7 +183,10 @@ void contact_loop(World::Impl& w, double dt_memory, World::Impl::Range pairs, Th
         // pairs stay apart step after step: a slot already clear is only read, not written again.
         if (out.area != 0.0) out = PairOut{};  // a written slot has area > 0
         if constexpr (kFriction)
-          if (!memory[p].is_zero()) memory[p] = ContactMemory{};
+          if (!memory[p].is_zero()) {
+            memory[p] = ContactMemory{};
+            if (record_ended) tally.ended.push_back(keys[p]);
+          }
         // A pair within reach but apart: how long it surely stays so. Not sought again for a
         // while where it would not last (a clearance smaller than a few steps' motion).
         // (A look that found no clearance waits 8 steps; a bound that lasted under 4 is not
@@ -691,6 +695,7 @@ void World::Impl::forces_end(const ForcePass& pass) {
   travel_reset = false;
   ThreadTally sum;
   for (const ThreadTally& m : tally) {
+    if (record_ended) ended.insert(ended.end(), m.ended.begin(), m.ended.end());
     sum.active += m.active, sum.skipped += m.skipped;
     sum.bad_pair = std::min(sum.bad_pair, m.bad_pair), sum.bad_wall = std::min(sum.bad_wall, m.bad_wall);
   }

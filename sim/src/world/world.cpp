@@ -231,6 +231,19 @@ bool World::advance(std::int64_t steps, const std::function<bool()>& after_each)
   return true;
 }
 
+void World::record_ended_contacts(bool on) {
+  impl_->record_ended = on;
+  if (!on) impl_->ended.clear();
+}
+
+std::vector<std::uint64_t> World::take_ended_contacts() {
+  std::vector<std::uint64_t> keys;
+  keys.swap(impl_->ended);
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  return keys;
+}
+
 const std::optional<Failure>& World::failure() const {
   return impl_->failure;
 }

@@ -77,6 +77,9 @@ struct alignas(64) ThreadTally {
   /// On a step that ends with a health check: the first of its grains with a non-finite position or
   /// velocity after the correction.
   std::int64_t non_finite = std::numeric_limits<std::int64_t>::max();
+  /// Keys of the grain–grain contacts with memory that ended in its pairs this pass, when the World
+  /// records them (World::record_ended_contacts): a contact's end is rare, so this is seldom written.
+  std::vector<std::uint64_t> ended;
 };
 
 /// A block's grain–wall contacts in grain order (walls in order within a grain): the wall and the
@@ -151,6 +154,8 @@ struct World::Impl {
   /// without overlap()'s call and checks (20 instructions a pair, callgrind).
   bool small_pairs_avx2 = false;
   bool apart_cache = true;               ///< RATCHET_APART=off turns the skipping off (to compare)
+  bool record_ended = false;             ///< World::record_ended_contacts
+  std::vector<std::uint64_t> ended;      ///< the contacts that ended since take_ended_contacts()
   std::int64_t apart_skips = 0;          ///< pairs skipped in the last contact loop
   detail::LineVector<WallOut> wall_out;  ///< n × kWallCount
   /// Per grain, bit k: its slot for wall k holds a contact (area > 0). A grain skipped as clear of

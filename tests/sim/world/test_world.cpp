@@ -470,3 +470,33 @@ TEST_CASE("health: an invalid scene is refused at creation with one line", "[wor
   CHECK(w.error().find('\n') == std::string::npos);
   CHECK_THAT(w.error(), Catch::Contains("dt"));
 }
+
+TEST_CASE("ended contacts: a contact with memory that opens is reported once, and only when asked",
+          "[world][contact]") {
+  // Two squares pressed face to face while sliding past each other (tangential memory), then moving
+  // apart: the contact ends once.
+  SceneDef s;
+  s.friction = FrictionDef{0.5, 0.33};
+  s.dt = 0.01;
+  s.grains.push_back(grain(rectangle(1.0, 1.0), Vec2(-0.499, 0.0), Vec2(-0.002, 0.01)));
+  s.grains.push_back(grain(rectangle(1.0, 1.0), Vec2(0.499, 0.0), Vec2(0.002, -0.01)));
+  for (const bool record : {true, false}) {
+    World w = make_world(s);
+    w.record_ended_contacts(record);
+    REQUIRE(w.advance(5));
+    REQUIRE(w.take_ended_contacts().empty());  // still in contact
+    REQUIRE(w.tangential_memory_size() > 0);
+    std::vector<std::uint64_t> ended;
+    for (int k = 0; k < 200; ++k) {
+      REQUIRE(w.step());
+      for (const std::uint64_t key : w.take_ended_contacts()) ended.push_back(key);
+    }
+    int contacts = 0;
+    w.for_each_contact([&](const ContactView&) { ++contacts; });
+    CHECK(contacts == 0);  // apart by now
+    if (record)
+      CHECK(ended == std::vector<std::uint64_t>{std::uint64_t{0} << 32 | 1});  // (i << 32) | j
+    else
+      CHECK(ended.empty());
+  }
+}

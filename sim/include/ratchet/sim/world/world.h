@@ -105,6 +105,13 @@ class World {
   const SceneDef& scene() const;
   int grain_count() const;
   std::int64_t step_count() const;
+  /// Whether to keep the keys ((i << 32) | j with i < j, as frame.h's pair_key) of the grain–grain
+  /// contacts with tangential memory that end, for take_ended_contacts(): a measurement of slip
+  /// per contact must know that a contact's memory started again. Off by default; costs nothing
+  /// per step but where a contact ends.
+  void record_ended_contacts(bool on);
+  /// The contacts that ended since the last call (sorted, each once), and forgets them.
+  std::vector<std::uint64_t> take_ended_contacts();
   double time() const;  ///< (unit: t_s)
   const ConvexPolygon& shape(int i) const;
   double mass(int i) const;     ///< (unit: ρ ℓ²)
