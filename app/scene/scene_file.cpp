@@ -789,7 +789,8 @@ SceneFile parse_scene(std::string_view text, const std::string& path) {
     for (const toml::node& entry : *list) {
       const toml::table* t = entry.as_table();
       const std::int64_t copies = t ? t->get("copies") ? t->get("copies")->value_or(std::int64_t{1}) : 1 : 1;
-      file.grain_at.insert(file.grain_at.end(), static_cast<std::size_t>(copies), location(path, entry.source()));
+      file.grain_at.insert(file.grain_at.end(), static_cast<std::size_t>(copies),
+                           location(path, entry.source()));
     }
   } else if (const toml::node* vor = root.at_path("grains.voronoi").node()) {
     file.grain_at.assign(s.grains.size(), location(path, vor->source()));
@@ -819,7 +820,8 @@ SceneFile parse_scene(std::string_view text, const std::string& path) {
 
 std::string SceneFile::locate(const std::string& message) const {
   // The first "grain N" of the message.
-  for (std::size_t at = message.find("grain "); at != std::string::npos; at = message.find("grain ", at + 1)) {
+  for (std::size_t at = message.find("grain "); at != std::string::npos;
+       at = message.find("grain ", at + 1)) {
     const char* digits = message.c_str() + at + 6;
     if (!std::isdigit(static_cast<unsigned char>(*digits))) continue;
     const unsigned long i = std::strtoul(digits, nullptr, 10);
