@@ -18,7 +18,8 @@ const char* const kSeriesHeader =
     "measured, "
     "the grains' push over the wall length); width, height in l; gamma, eps_v dimensionless (tension "
     "positive); "
-    "ke in k_n l^2 per grain\n"
+    "ke in k_n l^2 per grain: the kinetic energy of the grains and of the stress-controlled walls over the "
+    "number of grains (the rest criterion's)\n"
     "step,t,stage,cycle,sigma1,sigma2,p,q,sigma_bottom,sigma_top,sigma_left,sigma_right,width,height,gamma,"
     "eps_v,"
     "phi,Z,n_s,ke\n";

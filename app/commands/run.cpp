@@ -882,7 +882,7 @@ class Run {
       std::printf("  cycles                %d, gamma_N %s, phi_N %s\n", exp_->cycle(),
                   format("%.6g", exp_->last_gamma()).c_str(), format("%.6g", exp_->last_phi()).c_str());
     std::printf(
-        "  final kinetic energy  %s k_n l^2 (all grains; %s per grain)\n",
+        "  final kinetic energy  %s k_n l^2 (grains and stress-controlled walls; %s per grain)\n",
         format("%.6g", world_.kinetic_energy()).c_str(),
         format("%.3g", world_.grain_count() > 0 ? world_.kinetic_energy() / world_.grain_count() : 0.0)
             .c_str());

@@ -129,7 +129,9 @@ class World {
   void set_gravity(std::optional<Vec2> gravity);
   const std::optional<Vec2>& gravity() const;
 
-  double kinetic_energy() const;  ///< translational + rotational (unit: k_n ℓ²)
+  /// The grains' translational and rotational kinetic energy plus the stress-controlled walls'
+  /// (unit: k_n ℓ²): what the protocol's rest criteria divide by the grain count.
+  double kinetic_energy() const;
   /// Gravitational potential energy −Σ m g·r (0 without gravity).
   double potential_energy_gravity() const;
   /// Elastic energy stored at grain–wall contacts: Σ k_n A²/(2 L_c) (exact for a straight wall).
