@@ -193,8 +193,12 @@ int run_sweep(const SweepOptions& o) {
     const bool prep = j.depends_on < 0;
     if (st == "completed" || (prep && st == "stopped after stage")) {
       j.done = true, ++skipped;
-    } else if (st == "running" && fs::exists(j.dir / "checkpoint.bin")) {
-      // A resumed run continues from its own checkpoint, whatever it started from.
+    } else if ((st == "running" ||
+                (st.starts_with("failed") && !fs::exists(j.dir / "checkpoint-last-good.bin"))) &&
+               fs::exists(j.dir / "checkpoint.bin")) {
+      // A resumed run continues from its own checkpoint, whatever it started from: an interrupted
+      // run, or one stopped by an error that was not numerical (a full disk, say; a numerical
+      // failure, which leaves checkpoint-last-good.bin, would only fail again, and starts afresh).
       std::vector<std::string> a = {"run", j.args[1], "-o", j.dir.string(), "--resume"};
       if (prep) a.push_back("--stop-after-stage"), a.push_back(last_prep);
       j.args = a;
