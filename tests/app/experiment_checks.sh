@@ -79,6 +79,9 @@ case $check in
         else { d=$12-(xi[k,n]-xi[k,n-1]); if (d<0) d=-d; if ($12=="" || d > 1e-15) { print k " cycle " n ": dxi " $12; bad=1 } } }
       END { if (!checked || !breaks) { print "checked " checked ", breaks " breaks; bad=1 }; exit bad }' ||
       fail "dxi of contacts that broke, or of those that did not"
+    # The breaks are found per thread: the same tables on two threads.
+    "$ratchet" run "$work/many.toml" -o "$work/M2" --threads 2 >/dev/null 2>&1 || fail "40 tracked, 2 threads: run exited $?"
+    for f in tracked.csv cycle_contacts.csv; do cmp -s "$work/M/$f" "$work/M2/$f" || fail "$f differs on 2 threads"; done
     exit 0 ;;
   experiment_choice_at_last_cycle)
     # The tracked contacts chosen at the end of the run's last cycle (track_select_cycles = 1 and one
