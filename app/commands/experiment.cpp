@@ -113,9 +113,9 @@ std::vector<Vec2> Experiment::positions(const World& world) const {
 
 std::vector<std::pair<std::uint64_t, double>> Experiment::xi_by_key(const World& world) const {
   std::vector<std::pair<std::uint64_t, double>> out;
-  world.for_each_contact([&](const ContactView& c) {
-    if (c.wall < 0) out.emplace_back(pair_key(c.i, c.j), c.plastic_slip());
-  });
+  // Grain–wall contacts too (j = −1 − side): without wall friction their slip stays 0.
+  world.for_each_contact(
+      [&](const ContactView& c) { out.emplace_back(pair_key(c.i, c.j), c.plastic_slip()); });
   std::sort(out.begin(), out.end());
   return out;
 }
@@ -249,11 +249,9 @@ void Experiment::cycle_end(const World& world, int n, ExperimentRows& out) {
            {c.point.x(), c.point.y(), c.normal.x(), c.normal.y(), c.fn, c.ft, c.plastic_slip()})
         put_num(o, v);
       double dxi = std::nan("");
-      if (c.wall < 0) {
-        const std::uint64_t key = pair_key(c.i, c.j);
-        auto it = std::lower_bound(xi_cycle_start_.begin(), xi_cycle_start_.end(), std::pair(key, -HUGE_VAL));
-        if (it != xi_cycle_start_.end() && it->first == key) dxi = c.plastic_slip() - it->second;
-      }
+      const std::uint64_t key = pair_key(c.i, c.j);
+      auto it = std::lower_bound(xi_cycle_start_.begin(), xi_cycle_start_.end(), std::pair(key, -HUGE_VAL));
+      if (it != xi_cycle_start_.end() && it->first == key) dxi = c.plastic_slip() - it->second;
       put_num(o, dxi);
       o += c.sliding ? ",1\n" : ",0\n";
     });

@@ -256,7 +256,13 @@ void wall_loop(World::Impl& w, double dt_memory, World::Impl::Range grains, Thre
       auto clear = [&] {
         if (out.area != 0.0) out = WallOut{};
         if constexpr (kWallFriction)
-          if (!w.wall_memory[slot].is_zero()) w.wall_memory[slot] = ContactMemory{};
+          if (!w.wall_memory[slot].is_zero()) {
+            w.wall_memory[slot] = ContactMemory{};
+            // The key of a grain–wall contact: (i << 32) | (uint32) (−1 − side), as frame.h's pair_key.
+            if (w.record_ended)
+              tally.ended.push_back(std::uint64_t{static_cast<std::uint32_t>(i)} << 32 |
+                                    static_cast<std::uint32_t>(-1 - k));
+          }
       };
       const HalfPlane& plane = w.plane[k];
       const double reach = plane.normal.dot(w.pose[i].r) - plane.offset;  // the centre's distance

@@ -105,10 +105,11 @@ class World {
   const SceneDef& scene() const;
   int grain_count() const;
   std::int64_t step_count() const;
-  /// Whether to keep the keys ((i << 32) | j with i < j, as frame.h's pair_key) of the grain–grain
-  /// contacts with tangential memory that end, for take_ended_contacts(): a measurement of slip
-  /// per contact must know that a contact's memory started again. Off by default; costs nothing
-  /// per step but where a contact ends.
+  /// Whether to keep the keys of the contacts with tangential memory that end, for
+  /// take_ended_contacts(): a measurement of slip per contact must know that a contact's memory
+  /// started again. Keys as frame.h's pair_key(i, j): (i << 32) | j with i < j for two grains, j =
+  /// −1 − side (as ContactView::j) for a grain and a wall. Off by default; costs nothing per step
+  /// but where a contact ends.
   void record_ended_contacts(bool on);
   /// The contacts that ended since the last call (sorted, each once), and forgets them.
   std::vector<std::uint64_t> take_ended_contacts();
