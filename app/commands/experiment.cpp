@@ -28,6 +28,7 @@ const char* const kCyclesHeader =
     "cycling. gamma_N, eps_v: "
     "strain of the central set since then; dgamma = gamma_N - gamma_(N-1); n_s_mean: n_s averaged over the "
     "cycle\n"
+    "# units: t in t_s; sigma1 in k_n; width, height in l; the others dimensionless\n"
     "step,N,t,sigma1,gamma,dgamma,eps_v,phi,Z,n_s,n_s_mean,width,height\n";
 const char* const kCycleContactsHeader =
     "# every contact at the end of cycle N (N = 0: start of cycling). j: the other grain or the wall's side; "

@@ -94,8 +94,13 @@ void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
     const CsvTable& s = run.table("series.csv");
     const std::size_t stage = s.col("stage"), cyc = s.col("cycle");
     const auto first40 = [&](std::size_t r) { return s.text(r, stage) == "cycle" && s.num(r, cyc) < 40; };
+    int shown = 0;  // cycles in those rows (the paper shows 40)
+    for (std::size_t r = 0; r < s.size(); ++r)
+      if (first40(r)) shown = std::max(shown, static_cast<int>(s.num(r, cyc)) + 1);
+    const std::string span =
+        shown == 1 ? "the first cycle" : "the first " + std::to_string(shown) + " cycles";
     Plot a;
-    a.title = "Fig. 1a: shear stress against shear strain, first 40 cycles";
+    a.title = "Fig. 1a: shear stress against shear strain, " + span;
     a.x.label = "shear strain γ";
     a.y.label = "q / p0";
     auto [g, q] = pick(s, "gamma", "q", first40, 1.0, 1.0 / p0);
@@ -105,7 +110,7 @@ void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
     else
       w.skip("fig1a", "series.csv has no rows of the cycling stage");
     Plot c;
-    c.title = "Fig. 1c: shear stress against volume fraction, first 40 cycles";
+    c.title = "Fig. 1c: shear stress against volume fraction, " + span;
     c.x.label = "volume fraction Φ";
     c.y.label = "q / p0";
     auto [phi, q2] = pick(s, "phi", "q", first40, 1.0, 1.0 / p0);
@@ -156,10 +161,10 @@ void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
   if (run.has("cycle_contacts.csv")) {
     const CsvTable& k = run.table("cycle_contacts.csv");
     const std::size_t cn = k.col("N"), cj = k.col("j");
-    int last = 0;
-    for (std::size_t r = 0; r < k.size(); ++r) last = std::max(last, static_cast<int>(k.num(r, cn)));
+    // The paper's Fig. 3a: the isotropically compressed packing, the state at the start of cycling.
+    const int last = 0;
     Plot a;
-    a.title = "Fig. 3a: contact forces at the end of cycle " + std::to_string(last);
+    a.title = "Fig. 3a: contact forces of the compressed packing (the start of cycling, N = 0)";
     a.x.label = "normal force f_n (k_n l)";
     a.y.label = "tangential force f_t (k_n l)";
     auto [fn, ft] = pick(k, "fn", "ft", [&](std::size_t r) {
@@ -222,7 +227,8 @@ void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
         p.through(0.0, 0.0, fmax, -mu * fmax);
       }
       w.plot(names[k], p);
-      if (k == 0) {
+      // Fig. 3d: ξ(t) of the contact of Fig. 3c, as the paper's (of 3b when only one is tracked).
+      if (k == std::min<std::size_t>(1, pairs.size() - 1)) {
         Plot x;
         x.title = "Fig. 3d: plastic slip of contact " + std::to_string(i) + ":" + std::to_string(j);
         x.x.label = "t / t0";
@@ -252,13 +258,27 @@ void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
       std::string csv =
           "# Fig. 4: plastic displacement u = " + format("%g", o.gain) +
           " (xi_N - xi_(N-1)) t at the contact points: the slip during cycle N = " + std::to_string(n) +
-          " (the paper's 500 (xi_(N+1) - xi_N) over its cycle N + 1)\nx,y,ux,uy\n";
+          " (the paper's 500 (xi_(N+1) - xi_N) over its cycle N + 1); x, y, ux, uy in l\nx,y,ux,uy\n";
+      double longest = 0.0;
       for (const FrameContact& c : f.contacts) {
         if (!std::isfinite(c.dxi_cycle)) continue;
         const Vec2 u = o.gain * c.dxi_cycle * c.tangent();
+        longest = std::max(longest, u.norm());
         csv += g17(c.point.x()) + "," + g17(c.point.y()) + "," + g17(u.x()) + "," + g17(u.y()) + "\n";
       }
       w.frame("fig4", f, layers, csv);
+      // The paper's gain fits its slow cycles; a faster or smaller sample can draw arrows across it.
+      double width = 0.0;
+      if (run.has("cycles.csv")) {
+        const CsvTable& cy = run.table("cycles.csv");
+        for (std::size_t r = 0; r < cy.size(); ++r)
+          if (static_cast<int>(cy.num(r, cy.col("N"))) == n) width = cy.num(r, cy.col("width"));
+      }
+      if (width > 0.0 && longest > 0.25 * width)
+        std::printf(
+            "  fig4: arrows up to %s l at gain %g, %s of the box's width; --gain %s keeps them under %s l\n",
+            format("%.3g", longest).c_str(), o.gain, format("%.0f %%", 100.0 * longest / width).c_str(),
+            format("%.2g", o.gain * 0.1 * width / longest).c_str(), format("%.2g", 0.1 * width).c_str());
     }
   } else {
     w.skip("fig4", "no cycle_grains.csv / cycle_contacts.csv ([output] cycle_contacts)");

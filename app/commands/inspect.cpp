@@ -122,7 +122,7 @@ void write_contact(const History& h, double mu, const fs::path& out, render::Can
   loop.y.label = "tangential force f_t (k_n l)";
   std::vector<double> fn, ft, dx, dy, t, xi;
   std::vector<std::string> labels;
-  double next_dot = std::ceil(h.samples.front().t_over_t0 * 2.0 - 1e-9) / 2.0;
+  double next_dot = std::ceil(h.samples.front().t_over_t0 * 2.0 - 1e-9) / 2.0 + 0.0;  // + 0.0: no "-0"
   for (const Sample& s : h.samples) {
     fn.push_back(s.fn), ft.push_back(s.ft), t.push_back(s.t_over_t0), xi.push_back(s.xi);
     if (s.t_over_t0 >= next_dot - 1e-9 && dx.size() < 40) {

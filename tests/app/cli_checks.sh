@@ -229,10 +229,13 @@ case $check in
   run_threads_beyond_cpus_warns)
     # Pinned to one CPU, two threads: one warning line on stderr, and the results of one thread.
     command -v taskset >/dev/null || fail "taskset (util-linux) not found"
-    taskset -c 0 "$ratchet" run "$scenes/lattice.toml" -o "$work/one" --threads 1 >/dev/null 2>"$work/err1.txt" ||
+    # A shorter lattice (20 000 steps): off a terminal a run logs a progress line every 10 s, and two
+    # threads on one CPU of a busy machine could take that long.
+    sed 's/^duration = .*/duration = 400.0/' "$scenes/lattice.toml" >"$work/lattice.toml"
+    taskset -c 0 "$ratchet" run "$work/lattice.toml" -o "$work/one" --threads 1 >/dev/null 2>"$work/err1.txt" ||
       fail "--threads 1 exited $?"
     [ ! -s "$work/err1.txt" ] || fail "--threads 1 on one CPU printed: $(cat "$work/err1.txt")"
-    taskset -c 0 "$ratchet" run "$scenes/lattice.toml" -o "$work/two" --threads 2 >/dev/null 2>"$work/err2.txt" ||
+    taskset -c 0 "$ratchet" run "$work/lattice.toml" -o "$work/two" --threads 2 >/dev/null 2>"$work/err2.txt" ||
       fail "--threads 2 exited $?"
     one_line "$work/err2.txt" "run --threads 2 on one CPU"
     grep -q "^ratchet: warning: --threads 2 is more than the 1 CPU this process may run on" "$work/err2.txt" ||

@@ -75,7 +75,7 @@ std::vector<std::string> hud_lines(const Frame& f) {
   if (std::isfinite(h.sigma1_over_p0)) out.push_back("σ₁/p₀ = " + fmt("%.4f", h.sigma1_over_p0));
   if (std::isfinite(h.gamma)) out.push_back("γ = " + fmt("%.4g", h.gamma));
   if (std::isfinite(h.phi)) out.push_back("Φ = " + fmt("%.4f", h.phi));
-  out.push_back("step " + std::to_string(f.step) + ", t = " + fmt("%.6g", f.time));
+  out.push_back("step " + std::to_string(f.step) + ", t = " + fmt("%.6g", f.time) + " t_s");
   return out;
 }
 
@@ -100,8 +100,11 @@ void draw_hud(Canvas& c, const Frame& f, const FrameLayout& lay, Cursor& at) {
   }
   int sliding = 0, gg = 0;
   for (const FrameContact& k : f.contacts) sliding += k.sliding, gg += k.wall < 0;
-  const std::string counts = std::to_string(f.grains.size()) + " grains, " + std::to_string(gg) +
-                             " contacts, " + std::to_string(sliding) + " sliding";
+  // Two lines: one would shrink to fit the panel. The contacts counted are the grain–grain ones.
+  panel_text(c, lay, {lay.panel.x0, at.y}, std::to_string(f.grains.size()) + " grains", pal.muted, 0.8 * s);
+  at.y += 1.1 * s;
+  const std::string counts =
+      std::to_string(gg) + " grain-grain contacts, " + std::to_string(sliding) + " sliding";
   panel_text(c, lay, {lay.panel.x0, at.y}, counts, pal.muted, 0.8 * s);
   at.y += 1.9 * s;
 }
