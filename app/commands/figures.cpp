@@ -14,6 +14,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "commands/commands.h"
@@ -103,7 +104,28 @@ void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
     a.title = "Fig. 1a: shear stress against shear strain, " + span;
     a.x.label = "shear strain γ";
     a.y.label = "q / p0";
-    auto [g, q] = pick(s, "gamma", "q", first40, 1.0, 1.0 / p0);
+    // The series rows (every series_every steps), with the cycle boundaries of cycles.csv put in
+    // at their steps: the rows need not fall on them, and a loop should start and end there.
+    const auto with_boundaries = [&](const std::string& xs) {
+      std::vector<std::tuple<double, double, double>> rows;  // (step, x, q / p0)
+      const std::size_t cs = s.col("step"), cx = s.col(xs), cq = s.col("q");
+      for (std::size_t r = 0; r < s.size(); ++r)
+        if (first40(r) && std::isfinite(s.num(r, cx)) && std::isfinite(s.num(r, cq)))
+          rows.emplace_back(s.num(r, cs), s.num(r, cx), s.num(r, cq) / p0);
+      if (run.has("cycles.csv")) {
+        const CsvTable& cy = run.table("cycles.csv");
+        const std::size_t ks = cy.col("step"), kn = cy.col("N"), kx = cy.col(xs), k1 = cy.col("sigma1");
+        for (std::size_t r = 0; r < cy.size(); ++r)
+          if (cy.num(r, kn) <= shown && std::isfinite(cy.num(r, kx)))
+            rows.emplace_back(cy.num(r, ks), cy.num(r, kx), 0.5 * (cy.num(r, k1) - p0) / p0);  // σ2 = p0
+      }
+      std::stable_sort(rows.begin(), rows.end(),
+                       [](const auto& u, const auto& v) { return std::get<0>(u) < std::get<0>(v); });
+      std::pair<std::vector<double>, std::vector<double>> xy;
+      for (const auto& [step, x, y] : rows) xy.first.push_back(x), xy.second.push_back(y);
+      return xy;
+    };
+    auto [g, q] = with_boundaries("gamma");
     a.line("q(γ)", g, q).width = 1.5;
     if (!g.empty())
       w.plot("fig1a", a);
@@ -113,7 +135,7 @@ void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
     c.title = "Fig. 1c: shear stress against volume fraction, " + span;
     c.x.label = "volume fraction Φ";
     c.y.label = "q / p0";
-    auto [phi, q2] = pick(s, "phi", "q", first40, 1.0, 1.0 / p0);
+    auto [phi, q2] = with_boundaries("phi");
     c.line("q(Φ)", phi, q2).width = 1.5;
     if (!phi.empty()) w.plot("fig1c", c);
   } else {
