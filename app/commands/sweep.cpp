@@ -23,6 +23,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -73,6 +74,10 @@ std::string amp_text(double a) {
 std::string amp_name(double a) {
   return "amp-" + amp_text(a);
 }
+
+/// A prepared sample above this volume fraction has packed back into its Voronoi tessellation
+/// (the paper's samples: Φ0 = 0.845; a disordered packing here, 0.90–0.92).
+constexpr double kTiled = 0.99;
 
 /// What a run directory says about itself: "completed", "running" (resumable) or "" (nothing).
 std::string run_status(const fs::path& dir) {
@@ -280,7 +285,8 @@ int run_sweep(const SweepOptions& o) {
       "|---|---|---|---|---|---|---|\n";
   std::printf("\n%-10s %7s %7s %24s %12s %9s %9s\n", "dsigma/p0", "samples", "cycles", "rate (mean +- sd)",
               "gamma_N", "phi_0", "phi_N");
-  bool too_short = false;  // a run of one cycle: no rate
+  bool too_short = false;        // a run of one cycle: no rate
+  std::set<std::int64_t> tiled;  // seeds whose prepared sample packed back into its tessellation
   for (const double a : o.amplitudes) {
     std::vector<RateReading> rs;
     for (const std::int64_t seed : o.seeds) {
@@ -289,6 +295,7 @@ int run_sweep(const SweepOptions& o) {
              "," + g17(r.gamma) + "," + g17(r.phi0) + "," + g17(r.phi) + "\n";
       if (r.cycles > 0) rs.push_back(r);
       too_short = too_short || r.cycles == 1;
+      if (r.cycles > 0 && r.phi0 > kTiled) tiled.insert(seed);
     }
     // The samples are the runs that cycled; the rate is over those that have one (it needs two
     // cycles in the second half of the run's: N >= 2).
@@ -315,6 +322,12 @@ int run_sweep(const SweepOptions& o) {
           (rs.empty() ? "-" : format("%.4f", p)) + " |\n";
   }
   if (too_short) std::printf("(rate -: a run of one cycle has no rate, which needs two: N >= 2)\n");
+  for (const std::int64_t seed : tiled)
+    std::printf(
+        "(seed %lld: Phi_0 above %.2f: its grains fitted back into their tessellation while prepared, "
+        "a packing without the voids of a disordered one (README, Preparation); its rates are in the "
+        "means)\n",
+        static_cast<long long>(seed), kTiled);
   io::write_atomic(dir / "rates.csv", csv);
   io::write_atomic(dir / "rates.md", md);
   std::printf("\nwrote %s and %s\n", (dir / "rates.csv").c_str(), (dir / "rates.md").c_str());

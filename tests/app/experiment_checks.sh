@@ -168,6 +168,12 @@ case $check in
     done
     grep -Eq '^0\.6 +2 +2 ' "$work/out.txt" || fail "no rate row for 0.6: $(cat "$work/out.txt")"
     [ "$(rows "$work/S/rates.csv" | wc -l)" -eq 4 ] || fail "rates.csv does not have 4 rows"
+    # A seed whose sample packed back into its tessellation (Phi_0 > 0.99) is named under the table, and only such.
+    for s in 1 2; do
+      tiled=$(rows "$work/S/rates.csv" | awk -F, -v s=$s '$2==s && $6>0.99 {t=1} END {print t+0}')
+      named=$(grep -c "^(seed $s: Phi_0 above 0.99" "$work/out.txt")
+      [ "$tiled" -eq "$named" ] || fail "seed $s: Phi_0 > 0.99 is $tiled, named $named times"
+    done
     # The rate is the slope of gamma_N over the second half of the cycles: with 2 cycles, gamma_2 - gamma_1.
     want=$(rows "$work/S/seed-1/amp-0.6/cycles.csv" | awk -F, '$2==1 {g1=$5} $2==2 {g2=$5} END {printf "%.6e", g2-g1}')
     got=$(rows "$work/S/rates.csv" | awk -F, '$1=="0.6" && $2==1 {printf "%.6e", $4}')
