@@ -293,8 +293,9 @@ void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
       double width = 0.0;
       if (run.has("cycles.csv")) {
         const CsvTable& cy = run.table("cycles.csv");
+        const std::size_t cn = cy.col("N"), cw = cy.col("width");
         for (std::size_t r = 0; r < cy.size(); ++r)
-          if (static_cast<int>(cy.num(r, cy.col("N"))) == n) width = cy.num(r, cy.col("width"));
+          if (static_cast<int>(cy.num(r, cn)) == n) width = cy.num(r, cw);
       }
       if (width > 0.0 && longest > 0.25 * width)
         std::printf(

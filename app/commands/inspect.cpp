@@ -52,6 +52,7 @@ std::vector<History> read_histories(const RunDir& run) {
   const std::size_t ci = t.col("i"), cj = t.col("j"), ct = t.col("t_over_t0"), cfn = t.col("fn"),
                     cft = t.col("ft"), cxi = t.col("xi"), cc = t.col("cycle"), cs = t.col("sliding");
   const bool has_formed = t.has("formed");  // absent in runs of older versions
+  const std::size_t cf = has_formed ? t.col("formed") : 0;
   std::vector<History> out;
   for (std::size_t r = 0; r < t.size(); ++r) {
     const int i = static_cast<int>(t.num(r, ci)), j = static_cast<int>(t.num(r, cj));
@@ -59,7 +60,7 @@ std::vector<History> read_histories(const RunDir& run) {
     if (it == out.end()) out.push_back({i, j, {}}), it = out.end() - 1;
     it->samples.push_back({t.num(r, ct), t.num(r, cfn), t.num(r, cft), t.num(r, cxi),
                            static_cast<int>(t.num(r, cc)), t.text(r, cs) == "1",
-                           has_formed && t.text(r, t.col("formed")) == "1"});
+                           has_formed && t.text(r, cf) == "1"});
   }
   for (History& h : out) {
     const Sample &a = h.samples.front(), &b = h.samples.back();
