@@ -307,7 +307,7 @@ void Experiment::sample_tracked(const World& world, ExperimentRows& out) {
                    c.xi_total,
                    c.sliding,
                    cycle,
-                   reformed_.erase(key) > 0 && (!tracked_chosen_ || wanted.count({c.i, c.j}))};
+                   reformed_.erase(key) > 0};  // after the choice it holds tracked contacts only
     if (!tracked_chosen_) {
       window_[key].push_back(s);
       const double xi = c.plastic_slip();

@@ -340,9 +340,9 @@ class Run {
     if (o_.cycles > 0 && !file_.protocol)
       throw UsageError("--cycles: " + o_.scene + " has no [protocol] stages");
     if (file_.protocol && o_.cycles > 0) {
-      int cycles = 0;
       for (StageDef& st : file_.protocol->stages)
-        if (st.kind == StageKind::kCycle) st.cycles = o_.cycles, cycles += o_.cycles;
+        if (st.kind == StageKind::kCycle) st.cycles = o_.cycles;
+      const int cycles = cycle_count(*file_.protocol);
       // Fewer cycles than the automatic choice of tracked contacts looks at: it looks at them all.
       OutputDef& out = file_.output;
       if (out.track_auto > 0 && out.track_select_cycles > cycles) {

@@ -806,9 +806,7 @@ SceneFile parse_scene(std::string_view text, const std::string& path) {
     }
     // The automatic choice of tracked contacts is made after cycle track_select_cycles: a protocol
     // with fewer cycles would track nothing.
-    int cycles = 0;
-    for (const StageDef& st : file.protocol->stages)
-      if (st.kind == StageKind::kCycle) cycles += st.cycles;
+    const int cycles = cycle_count(*file.protocol);
     if (file.output.track_auto > 0 && file.output.track_select_cycles > cycles)
       throw SceneError(location(path, nearest_node(root, "output.track_select_cycles").source()) +
                        "output.track_select_cycles: " + std::to_string(file.output.track_select_cycles) +
@@ -816,6 +814,13 @@ SceneFile parse_scene(std::string_view text, const std::string& path) {
                        " (the tracked contacts are chosen after that cycle)");
   }
   return file;
+}
+
+int cycle_count(const ProtocolDef& protocol) {
+  int cycles = 0;
+  for (const StageDef& st : protocol.stages)
+    if (st.kind == StageKind::kCycle) cycles += st.cycles;
+  return cycles;
 }
 
 std::string SceneFile::locate(const std::string& message) const {

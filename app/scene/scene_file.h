@@ -89,6 +89,8 @@ std::string scene_variant(std::string_view text, const std::string& path, const 
 SceneFile parse_scene(std::string_view text, const std::string& path);
 /// Reads and parses a scene file. Throws SceneError (also for a file that cannot be read).
 SceneFile load_scene_file(const std::string& path);
+/// The load cycles of all the protocol's cycling stages.
+int cycle_count(const ProtocolDef& protocol);
 /// The text of a scene file; throws SceneError for a missing or unreadable file, a directory, a
 /// device or pipe, or more than 256 MiB.
 std::string read_scene_text(const std::string& path);
