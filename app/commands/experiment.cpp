@@ -349,7 +349,9 @@ void Experiment::choose_tracked(ExperimentRows& out) {
   // Each row's cycle as taken: at the end of the last cycle the protocol has moved on (no cycles).
   for (const Row& r : rows) append_sample(r.key, *r.s, r.s->cycle, out.tracked);
   tracked_chosen_ = true;
-  window_.clear(), slip_score_.clear(), last_xi_.clear(), reformed_.clear();
+  window_.clear(), slip_score_.clear(), last_xi_.clear();
+  // A chosen contact that ended since its last sample keeps its mark for its next row.
+  std::erase_if(reformed_, [&](std::uint64_t key) { return chosen.count(key) == 0; });
 }
 
 void Experiment::series_row(const World& world, ExperimentRows& out) {
