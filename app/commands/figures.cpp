@@ -33,6 +33,7 @@ namespace {
 namespace fs = std::filesystem;
 using namespace io::text;
 using render::Plot;
+using render::Series;
 
 struct FiguresOptions {
   std::string dir;
@@ -147,18 +148,20 @@ void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
     Plot b;
     b.title = "Fig. 1b: accumulated shear strain after N cycles";
     b.x.label = "cycles N";
+    b.x.min_step = 1.0;
     b.y.label = "γ_N";
     auto [n, g] = pick(t, "N", "gamma", all);
-    b.line("γ_N", n, g);
-    b.markers("", n, g).size = 6.0;
+    Series& bs = b.line("γ_N", n, g);
+    bs.points = true, bs.size = 6.0;
     w.plot("fig1b", b);
     Plot d;
     d.title = "Fig. 1d: volume fraction after N cycles";
     d.x.label = "cycles N";
+    d.x.min_step = 1.0;
     d.y.label = "Φ_N";
     auto [n2, phi] = pick(t, "N", "phi", all);
-    d.line("Φ_N", n2, phi);
-    d.markers("", n2, phi).size = 6.0;
+    Series& ds = d.line("Φ_N", n2, phi);
+    ds.points = true, ds.size = 6.0;
     w.plot("fig1d", d);
     const RateReading rr = ratchet_rate(t);
     std::printf(
@@ -169,6 +172,7 @@ void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
     Plot f5;
     f5.title = "Fig. 5: fraction of sliding contacts";
     f5.x.label = "cycles N";
+    f5.x.min_step = 1.0;
     f5.y.label = "n_s";
     auto [n3, ns] = pick(t, "N", "n_s_mean", all);
     f5.line("mean over the cycle", n3, ns);
@@ -193,11 +197,11 @@ void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
       return static_cast<int>(k.num(r, cn)) == last && !k.text(r, cj).empty() &&
              std::isdigit(static_cast<unsigned char>(k.text(r, cj)[0]));
     });
-    a.scatter("grain-grain contacts", fn, ft).size = 5.0;
+    a.scatter("grain-grain contacts", fn, ft).size = 9.0;
     const double fmax = fn.empty() ? 1.0 : *std::max_element(fn.begin(), fn.end());
-    if (std::isfinite(mu)) {
-      a.through(0.0, 0.0, fmax, mu * fmax, "|f_t| = μ f_n");
-      a.through(0.0, 0.0, fmax, -mu * fmax);
+    if (std::isfinite(mu)) {  // the Coulomb cone, from its apex at the origin
+      a.through(0.0, 0.0, fmax, mu * fmax, "|f_t| = μ f_n").ray = true;
+      a.through(0.0, 0.0, fmax, -mu * fmax).ray = true;
     }
     w.plot("fig3a", a);
   } else {
@@ -245,8 +249,8 @@ void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
       p.markers("t = 0, t0/2, …", dx, dy).labels = labels;
       const double fmax = fn.empty() ? 1.0 : *std::max_element(fn.begin(), fn.end());
       if (std::isfinite(mu)) {
-        p.through(0.0, 0.0, fmax, mu * fmax, "|f_t| = μ f_n");
-        p.through(0.0, 0.0, fmax, -mu * fmax);
+        p.through(0.0, 0.0, fmax, mu * fmax, "|f_t| = μ f_n").ray = true;
+        p.through(0.0, 0.0, fmax, -mu * fmax).ray = true;
       }
       w.plot(names[k], p);
       // Fig. 3d: ξ(t) of the contact of Fig. 3c, as the paper's (of 3b when only one is tracked).
@@ -357,9 +361,11 @@ void sweep_figures(const fs::path& dir, Writer& w) {
   Plot b, f5;
   b.title = "Fig. 1b: γ_N against N for each amplitude (first sample)";
   b.x.label = "cycles N";
+  b.x.min_step = 1.0;
   b.y.label = "γ_N";
   f5.title = "Fig. 5: fraction of sliding contacts (first sample)";
   f5.x.label = "cycles N";
+  f5.x.min_step = 1.0;
   f5.y.label = "n_s (mean over the cycle)";
   std::vector<std::string> amps;
   int seed0 = -1;
@@ -377,6 +383,23 @@ void sweep_figures(const fs::path& dir, Writer& w) {
     b.line("Δσ = " + a + " p0", n, g);
     auto [n2, ns] = pick(t, "N", "n_s_mean", all);
     f5.line("Δσ = " + a + " p0", n2, ns);
+  }
+  // γ_N grows with the amplitude by orders of magnitude: on a linear axis the small amplitudes lie
+  // flat on zero. A log axis when every γ_N after the first cycle is positive (N = 0, γ = 0, has no
+  // place on it and is left out of the line).
+  bool positive = !b.series.empty();
+  for (const Series& sr : b.series)
+    for (std::size_t k = 0; k < sr.x.size(); ++k)
+      if (sr.x[k] >= 1.0 && !(sr.y[k] > 0.0)) positive = false;
+  if (positive) {
+    b.y.scale = render::Scale::kLog;
+    b.title += ", log scale";
+    for (Series& sr : b.series) {
+      std::vector<double> x, y;
+      for (std::size_t k = 0; k < sr.x.size(); ++k)
+        if (sr.x[k] >= 1.0) x.push_back(sr.x[k]), y.push_back(sr.y[k]);
+      sr.x = std::move(x), sr.y = std::move(y);
+    }
   }
   w.plot("fig1b", b);
   w.plot("fig5", f5);

@@ -135,8 +135,8 @@ void write_contact(const History& h, double mu, const fs::path& out, render::Can
   loop.markers("t = 0, t0/2, t0, ...", dx, dy).labels = labels;
   const double fmax = *std::max_element(fn.begin(), fn.end());
   if (std::isfinite(mu) && fmax > 0.0) {
-    loop.through(0.0, 0.0, fmax, mu * fmax, "|f_t| = μ f_n");
-    loop.through(0.0, 0.0, fmax, -mu * fmax);
+    loop.through(0.0, 0.0, fmax, mu * fmax, "|f_t| = μ f_n").ray = true;  // from the cone's apex
+    loop.through(0.0, 0.0, fmax, -mu * fmax).ray = true;
   }
   render::write_plot(out / (base + "-loop.png"), canvas, loop);
   render::Plot x;

@@ -452,8 +452,8 @@ void Inspector::rebuild_plots() {
   force_loop_.line("", fn, ft);
   force_loop_.markers("", {fn[now]}, {ft[now]});
   if (std::isfinite(mu) && mu > 0.0) {  // the Coulomb limits |f_t| = μ f_n
-    force_loop_.through(0.0, 0.0, 1.0, mu);
-    force_loop_.through(0.0, 0.0, 1.0, -mu);
+    force_loop_.through(0.0, 0.0, 1.0, mu).ray = true;
+    force_loop_.through(0.0, 0.0, 1.0, -mu).ray = true;
   }
   xi_plot_.x.label = "t (tₛ)";
   xi_plot_.y.label = "ξ (ℓ)";

@@ -68,6 +68,28 @@ TEST_CASE("ticks: linear ticks lie in the range, evenly, and their labels read b
   }
 }
 
+TEST_CASE("ticks: an axis of counts (min_step 1) never ticks between whole numbers",
+          "[render][plot][ticks]") {
+  // Three cycles: without the floor the 1-2-5 step for 8 ticks is 0.5.
+  CHECK(linear_ticks(0.0, 3.0, 8)[1].value == Approx(0.5));
+  const std::vector<Tick> t = linear_ticks(-0.15, 3.15, 8, 1.0);
+  REQUIRE(t.size() == 4);
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    CHECK(t[k].value == static_cast<double>(k));
+    CHECK(t[k].label == std::to_string(k));
+  }
+  // A wide range keeps its own step: the floor only ever raises it.
+  const std::vector<Tick> wide = linear_ticks(0.0, 1000.0, 6, 1.0), free = linear_ticks(0.0, 1000.0, 6);
+  REQUIRE(wide.size() == free.size());
+  for (std::size_t k = 0; k < wide.size(); ++k) CHECK(wide[k].value == free[k].value);
+  // Through the layout: the axis's min_step reaches its ticks.
+  Plot p;
+  p.x.min_step = 1.0;
+  p.line("γ_N", {0, 1, 2, 3}, {0.0, 0.008, 0.010, 0.011});
+  Canvas c(1200, 900);
+  for (const Tick& k : p.layout(c, c.bounds()).x_ticks) CHECK(k.value == std::round(k.value));
+}
+
 TEST_CASE("ticks: labels are short, exact and never -0", "[render][plot][ticks]") {
   CHECK(format_tick(0.30000000000000004, 0.1) == "0.3");
   CHECK(format_tick(-0.0, 1) == "0");
@@ -226,6 +248,96 @@ TEST_CASE("plot: the rendered axes, series, labels and legend are where the layo
   CHECK(count(
             img, [&](Color q) { return near(q, pal.muted, 60); }, static_cast<int>(m.x) - 4,
             static_cast<int>(m.y) - 4, static_cast<int>(m.x) + 5, static_cast<int>(m.y) + 5) > 0);
+}
+
+TEST_CASE("plot: point labels that would collide are set on other sides of their points", "[render][plot]") {
+  // Five labelled points a few pixels apart: upper right, the first side, is free for the first
+  // only; every label must still lie inside the axes box and cover no other.
+  Plot p;
+  p.x.min = 0.0, p.x.max = 1.0, p.y.min = 0.0, p.y.max = 1.0;
+  p.markers("times", {0.50, 0.502, 0.504, 0.1, 0.98}, {0.50, 0.502, 0.498, 0.1, 0.98}).labels = {
+      "0 t0", "0.5 t0", "1 t0", "far", "corner"};
+  Canvas c(800, 600);
+  const PlotLayout l = p.layout(c, c.bounds());
+  REQUIRE(l.labels.size() == 5);
+  CHECK(l.labels[0].h == Align::kStart);  // the first label takes the upper right
+  CHECK(l.labels[0].v == Align::kEnd);
+  for (std::size_t a = 0; a < l.labels.size(); ++a) {
+    const PixelRect& r = l.labels[a].box;
+    INFO("label " << l.labels[a].text);
+    CHECK(r.width() > 5.0);
+    CHECK((r.x0 >= l.box.x0 && r.x1 <= l.box.x1 && r.y0 >= l.box.y0 && r.y1 <= l.box.y1));
+    for (std::size_t b = a + 1; b < l.labels.size(); ++b) {
+      const PixelRect& q = l.labels[b].box;
+      const bool overlap = r.x0 < q.x1 && q.x0 < r.x1 && r.y0 < q.y1 && q.y0 < r.y1;
+      CHECK_FALSE(overlap);
+    }
+  }
+  // The corner point's label cannot go up or right: it hangs to the lower left.
+  CHECK(l.labels[4].h == Align::kEnd);
+  CHECK(l.labels[4].v == Align::kStart);
+  // And the pixels agree: ink in each label's box.
+  const Image img = p.render(c);
+  for (const PlacedLabel& q : l.labels)
+    CHECK(count(
+              img, [](Color k) { return k.r < 100 && k.g < 100 && k.b < 100; }, static_cast<int>(q.box.x0),
+              static_cast<int>(q.box.y0), static_cast<int>(q.box.x1) + 1,
+              static_cast<int>(q.box.y1) + 1) > 5);
+}
+
+TEST_CASE("plot: a ray is drawn from its first point on, a through line across the box", "[render][plot]") {
+  Plot p;
+  p.x.min = -1.0, p.x.max = 1.0, p.y.min = -1.0, p.y.max = 1.0;
+  p.scatter("", {0.0}, {0.0});
+  RefLine& ray = p.through(0.0, 0.0, 1.0, 0.5, "|f_t| = μ f_n");
+  ray.ray = true, ray.dashed = false, ray.width = 4.0;
+  Canvas c(800, 600);
+  const Palette& pal = palette(Theme::kLight);
+  const auto ink_at = [&](const Plot& q, double x) {
+    const PlotLayout l = q.layout(c, c.bounds());
+    const Image img = q.render(c);
+    const PixelPos m = *l.to_pixel(x, 0.5 * x);
+    return count(
+        img, [&](Color k) { return near(k, pal.muted, 40); }, static_cast<int>(m.x) - 3,
+        static_cast<int>(m.y) - 3, static_cast<int>(m.x) + 4, static_cast<int>(m.y) + 4);
+  };
+  CHECK(ink_at(p, 0.6) > 0);    // ahead of the apex
+  CHECK(ink_at(p, -0.6) == 0);  // behind it: nothing
+  Plot line = p;
+  line.ref_lines[0].ray = false;
+  CHECK(ink_at(line, -0.6) > 0);  // the same line without the ray flag goes on through
+  CHECK(p.csv().find("ray") != std::string::npos);
+}
+
+TEST_CASE("plot: a line with points has a marker at each point and each point once in its CSV",
+          "[render][plot]") {
+  Plot p;
+  p.x.min = 0.0, p.x.max = 4.0, p.y.min = 0.0, p.y.max = 4.0;
+  Series& s = p.line("γ_N", {1.0, 2.0, 3.0}, {1.0, 3.0, 2.0});
+  s.points = true, s.size = 14.0;
+  Canvas c(800, 600);
+  const PlotLayout l = p.layout(c, c.bounds());
+  const Palette& pal = palette(Theme::kLight);
+  const Image with = p.render(c);
+  Plot bare = p;
+  bare.series[0].points = false;
+  const Image without = bare.render(c);
+  // The marker's dark outline ring around each point, a few pixels out (the line alone has none).
+  const auto dark = [&](const Image& img, PixelPos q) {
+    return count(
+        img, [](Color k) { return k.r < 90 && k.g < 90 && k.b < 90; }, static_cast<int>(q.x) - 9,
+        static_cast<int>(q.y) - 9, static_cast<int>(q.x) + 10, static_cast<int>(q.y) + 10);
+  };
+  for (std::size_t k = 0; k < 3; ++k) {
+    const PixelPos q = *l.to_pixel(s.x[k], s.y[k]);
+    CHECK(dark(with, q) > dark(without, q) + 10);
+    CHECK(near(with.at(static_cast<int>(q.x), static_cast<int>(q.y)), pal.series[0], 10));
+  }
+  std::istringstream in(p.csv());
+  std::string row;
+  int rows = 0;
+  while (std::getline(in, row)) rows += row.rfind("γ_N,", 0) == 0;
+  CHECK(rows == 3);
 }
 
 TEST_CASE("plot: the CSV holds the data drawn, with a header line of column names", "[render][plot]") {

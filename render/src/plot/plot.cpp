@@ -61,8 +61,11 @@ std::optional<PixelPos> PlotLayout::to_pixel(double xv, double yv) const {
 
 // [SECTION] layout
 namespace {
-std::vector<Tick> ticks_for(const AxisRange& r, int target) {
-  return r.scale == Scale::kLog ? log_ticks(r.lo, r.hi, target) : linear_ticks(r.lo, r.hi, target);
+std::vector<Tick> ticks_for(const AxisRange& r, int target, double min_step) {
+  return r.scale == Scale::kLog ? log_ticks(r.lo, r.hi, target) : linear_ticks(r.lo, r.hi, target, min_step);
+}
+bool overlaps(const PixelRect& a, const PixelRect& b) {
+  return a.x0 < b.x1 && b.x0 < a.x1 && a.y0 < b.y1 && b.y0 < a.y1;
 }
 double tick_text(const PlotLayout& l) {
   return 0.85 * l.text_size;
@@ -92,7 +95,7 @@ PlotLayout Plot::layout(const Canvas& canvas, const PixelRect& area) const {
   l.y = fit_axis(y, ys);
 
   const double s = l.text_size, ts = tick_text(l), pad = 0.5 * s;
-  l.y_ticks = ticks_for(l.y, std::clamp(static_cast<int>(area.height() / (3.2 * s)), 3, 8));
+  l.y_ticks = ticks_for(l.y, std::clamp(static_cast<int>(area.height() / (3.2 * s)), 3, 8), y.min_step);
   double ytw = 0.0;
   for (const Tick& t : l.y_ticks) ytw = std::max(ytw, canvas.text_size(t.label, ts).x);
   const double left = pad + (y.label.empty() ? 0.0 : s + pad) + ytw + pad + tick_length(l);
@@ -101,13 +104,46 @@ PlotLayout Plot::layout(const Canvas& canvas, const PixelRect& area) const {
   l.box = {area.x0 + left, area.y0 + top, area.x1 - 1.6 * s, area.y1 - bottom};
   // x ticks: as many as fit with a label's width of space between labels.
   for (int target = std::clamp(static_cast<int>(l.box.width() / (5.0 * s)), 3, 10); target >= 2; --target) {
-    l.x_ticks = ticks_for(l.x, target);
+    l.x_ticks = ticks_for(l.x, target, x.min_step);
     double widths = 0.0;
     for (const Tick& t : l.x_ticks) widths += canvas.text_size(t.label, ts).x;
     if (2.0 * widths < l.box.width()) break;
   }
   l.view = View::stretch(l.x.to_axis(l.x.lo), l.y.to_axis(l.y.lo), l.x.to_axis(l.x.hi), l.y.to_axis(l.y.hi),
                          l.box);
+
+  // Point labels: each on the first side of its point where it covers no label placed before it
+  // and stays inside the axes box (the upper right when none is free).
+  const double label_size = 0.75 * l.text_size;
+  for (const Series& sr : series) {
+    const std::size_t n = std::min({sr.x.size(), sr.y.size(), sr.labels.size()});
+    for (std::size_t k = 0; k < n; ++k) {
+      if (sr.labels[k].empty()) continue;
+      const auto p = l.to_pixel(sr.x[k], sr.y[k]);
+      if (!p || !l.box.contains(*p)) continue;
+      const double off = 0.6 * sr.size * l.unit + 2.0;
+      const PixelPos ext = canvas.text_size(sr.labels[k], label_size);
+      PlacedLabel best;
+      bool placed = false;
+      for (int side = 0; side < 4 && !placed; ++side) {
+        const bool right = side == 0 || side == 1, up = side == 0 || side == 2;
+        PlacedLabel c;
+        c.text = sr.labels[k], c.size = label_size;
+        c.anchor = {p->x + (right ? off : -off), p->y + (up ? -off : off)};
+        c.h = right ? Align::kStart : Align::kEnd;
+        c.v = up ? Align::kEnd : Align::kStart;
+        c.box = {right ? c.anchor.x : c.anchor.x - ext.x, up ? c.anchor.y - ext.y : c.anchor.y,
+                 right ? c.anchor.x + ext.x : c.anchor.x, up ? c.anchor.y : c.anchor.y + ext.y};
+        if (side == 0) best = c;
+        const bool inside =
+            c.box.x0 >= l.box.x0 && c.box.x1 <= l.box.x1 && c.box.y0 >= l.box.y0 && c.box.y1 <= l.box.y1;
+        const bool free = std::none_of(l.labels.begin(), l.labels.end(),
+                                       [&](const PlacedLabel& q) { return overlaps(q.box, c.box); });
+        if (inside && free) best = c, placed = true;
+      }
+      l.labels.push_back(best);
+    }
+  }
   return l;
 }
 
@@ -208,6 +244,10 @@ void draw_ref_line(Canvas& c, const PlotLayout& l, const RefLine& r, Color col) 
   double t0 = 0, t1 = 0;
   if (!std::isfinite(px + py + dx + dy) || (dx == 0.0 && dy == 0.0)) return;
   if (!clip_line(px, py, dx, dy, ax0, ay0, ax1, ay1, t0, t1)) return;
+  if (r.kind == RefLine::Kind::kThrough && r.ray) {
+    t0 = std::max(t0, 0.0);
+    if (!(t1 > t0)) return;
+  }
   segment(c, l.view.to_pixel(px + t0 * dx, py + t0 * dy), l.view.to_pixel(px + t1 * dx, py + t1 * dy), col,
           r.width * l.unit, r.dashed, 0.5 * l.text_size);
 }
@@ -228,7 +268,7 @@ void draw_series(Canvas& c, const PlotLayout& l, const Series& s, Color col, con
         flush();
     }
     flush();
-    return;
+    if (!s.points) return;
   }
   for (std::size_t k = 0; k < n; ++k) {
     const auto p = l.to_pixel(s.x[k], s.y[k]);
@@ -241,16 +281,8 @@ void draw_series(Canvas& c, const PlotLayout& l, const Series& s, Color col, con
   }
 }
 
-void draw_point_labels(Canvas& c, const PlotLayout& l, const Series& s, const Palette& pal) {
-  const std::size_t n = std::min({s.x.size(), s.y.size(), s.labels.size()});
-  for (std::size_t k = 0; k < n; ++k) {
-    if (s.labels[k].empty()) continue;
-    const auto p = l.to_pixel(s.x[k], s.y[k]);
-    if (!p || !l.box.contains(*p)) continue;
-    const double off = 0.6 * s.size * l.unit + 2.0;
-    c.text({p->x + off, p->y - off}, s.labels[k], pal.foreground, 0.75 * l.text_size, Align::kStart,
-           Align::kEnd);
-  }
+void draw_point_labels(Canvas& c, const PlotLayout& l, const Palette& pal) {
+  for (const PlacedLabel& q : l.labels) c.text(q.anchor, q.text, pal.foreground, q.size, q.h, q.v);
 }
 
 void draw_axes(Canvas& c, const Plot& p, const PlotLayout& l, const Palette& pal) {
@@ -333,6 +365,9 @@ void draw_legend(Canvas& c, const Plot& p, const PlotLayout& l, const Palette& p
       segment(c, a, z, e.color, e.ref->width * l.unit, e.ref->dashed, 0.5 * l.text_size);
     } else if (e.series->kind == Series::Kind::kLine) {
       c.line(a, z, e.color, e.series->width * l.unit);
+      if (e.series->points)
+        draw_marker(c, {0.5 * (a.x + z.x), cy}, e.series->marker, e.series->size * l.unit, e.color,
+                    pal.foreground, std::max(1.0, 0.5 * e.series->width * l.unit));
     } else if (e.series->kind == Series::Kind::kScatter) {
       c.fill_circle({0.5 * (a.x + z.x), cy}, std::max(2.0, 0.25 * e.series->size * l.unit),
                     e.color.with_alpha(0.75));
@@ -364,7 +399,7 @@ void Plot::draw(Canvas& canvas, const PixelRect& area) const {
   for (std::size_t k = 0; k < series.size(); ++k)
     draw_series(canvas, l, series[k], series_color(*this, k, pal), pal);
   canvas.pop_clip();
-  for (const Series& s : series) draw_point_labels(canvas, l, s, pal);
+  draw_point_labels(canvas, l, pal);
   draw_axes(canvas, *this, l, pal);
   draw_legend(canvas, *this, l, pal);
 }

@@ -37,7 +37,9 @@ std::string Plot::csv() const {
   out += "# x: " + one_line(x.label) + " (" + scale_name(x.scale) + " axis)\n";
   out += "# y: " + one_line(y.label) + " (" + scale_name(y.scale) + " axis)\n";
   out +=
-      "# one row per point of each series; reference lines last (label: horizontal, vertical or through)\n";
+      "# one row per point of each series; reference lines last (label: horizontal, vertical, through or "
+      "ray: from\n"
+      "# the first point on)\n";
   out += "series," + field(x.label.empty() ? "x" : x.label) + "," + field(y.label.empty() ? "y" : y.label) +
          ",label\n";
   for (std::size_t k = 0; k < series.size(); ++k) {
@@ -59,8 +61,9 @@ std::string Plot::csv() const {
         out += name + "," + number(r.x0) + ",,vertical\n";
         break;
       case RefLine::Kind::kThrough:
-        out += name + "," + number(r.x0) + "," + number(r.y0) + ",through\n";
-        out += name + "," + number(r.x1) + "," + number(r.y1) + ",through\n";
+        // A ray starts at its first point (x0, y0) and goes on through the second.
+        out += name + "," + number(r.x0) + "," + number(r.y0) + (r.ray ? ",ray\n" : ",through\n");
+        out += name + "," + number(r.x1) + "," + number(r.y1) + (r.ray ? ",ray\n" : ",through\n");
         break;
     }
   }

@@ -54,10 +54,10 @@ std::string format_tick(double value, double step, TickFormat format) {
   return buf;
 }
 
-std::vector<Tick> linear_ticks(double lo, double hi, int target) {
+std::vector<Tick> linear_ticks(double lo, double hi, int target, double min_step) {
   std::vector<Tick> out;
   if (!(hi > lo) || !std::isfinite(lo) || !std::isfinite(hi)) return out;
-  const double step = nice_step(hi - lo, target);
+  const double step = std::max(nice_step(hi - lo, target), std::isfinite(min_step) ? min_step : 0.0);
   const double eps = 1e-9 * step;
   // Integer multiples (k·step, not accumulated sums), so labels are exact.
   for (double k = std::ceil((lo - eps) / step); k * step <= hi + eps; k += 1.0)

@@ -31,8 +31,9 @@ struct Tick {
 
 /// The 1-2-5 step (1, 2 or 5 × 10^k) that divides `span` into about `target` intervals.
 double nice_step(double span, int target);
-/// Ticks at the multiples of nice_step(hi − lo, target) within [lo, hi], all labelled.
-std::vector<Tick> linear_ticks(double lo, double hi, int target = 6);
+/// Ticks at the multiples of nice_step(hi − lo, target) within [lo, hi], all labelled; the step is
+/// at least `min_step` (1 for an axis of counts, so that it never shows 0.5 of a cycle).
+std::vector<Tick> linear_ticks(double lo, double hi, int target = 6, double min_step = 0.0);
 /// Ticks for a log axis over [lo, hi] (data units, both > 0): labelled decades, every k-th decade
 /// when there are many, with 2 and 5 labelled when there are few, unlabelled minor ticks at 2…9
 /// when they fit; within one decade without enough of those, the linear ticks.
@@ -56,6 +57,8 @@ struct Axis {
   /// Fitted ends leave this fraction of the data span free on each side (of the span in decades
   /// on a log axis).
   double margin = 0.05;
+  /// Linear ticks no closer than this (data units): 1 for a count such as the cycle number N.
+  double min_step = 0.0;
 };
 
 enum class Marker { kCircle, kSquare, kTriangle, kDiamond, kCross, kPlus };
@@ -72,6 +75,9 @@ struct Series {
   double width = 2.0;  ///< line width; marker outline width
   double size = 9.0;   ///< marker diameter (scatter dots: half of it)
   Marker marker = Marker::kCircle;
+  /// A line: also a marker (`marker`, `size`) at each of its points, in its colour. One series, so
+  /// the CSV holds each point once.
+  bool points = false;
 };
 
 struct RefLine {
@@ -84,6 +90,9 @@ struct RefLine {
   std::optional<Color> color;  ///< default: the theme's muted colour
   bool dashed = true;
   double width = 1.5;
+  /// kThrough: only the half-line from (x0, y0) on through (x1, y1), e.g. a Coulomb cone, which has
+  /// no meaning behind its apex.
+  bool ray = false;
 };
 
 enum class LegendPos { kAuto, kTopLeft, kTopRight, kBottomLeft, kBottomRight, kNone };
@@ -96,6 +105,17 @@ struct AxisRange {
   double to_axis(double v) const;
 };
 
+/// A point label as it is drawn: its text beside its point, on the first side where it covers no
+/// label placed before it and stays inside the axes box (upper right, lower right, upper left,
+/// lower left; the upper right when none is free).
+struct PlacedLabel {
+  std::string text;
+  PixelPos anchor;    ///< the corner of `box` nearest the point
+  Align h, v;         ///< how the text hangs from `anchor`
+  PixelRect box;      ///< the text's extent
+  double size = 0.0;  ///< text height (unit: px)
+};
+
 /// Where everything of a plot goes in pixels.
 struct PlotLayout {
   PixelRect area;  ///< the whole plot
@@ -103,8 +123,9 @@ struct PlotLayout {
   AxisRange x, y;
   View view;  ///< axis space → pixels (the plot's only data→screen transform)
   std::vector<Tick> x_ticks, y_ticks;
-  double text_size = 16.0;  ///< axis-label text height (unit: px)
-  double unit = 1.0;        ///< px per "px of a 1000 px wide plot"
+  double text_size = 16.0;          ///< axis-label text height (unit: px)
+  double unit = 1.0;                ///< px per "px of a 1000 px wide plot"
+  std::vector<PlacedLabel> labels;  ///< the point labels of all series, in series and point order
   /// The pixel of a data point; nullopt when the axes cannot show it (NaN, ≤ 0 on a log axis).
   std::optional<PixelPos> to_pixel(double x, double y) const;
 };
