@@ -389,6 +389,7 @@ FrameHud Experiment::hud(const World& world) const {
   }
   h.sigma1_over_p0 = protocol_.sigma1_at(t) / protocol_.def().p0;
   h.phi = measure_packing(world).phi;
+  if (has_reference_) h.reference = "the start of cycling (N = 0)";
   return h;
 }
 

@@ -15,6 +15,7 @@
 
 #include "commands/commands.h"
 #include "commands/frame_layers.h"
+#include "io/atomic_file.h"
 #include "ratchet/render/sequence.h"
 #include "rundir/run_dir.h"
 #include "scene/frame_names.h"
@@ -38,7 +39,9 @@ struct RenderOptions {
   double gain = 500.0;
 };
 
-/// Frames of states.csv + contacts.csv: every step that has grain rows.
+/// Frames of states.csv + contacts.csv: every step that has grain rows; displacement and rotation
+/// since the first of them, the strain set from run.json, and the HUD's stage, cycle, σ1/p0, γ and
+/// Φ from series.csv where it has a row at the same step.
 std::vector<Frame> state_frames(const RunDir& run, int every) {
   const CsvTable& s = run.table("states.csv");
   const bool with_contacts = run.has("contacts.csv");
@@ -93,7 +96,24 @@ std::vector<Frame> state_frames(const RunDir& run, int every) {
       it->second.contacts.push_back(fc);
     }
   }
-  for (auto& [step, f] : frames) derive_grain_fields(f);
+  std::map<std::int64_t, std::size_t> series_rows;  // step → row of series.csv
+  const CsvTable* series = run.has("series.csv") ? &run.table("series.csv") : nullptr;
+  if (series)
+    for (std::size_t r = 0; r < series->size(); ++r)
+      series_rows.emplace(static_cast<std::int64_t>(series->num(r, series->col("step"))), r);
+  for (auto& [step, f] : frames) {
+    derive_grain_fields(f);
+    f.strain_set = run.strain_set();
+    f.hud.reference = "step " + std::to_string(first_step);
+    const auto at = series_rows.find(step);
+    if (at == series_rows.end()) continue;
+    const std::size_t r = at->second;
+    f.hud.stage = series->text(r, series->col("stage"));
+    if (f.hud.stage == "cycle") f.hud.cycle = static_cast<int>(series->num(r, series->col("cycle")));
+    if (std::isfinite(run.p0())) f.hud.sigma1_over_p0 = series->num(r, series->col("sigma1")) / run.p0();
+    f.hud.gamma = series->num(r, series->col("gamma"));
+    f.hud.phi = series->num(r, series->col("phi"));
+  }
   std::vector<Frame> out;
   int k = 0;
   for (auto& [step, f] : frames)
@@ -108,7 +128,15 @@ int run_render(const RenderOptions& o) {
   if (source == "auto") source = run.has("cycle_grains.csv") ? "cycles" : "states";
   if (source != "cycles" && source != "states")
     throw UsageError("--source: \"" + o.source + "\" is not auto, cycles or states");
-  const fs::path out = o.out.empty() ? run.dir() / "frames" : fs::path(o.out);
+  fs::path out = o.out.empty() ? run.dir() / "frames" : fs::path(o.out);
+  if (out.filename().empty()) out = out.parent_path();  // "-o X/"
+  // The frames `ratchet run` wrote (its frames.csv lists them) are the run's record: never
+  // replaced by a render's.
+  std::error_code ec;
+  if (out.filename() == "frames" && fs::exists(out.parent_path() / "frames.csv", ec))
+    throw UsageError(out.string() + " holds the frames `ratchet run` wrote (" +
+                     (out.parent_path() / "frames.csv").string() +
+                     " lists them); give -o for this render's frames");
 
   // Frames from the tables (file order); the colour scale of a fill is fixed over the sequence.
   std::vector<Frame> frames;
@@ -129,27 +157,73 @@ int run_render(const RenderOptions& o) {
   so.theme = o.dark ? render::Theme::kDark : render::Theme::kLight;
   so.layers = layers;
   if (layers.fill != render::GrainFill::kNone) {
+    // The union of the frames' ranges. A frame whose values are all 0 (the reference itself:
+    // displacement and rotation at N = 0) has no range of its own, only fill_range()'s fallback
+    // [0, 1]: taken in, it would wash out every other frame.
     double lo = 1e300, hi = -1e300;
     for (const Frame& f : frames) {
-      const auto [a, b] = render::fill_range(render::grain_values(f, layers.fill), layers.fill, layers);
+      const std::vector<double> v = render::grain_values(f, layers.fill);
+      if (std::none_of(v.begin(), v.end(), [](double x) { return std::isfinite(x) && x != 0.0; })) continue;
+      const auto [a, b] = render::fill_range(v, layers.fill, layers);
       lo = std::min(lo, a), hi = std::max(hi, b);
     }
-    so.layers.fill_range = std::make_pair(lo, hi);
+    if (lo <= hi) so.layers.fill_range = std::make_pair(lo, hi);
   }
-  // Old frames of an earlier render would mix with this one's.
-  std::error_code ec;
+  // One force scale for the sequence, so that a chain as wide in two frames carries the same
+  // force: the largest of the frames' mean |f_n| (the most loaded frame looks as a single frame
+  // would, the others thinner; a smaller reference would cap the loaded frames' chains).
+  double reference = 0.0;
+  for (const Frame& f : frames) reference = std::max(reference, render::mean_normal_force(f));
+  if (reference > 0.0) so.layers.force_reference = reference;
+  // The ratchet arrows at this gain: clipped at the box, a long arrow loses its head.
+  if (layers.ratchet) {
+    double longest = 0.0, width = 0.0;
+    for (const Frame& f : frames) {
+      const auto b = f.bounds();
+      width = std::max(width, b[2] - b[0]);
+      for (const FrameContact& k : f.contacts)
+        if (std::isfinite(k.dxi_cycle)) longest = std::max(longest, std::abs(o.gain * k.dxi_cycle));
+    }
+    if (width > 0.0 && longest > 0.25 * width)
+      std::printf(
+          "ratchet arrows up to %.3g l at gain %g, %.0f %% of the box's width (cut at its edge); --gain %.2g "
+          "keeps "
+          "them under %.2g l\n",
+          longest, o.gain, 100.0 * longest / width, o.gain * 0.1 * width / longest, 0.1 * width);
+  }
+  // The frames go into a directory beside `out` and replace its frame_*.png only once all are
+  // written: an interrupted render leaves the earlier frames as they were (and OUT.partial, which
+  // the next render clears).
+  const fs::path partial = out.parent_path() / (out.filename().string() + ".partial");
+  fs::remove_all(partial, ec);
+  if (ec) throw std::runtime_error(partial.string() + ": cannot remove: " + ec.message());
+  so.directory = partial;
+  render::Sequence seq(so);
+  for (Frame& f : frames) seq.push(std::move(f));
+  seq.finish();
+  io::ensure_directory(out);
   if (fs::is_directory(out, ec))
     for (const fs::directory_entry& e : fs::directory_iterator(out, ec))
       if (e.path().filename().string().starts_with("frame_") && e.path().extension() == ".png")
         fs::remove(e.path(), ec);
-  render::Sequence seq(so);
-  for (Frame& f : frames) seq.push(std::move(f));
-  seq.finish();
+  for (const fs::directory_entry& e : fs::directory_iterator(partial)) {
+    fs::rename(e.path(), out / e.path().filename(), ec);
+    if (ec)
+      throw std::runtime_error((out / e.path().filename()).string() +
+                               ": cannot move a frame there: " + ec.message());
+  }
+  fs::remove(partial, ec);
   const render::SequenceStats st = seq.stats();
   std::printf("wrote %d frames (%s, %dx%d) into %s: %.1f ms drawing, %.1f ms encoding per frame\n",
               st.written, source == "cycles" ? "one per cycle end" : "one per recorded step", o.width,
               o.height, out.c_str(), 1e3 * st.render_seconds / st.written,
               1e3 * st.encode_seconds / st.written);
+  if (so.layers.fill_range)
+    std::printf("  colour scale of the %s fill: %.3g to %.3g (one for the sequence)\n",
+                render::to_string(layers.fill), so.layers.fill_range->first, so.layers.fill_range->second);
+  if (layers.forces && so.layers.force_reference)
+    std::printf("  force chains %g l wide at |f_n| = %.3g k_n l (the largest of the frames' mean |f_n|)\n",
+                layers.force_width, *so.layers.force_reference);
   if (o.mp4) {
     const Result<fs::path> video = render::assemble_mp4(out, o.fps);
     if (!video) {

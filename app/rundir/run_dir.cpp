@@ -201,6 +201,7 @@ Frame RunDir::cycle_frame(int n) const {
   Frame f;
   f.shapes = shapes_;
   f.strain_set = strain_set_;
+  f.hud.reference = "the start of cycling (N = 0)";  // cycle_grains.csv's ux, uy, rotation
   const std::size_t count = shapes_->size();
   f.grains.resize(count);
   const std::size_t cn = g.col("N"), ci = g.col("i"), cx = g.col("x"), cy = g.col("y"), ca = g.col("angle"),

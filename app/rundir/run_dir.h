@@ -68,6 +68,8 @@ class RunDir {
   /// The Frame at the end of cycle N, from cycle_grains.csv and cycle_contacts.csv (contacts carry
   /// dξ over cycle N). Throws UsageError when the run has no such cycle.
   Frame cycle_frame(int n) const;
+  /// The grain ids of the central strain set (run.json; empty when it has none).
+  const std::vector<int>& strain_set() const { return strain_set_; }
   /// p0, μ and t0 of the scene's protocol (NaN when absent).
   double p0() const;
   double mu() const;

@@ -273,6 +273,20 @@ case $check in
     "$ratchet" run "$src/assets/scenes/lattice.toml" -o "$work/L" >/dev/null 2>&1 || fail "lattice run exited $?"
     "$ratchet" render "$work/L" --every 10 >"$work/out.txt" 2>&1 || fail "states render exited $?: $(cat "$work/out.txt")"
     grep -q 'one per recorded step' "$work/out.txt" || fail "states source not used"
+    # One colour scale for the sequence, fitted to the rotations (a few 0.01 rad over 3 cycles), not to
+    # the fallback [0, 1] of frame N = 0, whose rotations are all 0; one force scale, printed.
+    "$ratchet" render "$work/A" --fill rotation -o "$work/rot" >"$work/out.txt" 2>&1 || fail "rotation render exited $?"
+    top=$(sed -n 's/.*colour scale of the rotation fill: .* to \([^ ]*\) .*/\1/p' "$work/out.txt")
+    awk -v t="$top" 'BEGIN { exit !(t > 0 && t < 0.5) }' || fail "rotation colour scale up to '$top': $(cat "$work/out.txt")"
+    grep -q 'force chains 0.1 l wide at |f_n| = ' "$work/out.txt" || fail "no force scale: $(cat "$work/out.txt")"
+    # The paper's gain on this small, fast sample draws arrows across the box: said, with a gain that fits.
+    grep -q 'ratchet arrows up to .* --gain .* keeps them under' "$work/out.txt" || fail "no long-arrow warning"
+    # Frames go to OUT.partial first and replace OUT's only when all are written; a stale OUT.partial is
+    # cleared, and none is left.
+    mkdir -p "$work/rot.partial" && touch "$work/rot.partial/frame_000099.png"
+    "$ratchet" render "$work/A" --fill rotation -o "$work/rot" >/dev/null 2>&1 || fail "second rotation render exited $?"
+    [ ! -e "$work/rot.partial" ] || fail "rot.partial left behind"
+    [ "$(ls "$work/rot")" = "$(printf 'frame_00000%d.png\n' 0 1 2 3)" ] || fail "rot/ holds $(ls "$work/rot" | tr '\n' ' ')"
     exit 0 ;;
   inspect_contacts)
     "$ratchet" run "$scene" -o "$work/A" >/dev/null 2>&1 || fail "run exited $?"
@@ -342,6 +356,18 @@ case $check in
       cmp -s "$work/F/frames.csv" "$work/$r/frames.csv" || fail "$r: frames.csv differs after resume"
       cmp -s "$work/F/cycles.csv" "$work/$r/cycles.csv" || fail "$r: cycles.csv differs after resume"
     done
+    # `ratchet render` never replaces the frames `ratchet run` wrote (frames.csv lists them): exit 2, one line.
+    n_before=$(ls "$work/F/frames" | wc -l)
+    "$ratchet" render "$work/F" >/dev/null 2>"$work/err.txt"
+    [ $? -eq 2 ] && [ "$(wc -l <"$work/err.txt")" -eq 1 ] && grep -q 'holds the frames `ratchet run` wrote' "$work/err.txt" ||
+      fail "render over the run's frames: $(cat "$work/err.txt")"
+    [ "$(ls "$work/F/frames" | wc -l)" -eq "$n_before" ] || fail "render removed the run's frames"
+    # From states.csv (F records none: a copy that does) the strain set of run.json.
+    cp "$work/frames.toml" "$work/states.toml" && printf 'states_every = 5000\n' >>"$work/states.toml"
+    "$ratchet" run "$work/states.toml" -o "$work/S" >/dev/null 2>&1 || fail "states run exited $?"
+    "$ratchet" render "$work/S" --source states --layers grains -o "$work/s_plain" >/dev/null 2>&1 || fail "states render exited $?"
+    "$ratchet" render "$work/S" --source states --layers grains,strain -o "$work/s_strain" >/dev/null 2>&1 || fail "states strain render exited $?"
+    ! cmp -s "$work/s_plain/frame_000002.png" "$work/s_strain/frame_000002.png" || fail "states frames: the strain layer draws nothing"
     # Bad values: exit 2, one line at file:line:column.
     line=$(($(wc -l <"$scene") + 1))
     bad() {  # NAME SCENE_TEXT_FILE EXPECTED_MESSAGE_PART

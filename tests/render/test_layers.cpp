@@ -115,6 +115,60 @@ TEST_CASE("layers: a force line is as wide as its normal force says", "[render][
   CHECK(count(render_frame(c, f, l), ink) > 1.6 * total);
 }
 
+TEST_CASE("layers: a fixed force reference keeps a chain's width meaning the same force in every frame",
+          "[render][layers]") {
+  // Frame B carries twice frame A's forces. Scaled by each frame's own mean they look alike; with
+  // one reference for both, B's chains are twice as wide.
+  Frame a = grains_frame({{0, 0}, {4, 0}, {0, 4}, {4, 4}}, 0.5);
+  a.contacts.push_back(contact(0, 1, {2, 0}, {-1, 0}, 1.0));
+  a.contacts.push_back(contact(2, 3, {2, 4}, {-1, 0}, 3.0));
+  Frame b = a;
+  for (FrameContact& k : b.contacts) k.fn *= 2.0;
+  Layers l = none();
+  l.forces = true;
+  l.force_width = 0.1;
+  Canvas c(300, 300);
+  const auto ink = [](Color p) { return p.r < 128; };
+  const PixelPos weak = pixel_of(c, a, l, {2, 0});
+  const auto width_at = [&](const Image& img) {
+    return count(img, ink, ix(weak.x), ix(weak.y) - 40, ix(weak.x) + 1, ix(weak.y) + 40);
+  };
+  CHECK(width_at(render_frame(c, a, l)) == width_at(render_frame(c, b, l)));
+  l.force_reference = mean_normal_force(b);  // 4: B's mean, drawn force_width wide
+  CHECK(mean_normal_force(a) == 2.0);
+  const int wa = width_at(render_frame(c, a, l)), wb = width_at(render_frame(c, b, l));
+  CHECK(wa >= 2);
+  CHECK(wb >= 2 * wa - 1);
+  CHECK(wb <= 2 * wa + 1);
+}
+
+TEST_CASE("layers: on filled grains a force line has a casing of the background colour", "[render][layers]") {
+  // Dark theme, grains filled by rotation 0: the cool-warm map's light grey middle, near the dark
+  // theme's light force colour. Beside the line, the casing is the background's dark colour.
+  Frame f = grains_frame({{0, 0}, {1.0, 0}}, 1.0);
+  f.contacts.push_back(contact(0, 1, {0.5, 0}, {-1, 0}, 1.0));
+  Layers l = none();
+  l.grains = l.forces = true;
+  l.fill = GrainFill::kRotation;
+  l.fill_range = std::pair{-0.1, 0.1};
+  l.force_width = 0.1;
+  Canvas c(400, 300, Theme::kDark);
+  const Palette& pal = palette(Theme::kDark);
+  const Image img = render_frame(c, f, l);
+  const FrameLayout lay = frame_layout(c, f, l);
+  const PixelPos mid = lay.view.to_pixel(Vec2(0.25, 0.0));
+  const double half = 0.5 * 0.1 * lay.view.to_pixels(1.0);
+  CHECK(near(img.at(ix(mid.x), ix(mid.y)), pal.force, 40));  // the line
+  const Color beside = img.at(ix(mid.x), ix(mid.y - half - 1.5));
+  CHECK(near(beside, pal.background, 40));  // its casing, not the light fill
+  const Color fill = img.at(ix(mid.x), ix(mid.y - half - 12));
+  CHECK(fill.r > 150);  // the light fill further out
+  // Unfilled grains: no casing (the line sits on the plain grain colour).
+  l.fill = GrainFill::kNone;
+  CHECK(near(render_frame(c, f, l).at(ix(mid.x), ix(mid.y - half - 1.5)), pal.grain_fill, 12));
+  CHECK_FALSE(near(pal.grain_fill, pal.background, 12));
+}
+
 TEST_CASE("layers: a ratchet arrow points along +u (more ink on its head side), none for NaN",
           "[render][layers]") {
   Frame f = grains_frame({{-1, 0}, {1, 0}}, 0.5);

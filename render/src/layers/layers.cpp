@@ -124,40 +124,54 @@ void draw_walls(Canvas& c, const Frame& frame, const FrameLayout& lay) {
 }
 
 // A line of `width` pixels; below one pixel it is drawn one pixel wide with proportional alpha, so
-// weak contacts fade instead of flickering.
-void force_line(Canvas& c, std::span<const PixelPos> path, Color col, double width) {
+// weak contacts fade instead of flickering. With `casing` (pass 0 of two), the line's casing
+// instead: a margin of `casing` colour around it.
+void force_line(Canvas& c, std::span<const PixelPos> path, Color col, double width, const Color* casing) {
   if (width < 1.0) {
+    if (casing) return;  // a faint line has no casing
     col = col.with_alpha(col.a / 255.0 * width);
     width = 1.0;
   }
-  c.polyline(path, col, width, false);
+  if (casing)
+    c.polyline(path, *casing, width + 2.0 * std::max(1.0, 0.15 * width), false);
+  else
+    c.polyline(path, col, width, false);
 }
 
 void draw_forces(Canvas& c, const Frame& frame, const Layers& layers, const FrameLayout& lay) {
-  const double mean = mean_normal_force(frame);
+  const double mean = layers.force_reference.value_or(mean_normal_force(frame));
   if (!(mean > 0.0)) return;
-  const double nominal = layers.force_width * lay.view.to_pixels(1.0);  // px at the mean force
+  const double nominal = layers.force_width * lay.view.to_pixels(1.0);  // px at the reference force
   const Color col = c.colors().force;
-  for (const FrameContact& k : frame.contacts) {
-    const double w = std::min(nominal * std::abs(k.fn) / mean, kMaxForceWidth * nominal);
-    if (w < kMinForceWidth) continue;
-    const PixelPos ci = lay.view.to_pixel(frame.grains[static_cast<std::size_t>(k.i)].position);
-    const PixelPos p = lay.view.to_pixel(k.point);
-    if (k.wall >= 0 || k.j < 0) {
-      const PixelPos seg[2] = {ci, p};
-      force_line(c, seg, col, w);
-      continue;
-    }
-    const PixelPos cj = lay.view.to_pixel(frame.grains[static_cast<std::size_t>(k.j)].position);
-    // A sharp turn at the contact point would give a long miter: draw the two halves apart then.
-    const double turn = (p.x - ci.x) * (cj.x - p.x) + (p.y - ci.y) * (cj.y - p.y);
-    if (turn >= 0.0) {
-      const PixelPos path[3] = {ci, p, cj};
-      force_line(c, path, col, w);
-    } else {
-      const PixelPos a[2] = {ci, p}, b[2] = {p, cj};
-      force_line(c, a, col, w);
-      force_line(c, b, col, w);
+  // On filled grains the lines get casings in the background colour, all of them before any line
+  // (a casing drawn over an earlier line would cut it where chains meet), so that they stand out
+  // from fills near their own colour: the dark theme's light lines on the cool-warm map's light
+  // middle.
+  const Color background = c.colors().background;
+  const bool cased = layers.grains && layers.fill != GrainFill::kNone;
+  for (int pass = cased ? 0 : 1; pass < 2; ++pass) {
+    const Color* casing = pass == 0 ? &background : nullptr;
+    for (const FrameContact& k : frame.contacts) {
+      const double w = std::min(nominal * std::abs(k.fn) / mean, kMaxForceWidth * nominal);
+      if (w < kMinForceWidth) continue;
+      const PixelPos ci = lay.view.to_pixel(frame.grains[static_cast<std::size_t>(k.i)].position);
+      const PixelPos p = lay.view.to_pixel(k.point);
+      if (k.wall >= 0 || k.j < 0) {
+        const PixelPos seg[2] = {ci, p};
+        force_line(c, seg, col, w, casing);
+        continue;
+      }
+      const PixelPos cj = lay.view.to_pixel(frame.grains[static_cast<std::size_t>(k.j)].position);
+      // A sharp turn at the contact point would give a long miter: draw the two halves apart then.
+      const double turn = (p.x - ci.x) * (cj.x - p.x) + (p.y - ci.y) * (cj.y - p.y);
+      if (turn >= 0.0) {
+        const PixelPos path[3] = {ci, p, cj};
+        force_line(c, path, col, w, casing);
+      } else {
+        const PixelPos a[2] = {ci, p}, b[2] = {p, cj};
+        force_line(c, a, col, w, casing);
+        force_line(c, b, col, w, casing);
+      }
     }
   }
 }

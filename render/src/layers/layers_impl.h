@@ -11,7 +11,6 @@ constexpr double kWallBand = 0.3;       // drawn thickness of a wall beyond its 
 constexpr double kMaxForceWidth = 4.0;  // force lines are capped at this many times the nominal width
 constexpr double kMinForceWidth = 0.2;  // below this width (px) a contact is not drawn
 
-double mean_normal_force(const Frame& frame);  // ⟨|f_n|⟩ over grain–grain contacts
 Color fill_color(GrainFill fill, double value, std::pair<double, double> range);
 double sliding_marker_radius(const FrameLayout& lay);  // px
 double arrow_width(const FrameLayout& lay);            // px

@@ -121,6 +121,16 @@ void draw_key(Canvas& c, const Frame& f, const Layers& layers, const FrameLayout
   if (layers.forces && !f.contacts.empty()) {
     c.line({x0, at.y}, {x0 + sample, at.y}, pal.force, std::max(1.0, nominal));
     row("force chain, width ∝ |fₙ|");
+    // The scale: which force is drawn how wide (fixed over a rendered sequence; else this frame's
+    // mean), and the cap.
+    const double ref = layers.force_reference.value_or(mean_normal_force(f));
+    if (ref > 0.0) {
+      panel_text(c, lay, {tx, at.y - 0.35 * s},
+                 fmt("%g", layers.force_width) + " ℓ at |fₙ| = " + fmt("%.2g", ref) + " kₙℓ, at most " +
+                     fmt("%g", kMaxForceWidth) + "×",
+                 pal.muted, 0.8 * s, Align::kCenter);
+      at.y += 1.0 * s;
+    }
   }
   if (layers.sliding) {
     const double r = std::min(sliding_marker_radius(lay), 0.45 * s);
@@ -148,6 +158,12 @@ void draw_colour_bar(Canvas& c, const Frame& f, const Layers& layers, const Fram
   const auto range = fill_range(values, layers.fill, layers);
   panel_text(c, lay, {lay.panel.x0, at.y}, fill_title(layers.fill), pal.foreground, s);
   at.y += 1.6 * s;
+  // Displacement and rotation are changes: since what.
+  const bool change = layers.fill == GrainFill::kRotation || layers.fill == GrainFill::kDisplacement;
+  if (change && !f.hud.reference.empty()) {
+    panel_text(c, lay, {lay.panel.x0, at.y - 0.5 * s}, "since " + f.hud.reference, pal.muted, 0.75 * s);
+    at.y += 0.9 * s;
+  }
   const double cap = 0.9 * s;  // room for the "beyond the range" triangles
   const PixelRect bar{lay.panel.x0, at.y + cap, lay.panel.x0 + 1.2 * s,
                       std::max(at.y + cap + 2.0 * s, bottom - cap)};

@@ -39,9 +39,12 @@ struct Layers {
   bool colour_bar = true;  ///< with a fill
   bool walls = true;
   bool forces = true;
-  double force_width = 0.1;  ///< width of a chain carrying the mean |f_n| (unit: ℓ)
-  bool sliding = true;       ///< a marker at each contact at the Coulomb limit
-  bool ratchet = false;      ///< per-cycle plastic-displacement arrows
+  double force_width = 0.1;  ///< width of a chain carrying the reference |f_n| (unit: ℓ)
+  /// The |f_n| drawn force_width wide (unit: k_n ℓ); when absent, this frame's mean grain–grain
+  /// |f_n|. A sequence should fix it, so that a wider chain means a larger force in every frame.
+  std::optional<double> force_reference;
+  bool sliding = true;   ///< a marker at each contact at the Coulomb limit
+  bool ratchet = false;  ///< per-cycle plastic-displacement arrows
   double ratchet_gain = 500.0;
   bool strain_set = true;  ///< outlines of the central strain set
   bool hud = true;
@@ -69,6 +72,10 @@ std::vector<double> grain_values(const Frame& frame, GrainFill fill);
 /// magnitudes (one extreme grain does not wash out the rest; the colour bar marks values beyond),
 /// the maximum instead of the percentile for coordination and for fewer than 100 grains.
 std::pair<double, double> fill_range(const std::vector<double>& values, GrainFill fill, const Layers& layers);
+
+/// ⟨|f_n|⟩ over the frame's grain–grain contacts (over its wall contacts when it has no other; 0
+/// without contacts): the force drawn Layers::force_width wide unless force_reference is set.
+double mean_normal_force(const Frame& frame);
 
 /// Draws the frame into an open canvas frame (between begin() and end()).
 void draw_frame(Canvas& canvas, const Frame& frame, const Layers& layers);

@@ -61,6 +61,9 @@ struct FrameHud {
   double sigma1_over_p0 = std::numeric_limits<double>::quiet_NaN();  ///< applied vertical stress / p0
   double gamma = std::numeric_limits<double>::quiet_NaN();           ///< shear strain γ = ε1 − ε2
   double phi = std::numeric_limits<double>::quiet_NaN();             ///< volume fraction Φ
+  /// What FrameGrain::displacement and rotation are measured from, for the colour bar ("the start
+  /// of cycling (N = 0)", "step 0"); "" when unknown.
+  std::string reference;
 };
 
 struct Frame {
