@@ -190,6 +190,17 @@ std::string pack_checkpoint(const std::vector<std::uint8_t>& world,
   return out;
 }
 
+/// The raw value of a one-line field of run.json as Run::write_json writes it ("" if absent).
+std::string json_field(const std::string& json, const std::string& key) {
+  const std::string tag = "\n  \"" + key + "\": ";
+  const std::size_t at = json.find(tag);
+  if (at == std::string::npos) return "";
+  const std::size_t from = at + tag.size(), end = json.find('\n', from);
+  std::string value = json.substr(from, end == std::string::npos ? std::string::npos : end - from);
+  if (!value.empty() && value.back() == ',') value.pop_back();
+  return value;
+}
+
 struct Unpacked {
   std::span<const std::uint8_t> world, experiment;
 };
@@ -198,7 +209,14 @@ Unpacked unpack_checkpoint(const std::string& bytes, const std::string& path, bo
   const auto* data = reinterpret_cast<const std::uint8_t*>(bytes.data());
   const bool run = bytes.size() >= 8 && std::memcmp(bytes.data(), kRunMagic, 8) == 0;
   if (!run) {
-    if (want_experiment) throw UsageError(path + ": not a checkpoint of a run with a [protocol]");
+    if (want_experiment) {
+      // A World's own checkpoint starts "RATCHETC"; anything else is no checkpoint (or a damaged one).
+      const bool world_only = bytes.size() >= 8 && std::memcmp(bytes.data(), "RATCHETC", 8) == 0;
+      throw UsageError(path + (world_only
+                                   ? ": a checkpoint of a scene without a [protocol], not of this run's"
+                               : bytes.empty() ? ": empty: damaged, not a checkpoint"
+                                               : ": damaged or not a checkpoint (no checkpoint header)"));
+    }
     return {std::span(data, bytes.size()), {}};
   }
   if (!want_experiment)
@@ -501,6 +519,11 @@ class Run {
     if (!fs::exists(json_path))
       throw UsageError(dir_.string() + ": no " + kRunJson + " beside " + kCheckpoint);
     const std::string json = io::read_file(json_path);
+    // run.json is written whole (temporary name, then rename) and ends with its scene text: one
+    // without its closing brace was cut or edited, and says nothing reliable about the run.
+    const std::size_t close = json.find_last_not_of(" \n\r\t");
+    if (json_field(json, "scene_text").empty() || close == std::string::npos || json[close] != '}')
+      throw UsageError(json_path.string() + ": damaged (cut short or edited): cannot resume from it");
     if (json_field(json, "scene_text") != json_string(file_.text))
       throw UsageError(dir_.string() + ": " + o_.scene + " is not the scene this run was started from (" +
                        kRunJson + " holds another text)");
@@ -547,6 +570,7 @@ class Run {
       if (!kept.starts_with(c.header) || !complete)
         throw UsageError(source.string() + ": does not hold this scene's rows up to the checkpoint's step " +
                          std::to_string(step));
+      if (&c == &csvs_[2] || &c == &csvs_[3]) check_experiment_rows(c, kept, source, step);
       io::write_atomic(partial(c), kept);
       c.file = std::make_unique<io::AppendFile>(partial(c));
       if (&c == &csvs_[7]) resume_frames(kept, step);
@@ -554,8 +578,68 @@ class Run {
     std::error_code ec;
     fs::remove(dir_ / kLastGood, ec);
     remove_temporaries();
-    stopped_at_stage_ = false;  // a resumed run goes on past the stage it stopped after
+    // A resumed run goes on past the stage it stopped after, unless that is the stage to stop after
+    // again: then it ends as it is (run.json says so again); a stage before it is refused, as
+    // --start-from refuses it.
+    stopped_at_stage_ = false;
+    if (exp_ && !o_.stop_after_stage.empty()) {
+      const std::string done = exp_->last_completed_stage();
+      const Protocol& pr = exp_->protocol();
+      if (!done.empty() && pr.find_stage(o_.stop_after_stage) <= pr.find_stage(done)) {
+        if (done != o_.stop_after_stage || pr.stage_steps(world_) != 0)
+          throw UsageError("--stop-after-stage " + o_.stop_after_stage + ": that stage is already done in " +
+                           dir_.string() + " (its checkpoint is at step " + std::to_string(step) +
+                           ", after stage '" + done + "')");
+        std::printf("%s: stopped after stage '%s' already (step %lld); nothing to run\n", dir_.c_str(),
+                    done.c_str(), static_cast<long long>(step));
+        stopped_at_stage_ = true;  // advance() runs no step and writes the run's end again
+      }
+    }
     return advance();
+  }
+
+  /// The rows of series.csv (one every series_every steps from the run's first step) and of
+  /// cycles.csv (N = 0, 1, … of each cycling stage, up to the cycles done) that a run stopped at
+  /// `step` must have written: a table with rows missing (cut short, or edited) is refused rather
+  /// than continued with a gap.
+  void check_experiment_rows(const Csv& c, const std::string& kept, const fs::path& source,
+                             std::int64_t step) {
+    std::vector<std::pair<std::int64_t, std::int64_t>> rows;  // (step, second field)
+    std::size_t at = 0;
+    while (at < kept.size()) {
+      const std::size_t end = kept.find('\n', at);
+      const std::string line = kept.substr(at, end == std::string::npos ? std::string::npos : end - at);
+      at = end == std::string::npos ? kept.size() : end + 1;
+      if (line.empty() || line[0] < '0' || line[0] > '9') continue;  // comments, the header
+      const std::size_t comma = line.find(',');
+      rows.emplace_back(std::strtoll(line.c_str(), nullptr, 10),
+                        comma == std::string::npos ? 0 : std::strtoll(line.c_str() + comma + 1, nullptr, 10));
+    }
+    const auto refuse = [&](const std::string& why) {
+      throw UsageError(source.string() + ": " + why + " (damaged or edited: cannot resume from it)");
+    };
+    if (&c == &csvs_[2]) {  // series.csv: steps first_step, …, a multiple of every apart
+      const std::int64_t every = c.every, first = (first_step_ + every - 1) / every * every;
+      const std::int64_t want = step < first ? 0 : (step - first) / every + 1;
+      if (static_cast<std::int64_t>(rows.size()) != want)
+        refuse(std::to_string(rows.size()) + " rows where a run at step " + std::to_string(step) +
+               " writes " + std::to_string(want));
+      for (std::size_t k = 0; k < rows.size(); ++k)
+        if (rows[k].first != first + static_cast<std::int64_t>(k) * every)
+          refuse("a row at step " + std::to_string(rows[k].first) + " where step " +
+                 std::to_string(first + static_cast<std::int64_t>(k) * every) + " was due");
+      return;
+    }
+    // cycles.csv: N counts up from 0 in each cycling stage, and ends at the cycles done.
+    for (std::size_t k = 0; k < rows.size(); ++k)
+      if (rows[k].second != 0 && (k == 0 || rows[k].second != rows[k - 1].second + 1))
+        refuse("cycle " + std::to_string(rows[k].second) + " after " +
+               (k == 0 ? std::string("no row") : "cycle " + std::to_string(rows[k - 1].second)));
+    if (exp_->cycling() && exp_->protocol().stage_steps(world_) > 0 &&
+        (rows.empty() || rows.back().second != exp_->protocol().cycle(world_)))
+      refuse("its last row is " +
+             (rows.empty() ? std::string("none") : "cycle " + std::to_string(rows.back().second)) +
+             ", the checkpoint's cycle " + std::to_string(exp_->protocol().cycle(world_)));
   }
 
   /// The frames of a resumed run: numbered on from the rows frames.csv keeps (`kept`, cut at the
@@ -853,17 +937,6 @@ class Run {
     json_written_ = true;
   }
 
-  /// The raw value of a one-line field of run.json as write_json writes it ("" if absent).
-  static std::string json_field(const std::string& json, const std::string& key) {
-    const std::string tag = "\n  \"" + key + "\": ";
-    const std::size_t at = json.find(tag);
-    if (at == std::string::npos) return "";
-    const std::size_t from = at + tag.size(), end = json.find('\n', from);
-    std::string value = json.substr(from, end == std::string::npos ? std::string::npos : end - from);
-    if (!value.empty() && value.back() == ',') value.pop_back();
-    return value;
-  }
-
   void summary() const {
     int contacts = 0, wall_contacts = 0;
     world_.for_each_contact([&](const ContactView& c) { ++contacts, wall_contacts += c.wall >= 0; });
@@ -975,6 +1048,9 @@ int run_scene(RunOptions o) {
     if (text.empty() || o.scene.empty())
       throw UsageError(json_path.string() + ": holds no scene_text and scene_path");
     file = parse_scene(text, o.scene);
+    // The --cycles it was started with, unless given again (resume() checks that they agree).
+    const std::string cycles = json_field(json, "cycles_override");
+    if (o.cycles <= 0 && !cycles.empty() && cycles != "null") o.cycles = std::atoi(cycles.c_str());
   } else {
     file = load_scene_file(o.scene);
   }

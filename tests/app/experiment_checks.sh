@@ -142,6 +142,36 @@ case $check in
       [ $rc -eq 2 ] && [ "$(wc -l <"$work/err.txt")" -eq 1 ] && grep -q "${args#*:}" "$work/err.txt" ||
         fail "${args%%:*}: exit $rc, $(cat "$work/err.txt")"
     done
+    # P, stopped after compress, resumed to stop after compress again: nothing runs (sweep restarts its
+    # prepare runs so), run.json says so again; resumed to stop after an earlier stage: refused.
+    cp "$work/P/checkpoint.bin" "$work/P.bin"
+    "$ratchet" run "$scene" -o "$work/P" --resume --stop-after-stage compress >"$work/P2.out" 2>&1 || fail "resume to compress exited $?"
+    grep -q "stopped after stage 'compress' already" "$work/P2.out" || fail "resume to compress: $(cat "$work/P2.out")"
+    grep -q 'stage relax' "$work/P2.out" && fail "resume to compress ran on"
+    [ "$(json_field "$work/P" status)" = '"stopped after stage"' ] || fail "after resume: status $(json_field "$work/P" status)"
+    cmp -s "$work/P.bin" "$work/P/checkpoint.bin" || fail "resume to compress changed the checkpoint"
+    "$ratchet" run "$scene" -o "$work/P" --resume --stop-after-stage settle >/dev/null 2>"$work/err.txt"
+    [ $? -eq 2 ] && [ "$(wc -l <"$work/err.txt")" -eq 1 ] && grep -q 'already done' "$work/err.txt" || fail "resume to settle: $(cat "$work/err.txt")"
+    # Damaged tables or run.json of a stopped run are refused on resume, not continued with a gap.
+    "$ratchet" run "$scene" -o "$work/H" --stop-after $(( $(rows "$work/A/cycles.csv" | sed -n 3p | cut -d, -f1) + 10 )) >/dev/null 2>&1 || fail "run H exited $?"
+    for f in series cycles; do
+      cp -r "$work/H" "$work/H_$f"
+      sed -i '$d' "$work/H_$f/$f.csv.partial"  # the last row of the checkpoint's
+      "$ratchet" run "$scene" -o "$work/H_$f" --resume >/dev/null 2>"$work/err.txt"
+      [ $? -eq 2 ] && [ "$(wc -l <"$work/err.txt")" -eq 1 ] && grep -q "$f.csv.partial: .*cannot resume" "$work/err.txt" ||
+        fail "$f.csv with a row cut: $(cat "$work/err.txt")"
+    done
+    cp -r "$work/H" "$work/H_json" && truncate -s 200 "$work/H_json/run.json"
+    "$ratchet" run "$scene" -o "$work/H_json" --resume >/dev/null 2>"$work/err.txt"
+    [ $? -eq 2 ] && grep -q 'run.json: damaged' "$work/err.txt" || fail "cut run.json: $(cat "$work/err.txt")"
+    : >"$work/H_json/checkpoint.bin" && cp "$work/H/run.json" "$work/H_json/run.json"
+    "$ratchet" run "$scene" -o "$work/H_json" --resume >/dev/null 2>"$work/err.txt"
+    [ $? -eq 2 ] && grep -q 'checkpoint.bin: empty: damaged' "$work/err.txt" || fail "empty checkpoint: $(cat "$work/err.txt")"
+    "$ratchet" run "$scene" -o "$work/H" --resume >/dev/null 2>&1 || fail "undamaged H does not resume"
+    # A run started with --cycles resumes from its directory alone (run.json keeps the --cycles).
+    "$ratchet" run "$scene" -o "$work/Q" --cycles 2 --stop-after $(( $(rows "$work/A/cycles.csv" | sed -n 2p | cut -d, -f1) + 10 )) >/dev/null 2>&1 || fail "run Q exited $?"
+    "$ratchet" run --resume "$work/Q" >"$work/Q.out" 2>&1 || fail "resume Q from its directory: $(cat "$work/Q.out")"
+    [ "$(rows "$work/Q/cycles.csv" | wc -l)" -eq 3 ] || fail "Q: not 3 rows in cycles.csv (N = 0..2)"
     # A run stopped by an error that is not numerical (here: too few grains for the strain set)
     # says so in run.json, and on one line.
     sed 's/^strain_radius = 3.0$/strain_radius = 3.0\nmin_contacts = 100/' "$scene" >"$work/nostrain.toml"
