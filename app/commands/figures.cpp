@@ -431,10 +431,10 @@ void add_figures_command(CLI::App& app, Runner& run) {
   sub->add_option("dir", o->dir, "run directory (ratchet run) or sweep directory (ratchet sweep)")
       ->required();
   sub->add_option("--width", o->width, "image width in px")
-      ->check(CLI::Range(64, 8192))
+      ->check(CLI::Range(320, 8192))
       ->capture_default_str();
   sub->add_option("--height", o->height, "image height in px")
-      ->check(CLI::Range(64, 8192))
+      ->check(CLI::Range(240, 8192))
       ->capture_default_str();
   sub->add_option("--cycle", o->cycle, "Fig. 4: the cycle whose ratchet field is drawn (default: the last)")
       ->check(CLI::Range(1, 100000000));

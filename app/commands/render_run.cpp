@@ -253,10 +253,10 @@ void add_render_command(CLI::App& app, Runner& run) {
   sub->add_option("--fill", o->fill, "grain fill: none, rotation, displacement, coordination, stress")
       ->capture_default_str();
   sub->add_option("--width", o->width, "frame width in px")
-      ->check(CLI::Range(64, 8192))
+      ->check(CLI::Range(320, 8192))
       ->capture_default_str();
   sub->add_option("--height", o->height, "frame height in px")
-      ->check(CLI::Range(64, 8192))
+      ->check(CLI::Range(240, 8192))
       ->capture_default_str();
   sub->add_option("--every", o->every, "every k-th frame of the source")
       ->check(CLI::Range(1, 1000000))

@@ -529,7 +529,7 @@ std::int64_t read_run(const Table& top, double dt, bool protocol, int& checkpoin
 ///   frames_per_cycle  integer ≥ 0 (frames per load cycle): while cycling, n evenly spaced frames a
 ///                     cycle, each cycle's start included, plus the end of the last cycle; needs a
 ///                     [protocol] with a "cycle" stage, and n ≤ 2 t0 / dt
-///   frames_size       [width, height] integers (px), each 64 … 8192; default [1280, 960]
+///   frames_size       [width, height] integers (px), 320 … 8192 by 240 … 8192; default [1280, 960]
 ///   frames_layers     array of layer names (kFrameLayerNames), at least one; default every layer
 ///   frames_fill       string, one of kGrainFillNames; default "none"
 /// The last three only with frames_every or frames_per_cycle.
@@ -566,9 +566,10 @@ void read_frames(const Table& t, OutputDef& o, const ProtocolDef* protocol, doub
       const toml::node& e = *a->get(k);
       const std::string what = t.path("frames_size") + "[" + std::to_string(k) + "]";
       if (!e.is_integer()) t.fail_at(e, what + ": expected an integer (px), got " + type_name(e));
-      const std::int64_t v = e.as_integer()->get();
-      if (v < 64 || v > 8192)
-        t.fail_at(e, what + ": must be between 64 and 8192 px, got " + std::to_string(v));
+      const std::int64_t v = e.as_integer()->get(), least = k == 0 ? 320 : 240;  // room for the panel
+      if (v < least || v > 8192)
+        t.fail_at(e, what + ": must be between " + std::to_string(least) + " and 8192 px, got " +
+                         std::to_string(v));
       *side[k] = static_cast<int>(v);
     }
   }

@@ -45,7 +45,7 @@ struct OutputDef {
   /// (each cycle's start is k = 0), and one at the end of the last cycle (unit: frames per cycle;
   /// 0 = none; needs a [protocol] with a "cycle" stage, n ≤ 2t0/dt).
   int frames_per_cycle = 0;
-  int frames_width = 1280, frames_height = 960;  ///< frames_size (unit: px), each 64 … 8192
+  int frames_width = 1280, frames_height = 960;  ///< frames_size (unit: px), 320 / 240 … 8192
   std::vector<std::string> frames_layers = default_frame_layers();  ///< names of scene/frame_names.h
   std::string frames_fill = "none";                                 ///< a name of kGrainFillNames
   bool frames() const { return frames_every > 0 || frames_per_cycle > 0; }

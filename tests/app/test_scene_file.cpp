@@ -477,7 +477,7 @@ TEST_CASE("[output] frames_*: cadences, size, layers and fill, each bad value at
               ":15: output.frames_size: expected [width, height] in px, got an array of 1");
     CHECK(paper_error("frames_every = 10\nframes_size = [1280, 32]\n") ==
           "t.toml:" + std::to_string(std::stoi(next) + 1) +
-              ":22: output.frames_size[1]: must be between 64 and 8192 px, got 32");
+              ":22: output.frames_size[1]: must be between 240 and 8192 px, got 32");
     CHECK_THAT(
         paper_error("frames_every = 10\nframes_layers = [\"grains\", \"bogus\"]\n"),
         StartsWith(

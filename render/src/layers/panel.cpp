@@ -229,9 +229,16 @@ void draw_panel(Canvas& c, const Frame& f, const Layers& layers, const FrameLayo
     draw_hud(c, f, lay, at);
     draw_key(c, f, layers, lay, at);
   }
-  const double bottom = layers.scale_bar ? lay.panel.y1 - 3.0 * lay.text_size : lay.panel.y1;
-  if (layers.colour_bar && layers.fill != GrainFill::kNone) draw_colour_bar(c, f, layers, lay, at, bottom);
-  if (layers.scale_bar) draw_scale_bar(c, lay);
+  // The colour bar needs its title, a note and a bar of a few text heights above the scale bar. On
+  // a small frame without that room the scale bar gives way, then the colour bar: nothing is drawn
+  // over anything else.
+  const double s = lay.text_size, colour_bar_room = 1.6 * s + 0.9 * s + 1.8 * s + 3.0 * s;
+  const bool fill = layers.colour_bar && layers.fill != GrainFill::kNone;
+  bool scale = layers.scale_bar && lay.panel.y1 - 3.0 * s >= at.y;
+  if (fill && scale && lay.panel.y1 - 3.0 * s - at.y < colour_bar_room) scale = false;
+  const double bottom = scale ? lay.panel.y1 - 3.0 * s : lay.panel.y1;
+  if (fill && bottom - at.y >= colour_bar_room) draw_colour_bar(c, f, layers, lay, at, bottom);
+  if (scale) draw_scale_bar(c, lay);
 }
 
 }  // namespace ratchet::render
