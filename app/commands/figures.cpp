@@ -414,6 +414,7 @@ int run_figures_command(const FiguresOptions& o) {
     sweep_figures(dir, w);
   } else {
     const RunDir run(dir);
+    run.warn_if_unfinished("figures");
     run_figures(run, w, o);
   }
   std::printf("wrote %zu figures into %s:", w.written().size(), w.out().c_str());

@@ -150,6 +150,7 @@ void write_contact(const History& h, double mu, const fs::path& out, render::Can
 int run_inspect(const InspectOptions& o) {
   if (o.contact.empty() == (o.top == 0)) throw UsageError("inspect: give either --contact I:J or --top K");
   const RunDir run(o.dir);
+  run.warn_if_unfinished("inspect");
   if (!run.has("tracked.csv"))
     throw UsageError(o.dir + ": no tracked.csv: the run tracked no contacts ([output] track or track_auto)");
   std::vector<History> all = read_histories(run);

@@ -123,6 +123,7 @@ std::vector<Frame> state_frames(const RunDir& run, int every) {
 
 int run_render(const RenderOptions& o) {
   const RunDir run(o.dir);
+  run.warn_if_unfinished("render");
   const render::Layers layers = frame_layers(o.layers, o.fill, o.gain);
   std::string source = o.source;
   if (source == "auto") source = run.has("cycle_grains.csv") ? "cycles" : "states";

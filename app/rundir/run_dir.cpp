@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <set>
 #include <sstream>
 
@@ -152,6 +153,7 @@ RunDir::RunDir(fs::path dir) : dir_(std::move(dir)) {
   const std::string json = io::read_file(dir_ / "run.json");
   const std::string text = json_string_field(json, "scene_text");
   if (text.empty()) throw UsageError((dir_ / "run.json").string() + ": holds no scene_text");
+  status_ = json_string_field(json, "status");
   std::string path = json_string_field(json, "scene_path");
   scene_ = std::make_unique<SceneFile>(parse_scene(text, path.empty() ? "run.json" : path));
   auto shapes = std::make_shared<std::vector<ConvexPolygon>>();
@@ -193,6 +195,16 @@ std::vector<int> RunDir::frame_cycles() const {
   const std::size_t c = g.col("N");
   for (std::size_t r = 0; r < g.size(); ++r) n.insert(static_cast<int>(g.num(r, c)));
   return {n.begin(), n.end()};
+}
+
+bool RunDir::warn_if_unfinished(const char* command) const {
+  if (status_ != "running") return false;
+  std::fprintf(
+      stderr,
+      "ratchet %s: warning: %s: run.json says the run is still running (or was stopped before its "
+      "end): its tables hold what it had written at its last checkpoint, and this does not follow it\n",
+      command, dir_.c_str());
+  return true;
 }
 
 Frame RunDir::cycle_frame(int n) const {

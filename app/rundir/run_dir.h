@@ -68,6 +68,12 @@ class RunDir {
   /// The Frame at the end of cycle N, from cycle_grains.csv and cycle_contacts.csv (contacts carry
   /// dξ over cycle N). Throws UsageError when the run has no such cycle.
   Frame cycle_frame(int n) const;
+  /// run.json's status: "running" (also a run killed before its end), "completed", "stopped after
+  /// stage", "failed: …".
+  const std::string& status() const { return status_; }
+  /// For the commands that read a run: one line on stderr when its status is "running", saying
+  /// that its tables hold what it wrote up to its last checkpoint. True when it said so.
+  bool warn_if_unfinished(const char* command) const;
   /// The grain ids of the central strain set (run.json; empty when it has none).
   const std::vector<int>& strain_set() const { return strain_set_; }
   /// p0, μ and t0 of the scene's protocol (NaN when absent).
@@ -80,6 +86,7 @@ class RunDir {
   std::unique_ptr<SceneFile> scene_;
   std::shared_ptr<const std::vector<ConvexPolygon>> shapes_;
   std::vector<int> strain_set_;  ///< run.json's strain_set ids (empty when it has none)
+  std::string status_;
   mutable std::map<std::string, CsvTable> tables_;
 };
 

@@ -49,7 +49,10 @@ Inspector::Inspector(Source source, Exchange& exchange, InspectorOptions options
     controls_.speed = 20;
     controls_.speed_max = 5000;
   } else {
-    controls_.title = replay().run().scene().scene.name + " — recorded run";
+    controls_.title =
+        replay().run().scene().scene.name + (replay().run().status() == "running"
+                                                 ? " — recorded run, unfinished (to its last checkpoint)"
+                                                 : " — recorded run");
     controls_.cycle_count = static_cast<int>(replay().cycles().size());
     controls_.cycle_index = controls_.cycle_count - 1;
     controls_.speed = 1;

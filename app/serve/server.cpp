@@ -48,6 +48,19 @@ bool is_loopback(const std::string& host) {
   return host == "localhost" || host.starts_with("127.") || host == "::1";
 }
 
+// A Host header naming a loopback address (with or without a port): localhost, 127.x.y.z, [::1].
+bool loopback_host(const std::string& host_header) {
+  std::string h = host_header;
+  if (h.starts_with("[")) {
+    const std::size_t close = h.find(']');
+    h = close == std::string::npos ? h : h.substr(1, close - 1);
+  } else if (const std::size_t colon = h.rfind(':'); colon != std::string::npos) {
+    h = h.substr(0, colon);
+  }
+  for (char& c : h) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return is_loopback(h);
+}
+
 // [SECTION] port
 
 // Only SO_REUSEADDR (a restarted server may bind while old connections linger in TIME_WAIT), not
@@ -137,7 +150,7 @@ std::string exact(const std::string& path) {
   return out;
 }
 
-void add_routes(httplib::Server& svr, Exchange& ex) {
+void add_routes(httplib::Server& svr, Exchange& ex, bool loopback) {
   // The page, from memory: only these exact paths exist; nothing else is ever looked up.
   for (const Asset& a : assets()) {
     const auto serve = [&a](const httplib::Request&, httplib::Response& res) {
@@ -217,11 +230,33 @@ void add_routes(httplib::Server& svr, Exchange& ex) {
     res.set_content(ex.contacts_json(), "application/json");
   });
 
-  // A body announced larger than the limit is refused before it is read (cpp-httplib would first
-  // read and discard all of it), and the connection is closed.
-  svr.set_pre_routing_handler([](const httplib::Request& req, httplib::Response& res) {
+  // Before a request is routed (and before its body is read):
+  // - from a browser, only this page's own requests: a POST from another site's page (browsers
+  //   send text/plain and form POSTs across sites without asking) and a Host other than this
+  //   server's loopback names (DNS rebinding) are refused when listening on loopback;
+  // - a body only with a Content-Length of at most the limit: a chunked body (cpp-httplib reads
+  //   it whole, past the limit) and a POST without a length (it would wait for the read timeout)
+  //   are refused at once; a body announced larger than the limit too (cpp-httplib would first
+  //   read and discard all of it), and the connection is closed.
+  svr.set_pre_routing_handler([loopback](const httplib::Request& req, httplib::Response& res) {
+    const auto refuse = [&](int status, const std::string& why) {
+      fail(res, status, why);
+      res.set_header("Connection", "close");
+      return httplib::Server::HandlerResponse::Handled;
+    };
+    if (loopback) {
+      const std::string host = req.get_header_value("Host");
+      if (!host.empty() && !loopback_host(host)) return refuse(403, "Host " + host + " is not this server's");
+      const std::string origin = req.get_header_value("Origin");
+      if (!origin.empty() && origin != "null" && origin != "http://" + host)
+        return refuse(403, "a request from " + origin + ", another site's page");
+    }
+    if (req.has_header("Transfer-Encoding"))
+      return refuse(411, "send the body with a Content-Length (a chunked body is not taken)");
     const std::string length = req.get_header_value("Content-Length");
-    if (length.empty()) return httplib::Server::HandlerResponse::Unhandled;
+    if (length.empty())
+      return req.method == "POST" ? refuse(411, "a POST needs a Content-Length")
+                                  : httplib::Server::HandlerResponse::Unhandled;
     const Result<std::uint64_t> n = parse_count(length);
     if (n && n.value() <= kMaxBody) return httplib::Server::HandlerResponse::Unhandled;
     fail(res, n ? 413 : 400,
@@ -276,7 +311,7 @@ int run_serve(const ServeOptions& o) {
   svr.set_keep_alive_timeout(1);  // idle connections are closed soon, so a stop is quick
   svr.set_read_timeout(5, 0);
   svr.set_write_timeout(5, 0);
-  add_routes(svr, ex);
+  add_routes(svr, ex, is_loopback(o.host));
 
   int port = o.port;
   if (port == 0)

@@ -131,9 +131,17 @@ double LiveSim::mu() const {
 
 // [SECTION] replay
 
-Replay::Replay(const std::string& dir) : run_(dir), cycles_(run_.frame_cycles()) {
+Replay::Replay(const std::string& dir) : run_(dir) {
+  // A run still going has its tables under working names until its first checkpoint of cycling.
+  const bool running = run_.status() == "running";
+  if (!running || run_.has("cycle_grains.csv")) cycles_ = run_.frame_cycles();
   if (cycles_.empty())
-    throw UsageError(dir + ": no recorded cycles to replay (the run needs [output] cycle_contacts = true)");
+    throw UsageError(
+        running ? dir +
+                      ": the run is still running (run.json) and has recorded no cycle end yet; "
+                      "serve it again once it has"
+                : dir + ": no recorded cycles to replay (the run needs [output] cycle_contacts = true)");
+  run_.warn_if_unfinished("serve");
 }
 
 const Frame& Replay::frame(int index) {

@@ -100,6 +100,13 @@ case $check in
     # inside the window of cycle 1, before any checkpoint of the cycling stage.
     "$ratchet" run "$scene" -o "$work/B" --stop-after $((start + spc + spc / 2)) >/dev/null 2>&1 || fail "run B exited $?"
     "$ratchet" run "$scene" -o "$work/C" --stop-after $((start + spc / 3)) >/dev/null 2>&1 || fail "run C exited $?"
+    # Read before they are resumed (run.json: running), their tables are what they had at their last
+    # checkpoint: figures and serve say so.
+    "$ratchet" figures "$work/B" >/dev/null 2>"$work/err.txt" || fail "figures of B exited $?"
+    grep -q 'figures: warning: .*still running' "$work/err.txt" || fail "figures of an unfinished run: no warning: $(cat "$work/err.txt")"
+    rm -rf "$work/B/figures"
+    timeout -s INT 3 "$ratchet" serve "$work/C" --port 0 >/dev/null 2>"$work/err.txt"
+    grep -q 'serve: warning: .*still running' "$work/err.txt" || fail "serve of an unfinished run: $(cat "$work/err.txt")"
     stages() { grep '"stages_done"' "$1/run.json" | grep -o 'stage [a-z]* ([a-z]*) done at step [0-9]*' | tr '\n' ';'; }
     [ "$(stages "$work/A" | tr -cd ';' | wc -c)" -eq 4 ] || fail "run A: stages_done does not list its 4 stages: $(stages "$work/A")"
     for r in B C; do

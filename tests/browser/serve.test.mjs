@@ -258,31 +258,50 @@ async function liveChecks() {
   check('latency measured (paper_small)', lat.length === 2 * LATENCY_CLICKS && Number.isFinite(m), `median ${m.toFixed(1)} ms`);
 
   // Malformed and hostile requests: a 4xx each, and the server answers after each.
+  const H = `Host: 127.0.0.1:${port}`;  // this server's own name: another Host is refused (403)
   const post = (body, type = 'application/json') =>
-    `POST /input HTTP/1.1\r\nHost: x\r\nContent-Type: ${type}\r\nContent-Length: ${Buffer.byteLength(body)}\r\n\r\n${body}`;
+    `POST /input HTTP/1.1\r\n${H}\r\nContent-Type: ${type}\r\nContent-Length: ${Buffer.byteLength(body)}\r\n\r\n${body}`;
   const cases = [
-    ['path traversal', 'GET /../../etc/passwd HTTP/1.1\r\nHost: x\r\n\r\n'],
-    ['encoded traversal', 'GET /%2e%2e/%2e%2e/etc/passwd HTTP/1.1\r\nHost: x\r\n\r\n'],
-    ['encoded slashes', 'GET /..%2f..%2fetc%2fpasswd HTTP/1.1\r\nHost: x\r\n\r\n'],
-    ['absolute path', 'GET //etc/passwd HTTP/1.1\r\nHost: x\r\n\r\n'],
-    ['absolute URI', 'GET http://127.0.0.1/../etc/passwd HTTP/1.1\r\nHost: x\r\n\r\n'],
-    ['unknown path', 'GET /nothing-here HTTP/1.1\r\nHost: x\r\n\r\n'],
+    ['path traversal', `GET /../../etc/passwd HTTP/1.1\r\n${H}\r\n\r\n`],
+    ['encoded traversal', `GET /%2e%2e/%2e%2e/etc/passwd HTTP/1.1\r\n${H}\r\n\r\n`],
+    ['encoded slashes', `GET /..%2f..%2fetc%2fpasswd HTTP/1.1\r\n${H}\r\n\r\n`],
+    ['absolute path', `GET //etc/passwd HTTP/1.1\r\n${H}\r\n\r\n`],
+    ['absolute URI', `GET http://127.0.0.1/../etc/passwd HTTP/1.1\r\n${H}\r\n\r\n`],
+    ['unknown path', `GET /nothing-here HTTP/1.1\r\n${H}\r\n\r\n`],
     ['bad JSON', post('{"type":,')],
     ['JSON of the wrong shape', post('{"type":"down","x":[1],"y":2}')],
     ['a number out of range', post('{"type":"down","x":1,"y":2e999}')],
     ['unknown event', post('{"type":"explode","x":1,"y":2}')],
     ['unsupported content type', post('<xml/>', 'application/xml')],
     ['oversized body (100 KiB)', post('{"type":"move","x":1,"y":2,"pad":"' + 'a'.repeat(100 * 1024) + '"}')],
-    ['oversized Content-Length, no body', 'POST /input HTTP/1.1\r\nHost: x\r\nContent-Length: 999999999\r\n\r\n'],
-    ['bad frame cursor', 'GET /frame?after=-1 HTTP/1.1\r\nHost: x\r\n\r\n'],
+    ['oversized Content-Length, no body', `POST /input HTTP/1.1\r\n${H}\r\nContent-Length: 999999999\r\n\r\n`],
+    ['bad frame cursor', `GET /frame?after=-1 HTTP/1.1\r\n${H}\r\n\r\n`],
     ['garbage request line', 'HELLO THERE\r\n\r\n'],
-    ['overlong URI', `GET /${'a'.repeat(10000)} HTTP/1.1\r\nHost: x\r\n\r\n`],
+    ['overlong URI', `GET /${'a'.repeat(10000)} HTTP/1.1\r\n${H}\r\n\r\n`],
   ];
+  // Refused before they are read, each with its own status: a chunked body (cpp-httplib would read
+  // it whole, past the 64 KiB limit), a POST without a length (it would wait out the read timeout),
+  // a POST from another site's page and a Host that is not this server's (DNS rebinding).
+  const move = '{"type":"move","x":1,"y":2}';
+  const refused = [
+    ['a chunked body', 411, `POST /input HTTP/1.1\r\n${H}\r\nContent-Type: application/json\r\nTransfer-Encoding: chunked\r\n\r\n${move.length.toString(16)}\r\n${move}\r\n0\r\n\r\n`],
+    ['a POST without Content-Length', 411, `POST /input HTTP/1.1\r\n${H}\r\n\r\n`],
+    ['a POST from another site', 403, `POST /input HTTP/1.1\r\n${H}\r\nOrigin: http://evil.example\r\nContent-Type: text/plain\r\nContent-Length: ${move.length}\r\n\r\n${move}`],
+    ['another Host', 403, 'GET /state HTTP/1.1\r\nHost: evil.example\r\n\r\n'],
+  ];
+  for (const [name, status, text] of refused) {
+    const t0 = Date.now();
+    const r = await raw(port, text, 3000);
+    check(`refused at once (${name}): HTTP ${status}`, r.status === status && Date.now() - t0 < 2000,
+      `HTTP ${r.status} after ${Date.now() - t0} ms`);
+  }
+  const same = await raw(port, `POST /input HTTP/1.1\r\n${H}\r\nOrigin: http://127.0.0.1:${port}\r\nContent-Type: text/plain\r\nContent-Length: ${move.length}\r\n\r\n${move}`);
+  check('a POST from the page\'s own origin is taken', same.status === 200, `HTTP ${same.status}`);
   for (const [name, text] of cases) {
     const r = await raw(port, text);
     const alive = (await fetch(`http://127.0.0.1:${port}/state`)).status === 200;
     check(`malformed request (${name}): 4xx, and the server still answers`,
-      r.status >= 400 && r.status < 500 && alive && !r.text.includes('root:'), `HTTP ${r.status}`);
+      r.status >= 400 && r.status < 500 && r.status !== 403 && alive && !r.text.includes('root:'), `HTTP ${r.status}`);
   }
   const form = await fetch(`http://127.0.0.1:${port}/input`, {
     method: 'POST', headers: { 'Content-Type': 'application/x-www-form-urlencoded' }, body: 'type=move&x=10&y=20',

@@ -112,11 +112,21 @@
     return out;
   }
 
+  // A page in a background tab does not poll: a browser opens at most six connections to one
+  // server, each poll holds one for up to its timeout, and six inspector tabs held them all, so a
+  // click in the seventh waited seconds for a free one. It polls again when shown.
+  const shown = () => new Promise((resolve) => {
+    if (!document.hidden) return resolve();
+    const on = () => { if (!document.hidden) document.removeEventListener('visibilitychange', on), resolve(); };
+    document.addEventListener('visibilitychange', on);
+  });
+
   async function pollFrames() {
     for (;;) {
       try {
+        await shown();
         const after = asked, since = epoch;
-        const r = await fetch(`/frame?after=${after}&timeout=10000`, { cache: 'no-store' });
+        const r = await fetch(`/frame?after=${after}&timeout=4000`, { cache: 'no-store' });
         if (r.status === 204) {
           if (Number(r.headers.get('X-Frame-Seq')) < after) resync();  // a new server
           continue;
@@ -138,10 +148,14 @@
     }
   }
 
+  // The status line also on a timer: drawn only with frames at most every 250 ms, it kept an older
+  // frame number and latency count while the view was idle.
+  setInterval(() => { if (state.connected && !document.hidden) showStatus(); }, 500);
+
   function showStatus() {
     const m = median(state.latencies.slice(-50));
     statusLine.textContent = `frame ${state.seq} · ${fps.toFixed(1)} frames/s` +
-      (Number.isFinite(m) ? ` · input → frame ${m.toFixed(0)} ms (median of the last ${Math.min(50, state.latencies.length)})` : '') +
+      (Number.isFinite(m) ? ` · input → frame ${m.toFixed(0)} ms (` + (state.latencies.length === 1 ? 'one click' : `median of the last ${Math.min(50, state.latencies.length)}`) + ')' : '') +
       ' · click a grain or a contact to select it';
   }
 
