@@ -47,9 +47,23 @@ cmake --build "$build" --parallel "$(nproc)"
 if [ "$mode" = run ]; then
   # The main job: the paper's experiment on its 400-grain sample, shortened to 4 load cycles
   # (about 4 minutes on an idle 2-core machine). A completed main job is left as it is and an interrupted one resumed;
-  # if that is not possible (another scene text, another --cycles), it runs afresh.
+  # if it cannot be resumed (another scene text, another --cycles, a damaged checkpoint: exit 2), the
+  # reason is printed and it runs afresh (ratchet run keeps the old one in out/paper/backup-N); a
+  # resumed run that fails (exit 1) is not run again.
   job=(run assets/scenes/paper.toml -o out/paper --cycles 4 --threads 2)
-  "$build/app/ratchet" "${job[@]}" --resume 2>/dev/null || "$build/app/ratchet" "${job[@]}"
+  if [ -e out/paper/run.json ]; then
+    why=$(mktemp)
+    rc=0
+    "$build/app/ratchet" "${job[@]}" --resume 2>"$why" || rc=$?
+    if [ "$rc" -ne 2 ]; then
+      cat "$why" >&2
+      rm -f "$why"
+      exit "$rc"
+    fi
+    echo "scripts/setup.sh: out/paper cannot be resumed ($(sed 's/^ratchet: //' "$why" | head -1)); running it afresh" >&2
+    rm -f "$why"
+  fi
+  "$build/app/ratchet" "${job[@]}"
 else
   # playwright-core for the browser test, at the version package-lock.json pins; skipped when present.
   (
