@@ -1,5 +1,8 @@
 // `ratchet sample`: the paper's Voronoi sample, its statistics beside the paper's, and its polygons.
+#include <algorithm>
+#include <charconv>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <sstream>
@@ -27,6 +30,13 @@ std::string fmt(const char* f, double v) {
   return buf;
 }
 
+// s padded with spaces to `width` characters (UTF-8 code points, not bytes: "±" is two bytes).
+std::string pad(const std::string& s, int width) {
+  int n = 0;
+  for (const char c : s) n += (static_cast<unsigned char>(c) & 0xC0) != 0x80;
+  return s + std::string(static_cast<std::size_t>(std::max(0, width - n)), ' ');
+}
+
 int run_sample(const SampleOptions& o) {
   namespace fs = std::filesystem;
   if (static_cast<std::uint64_t>(o.seeds - 1) > std::numeric_limits<std::uint64_t>::max() - o.seed)
@@ -37,12 +47,14 @@ int run_sample(const SampleOptions& o) {
 
   std::ostringstream csv;
   csv << "# Voronoi sample polygons: one row per vertex, counter-clockwise, in the sample frame.\n"
-      << "# units: x, y in lattice sides (ℓ); the sample is [0, nx·ℓ] × [0, ny·ℓ]\n"
+      << "# units: x, y in l; the lattice side is " << o.cell << " l, so the sample is [0, " << o.nx * o.cell
+      << "] x [0, " << o.ny * o.cell << "]\n"
       << "seed,grain,vertex,x,y\n";
   csv.precision(17);
   VoronoiStats sum{};
   double var_area = 0.0, var_std = 0.0;
   std::ostringstream json_samples;
+  json_samples.precision(10);
   for (int k = 0; k < o.seeds; ++k) {
     const VoronoiDef def{o.nx, o.ny, o.cell, o.seed + static_cast<std::uint64_t>(k)};
     auto made = make_voronoi_sample(def);
@@ -79,14 +91,15 @@ int run_sample(const SampleOptions& o) {
   std::printf("\n\n  %-28s %-14s %s\n", "", "Ratchet", "paper / MODEL.md");
   std::printf("  %-28s %-14d %s\n", "grains per sample", sum.count / o.seeds, "400 (paper)");
   std::printf("  %-28s %-14s %s\n", "mean area (l^2)", fmt("%.4f", sum.mean_area).c_str(), "1 (paper)");
-  std::printf("  %-28s %-14s %s\n", "area std dev (l^2)",
-              (fmt("%.4f", sum.area_std) + (o.seeds > 1 ? fmt(" ±%.3f", spread_std) : "")).c_str(),
+  std::printf("  %-28s %s %s\n", "area std dev (l^2)",
+              pad(fmt("%.4f", sum.area_std) + (o.seeds > 1 ? fmt(" ±%.3f", spread_std) : ""), 14).c_str(),
               "0.245 ± 0.015 (MODEL.md; the paper's \"variance 0.36 l^2\" has wrong units)");
   std::printf("  %-28s %-14s %s\n", "cells with 4-8 edges",
               fmt("%.2f %%", 100.0 * sum.fraction_4_to_8).c_str(), "98.7 % (paper)");
   std::printf("  %-28s %-14s %s\n", "mean edges, all cells", fmt("%.3f", sum.mean_edges).c_str(),
               "~5.8 with clipped border cells (MODEL.md)");
-  std::printf("  %-28s %-14s %s\n", "mean edges, bulk cells", fmt("%.3f", sum.mean_edges_bulk).c_str(),
+  std::printf("  %-28s %-14s %s\n", "mean edges, bulk cells",
+              std::isfinite(sum.mean_edges_bulk) ? fmt("%.3f", sum.mean_edges_bulk).c_str() : "n/a (none)",
               "6 (paper)");
   std::printf("  %-28s %d-%d\n", "edges, min-max", sum.min_edges, sum.max_edges);
   std::printf("  %-28s", "edge-count histogram");
@@ -102,7 +115,8 @@ int run_sample(const SampleOptions& o) {
      << ",\n  \"ny\": " << o.ny << ",\n  \"cell\": " << o.cell << ",\n  \"first_seed\": " << o.seed
      << ",\n  \"samples\": " << o.seeds << ",\n  \"mean_area\": " << sum.mean_area
      << ",\n  \"area_std\": " << sum.area_std << ",\n  \"fraction_4_to_8\": " << sum.fraction_4_to_8
-     << ",\n  \"mean_edges\": " << sum.mean_edges << ",\n  \"mean_edges_bulk\": " << sum.mean_edges_bulk
+     << ",\n  \"mean_edges\": " << sum.mean_edges << ",\n  \"mean_edges_bulk\": "
+     << (std::isfinite(sum.mean_edges_bulk) ? fmt("%.10g", sum.mean_edges_bulk) : std::string("null"))
      << ",\n  \"per_sample\": [\n    " << json_samples.str()
      << "\n  ],\n  \"polygons\": \"polygons.csv\"\n}\n";
   io::write_atomic(json_path, js.str());
@@ -122,7 +136,15 @@ void add_sample_command(CLI::App& app, Runner& run) {
       ->check(positive_number())
       ->capture_default_str();
   sub->add_option("--seed", opts->seed, "random seed of the first sample")
-      ->check(non_negative_number())  // CLI11 would read -1 as 2^64 - 1
+      ->check(CLI::Validator(
+          [](std::string& s) {  // CLI11 would read -1 as 2^64 - 1, and 2^64 and beyond as 2^64 - 1
+            std::uint64_t v = 0;
+            const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+            return ec == std::errc() && end == s.data() + s.size() && !s.empty()
+                       ? std::string()
+                       : "must be a whole number from 0 to 2^64 - 1 (18446744073709551615), got " + s;
+          },
+          "0 .. 2^64-1"))
       ->capture_default_str();
   sub->add_option("--seeds", opts->seeds, "number of samples (seeds seed, seed+1, ...) to average over")
       ->check(CLI::Range(1, 10000))

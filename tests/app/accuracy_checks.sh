@@ -49,6 +49,13 @@ case $check in
     "$ratchet" bench accuracy "$scene" --quick --cycles 2 --hold 20 -o "$work/A" --integrators gear5 >"$work/out4.txt" 2>&1 ||
       fail "K = 2 run exited $?"
     grep -q '^  .* (cached) ' "$work/out4.txt" && fail "settings of K = 1 were reused for K = 2"
+    # Another thread count is another study: its costs are not mixed with these.
+    "$ratchet" bench accuracy "$scene" --quick --cycles 2 --hold 20 -o "$work/A" --integrators gear5 --threads 2 >"$work/out5.txt" 2>&1 ||
+      fail "2-thread run exited $?"
+    grep -q '^  .* (cached) ' "$work/out5.txt" && fail "settings measured on 1 thread were reused for 2"
+    # The quick study's longest t0 is not enough for 1 %: said, and the recommendation says so.
+    grep -q '^WARNING: the reference is not converged in t0' "$work/out1.txt" || fail "no t0 convergence warning: $(grep -i quasi "$work/out1.txt")"
+    grep -q '^Recommendation .*not converged in t0' "$work/out1.txt" || fail "the recommendation does not say it"
     exit 0 ;;
   accuracy_bad_usage_exits_2)
     expect2() {  # expect2 NAME ARGS...: exit code 2 and one line on stderr
@@ -58,6 +65,10 @@ case $check in
       [ "$(wc -l <"$work/$name.err")" -eq 1 ] || fail "$name: stderr is not one line: $(cat "$work/$name.err")"
     }
     expect2 tolerance bench accuracy "$scene" --tolerance abc -o "$work/x"
+    expect2 tolerance_5 bench accuracy "$scene" --tolerance 5 -o "$work/x"
+    grep -q "'5' is 500 %" "$work/tolerance_5.err" || fail "tolerance 5: $(cat "$work/tolerance_5.err")"
+    expect2 hold_scene_dt bench accuracy "$scene" --dt 0.05 --t0 100 --skin 0.1 --integrators gear5 --hold 0.05 -o "$work/x"
+    grep -q 'whole number of steps of dt = 0.1' "$work/hold_scene_dt.err" || fail "hold vs the scene's dt: $(cat "$work/hold_scene_dt.err")"
     expect2 no_protocol bench accuracy "$src/assets/scenes/impact.toml" -o "$work/x"
     expect2 integrator bench accuracy "$scene" --integrators rk4 -o "$work/x"
     expect2 not_whole bench accuracy "$scene" --dt 0.03 -o "$work/x"

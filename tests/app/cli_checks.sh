@@ -34,6 +34,15 @@ case $check in
     "$ratchet" sample --seeds 3 -o "$work/s" >"$work/out.txt" || fail "sample exited $?"
     grep -q "98.7 % (paper)" "$work/out.txt" || fail "paper column missing"
     grep -Eq "area std dev \(l\^2\) +0\.2[0-9]+" "$work/out.txt" || fail "area std missing"
+    # The columns line up whatever the bytes of "±" (two in UTF-8): the paper's figure in one column.
+    [ "$(grep 'area std dev' "$work/out.txt" | grep -o '  0.245 ± 0.015' | wc -l)" -eq 1 ] || fail "columns run together: $(grep 'area std dev' "$work/out.txt")"
+    # No bulk cell (every cell of a 2 x 1 lattice is clipped): n/a and null, not 0.
+    "$ratchet" sample --nx 2 --ny 1 -o "$work/r" >"$work/out.txt" || fail "2 x 1 sample exited $?"
+    grep -q 'mean edges, bulk cells *n/a' "$work/out.txt" || fail "bulk edges of no bulk cell: $(grep bulk "$work/out.txt")"
+    grep -q '"mean_edges_bulk": null' "$work/r/sample.json" || fail "sample.json: $(grep bulk "$work/r/sample.json")"
+    # The units line says the sample's extent with its lattice side.
+    "$ratchet" sample --cell 2 -o "$work/c" >/dev/null || fail "cell 2 sample exited $?"
+    grep -q '^# units: .*the lattice side is 2 l, so the sample is \[0, 40\] x \[0, 40\]$' "$work/c/polygons.csv" || fail "units line: $(sed -n 2p "$work/c/polygons.csv")"
     exit 0 ;;
   bad_usage_exits_2)
     for args in "sample --nx 0" "sample --bogus" "frobnicate" "bench" "sample --nx abc" "bench contacts --pairs 1" \
@@ -42,7 +51,7 @@ case $check in
                 "figures" "figures $work/nosuch" "inspect" "inspect $work/nosuch --top 2" "inspect $work" "serve" \
                 "serve $work/nosuch" "serve --port 70000 s.toml" "bench step --steps 1" "bench render --frames 0" \
                 "bench accuracy" "bench accuracy nosuch.toml" "sample --seeds 0" "sample --seed -1" \
-                "sample --seed 18446744073709551615 --seeds 2" "bench bogus" "run /dev/zero" "sweep /dev/zero"; do
+                "sample --seed 18446744073709551615 --seeds 2" "sample --seed 18446744073709551616" "bench bogus" "run /dev/zero" "sweep /dev/zero"; do
       # shellcheck disable=SC2086
       "$ratchet" $args >"$work/out.txt" 2>"$work/err.txt"
       rc=$?

@@ -53,7 +53,8 @@ TEST_CASE("parse_tolerance reads percentages and fractions, refuses the rest", "
   CHECK(acc::parse_tolerance("1%") == Approx(0.01));
   CHECK(acc::parse_tolerance("0.5 %") == Approx(0.005));
   CHECK(acc::parse_tolerance("0.02") == Approx(0.02));
-  for (const char* bad : {"", "%", "abc", "-1%", "0", "1%%", "nan"})
+  // 100 % or more bounds nothing: "5" was surely meant as 5 %.
+  for (const char* bad : {"", "%", "abc", "-1%", "0", "1%%", "nan", "5", "1", "100%", "150%"})
     CHECK_THROWS_AS(acc::parse_tolerance(bad), ratchet::app::UsageError);
 }
 

@@ -122,18 +122,31 @@ std::vector<std::string> findings(const Study& st) {
   }
   // The quasi-static check.
   const std::vector<const Row*> t0s = t0_sweep(st);
+  double t0_change = kNaN;  // the last doubling's change of γ_K: how far the reference's t0 is converged
   if (t0s.size() >= 2) {
     std::string line = "Quasi-static check (" + std::string(integrator_name(st.grid.base.integrator)) +
                        ", dt = " + format("%g", st.grid.base.dt) + "): doubling t0 changes gamma_K by";
     for (std::size_t i = 0; i + 1 < t0s.size(); ++i) {
       const Outcome &a = t0s[i]->outcome, &b = t0s[i + 1]->outcome;
       if (!a.ok || !b.ok) continue;
-      line += " " + pct(std::abs(b.gamma_k() - a.gamma_k()) / std::abs(b.gamma_k())) + " (t0 " +
-              format("%g", a.setting.t0) + " -> " + format("%g", b.setting.t0) + ", dgamma_K by " +
+      t0_change = std::abs(b.gamma_k() - a.gamma_k()) / std::abs(b.gamma_k());
+      line += " " + pct(t0_change) + " (t0 " + format("%g", a.setting.t0) + " -> " +
+              format("%g", b.setting.t0) + ", dgamma_K by " +
               pct(std::abs(b.dgamma() - a.dgamma()) / std::abs(b.dgamma())) + ");";
     }
     out.push_back(line);
+    if (t0_change > st.tolerance)
+      out.push_back(
+          "WARNING: the reference is not converged in t0: the last doubling of t0 still changes "
+          "gamma_K by " +
+          pct(t0_change) + ", more than the tolerance " + pct(st.tolerance) +
+          ". The errors above are against a reference about that far from the slow-loading "
+          "limit; add a longer t0 (--t0) for a reference within the tolerance.");
   }
+  if (st.grid.dts.size() < 2)
+    out.push_back("WARNING: one time step only (dt " +
+                  format("%g", st.grid.dts.empty() ? 0.0 : st.grid.dts[0]) +
+                  "): the reference's own time-step error is not measured; give --dt a finer one too.");
   // Skins: identical results, different cost.
   const std::vector<const Row*> skins = skin_sweep(st);
   if (skins.size() >= 2) {
@@ -157,7 +170,10 @@ std::vector<std::string> findings(const Study& st) {
     out.push_back("Recommendation (tolerance " + pct(st.tolerance) +
                   " on gamma_K): " + r.outcome.setting.label() + ", error " + pct(r.vs_reference.gamma) +
                   ", " + num("%.2f", r.outcome.seconds_per_cycle()) + " CPU s per cycle, " +
-                  num("%.1f", ref_cost / r.outcome.seconds_per_cycle()) + "x less than the reference.");
+                  num("%.1f", ref_cost / r.outcome.seconds_per_cycle()) + "x less than the reference" +
+                  (t0_change > st.tolerance ? " (a reference not converged in t0: see the warning)." : ".") +
+                  " Its other errors: Phi_K " + pct(r.vs_reference.phi) + ", dgamma_K " +
+                  pct(r.vs_reference.dgamma) + ", |f_n| " + pct(r.vs_reference.fn) + ".");
   } else {
     out.push_back("Recommendation: no setting keeps gamma_K within " + pct(st.tolerance) +
                   " of the reference.");
@@ -299,9 +315,12 @@ void draw_labels(render::Canvas& canvas, const render::PlotLayout& l, const Figu
 }  // namespace
 
 std::string summary(const Study& st) {
+  // err gamma_K and the others: against the reference (the finest dt at the longest t0); dt err:
+  // gamma_K against the finest dt at the row's own t0, for the rows of the dt sweep, whose t0 is
+  // shorter than the reference's (there the first column is mostly the t0's error).
   std::string s = "\n" + std::string(46, ' ') +
                   " CPU s/cyc  us/step   err gamma_K  err Phi_K  err dgamma_K  err |f_n|  "
-                  "err dxi (shared)    front\n";
+                  "err dxi (shared)    dt err    front\n";
   for (const Row& r : st.rows) {
     const Outcome& o = r.outcome;
     char line[512];
@@ -309,11 +328,12 @@ std::string summary(const Study& st) {
       std::snprintf(line, sizeof line, "%-46s FAILED: %s\n", o.setting.label().c_str(),
                     one_line(o.failure).c_str());
     } else {
-      std::snprintf(line, sizeof line, "%-46s %8.2f %9.1f %12s %10s %13s %10s %10s (%4d)  %s\n",
+      std::snprintf(line, sizeof line, "%-46s %8.2f %9.1f %12s %10s %13s %10s %10s (%4d) %9s  %s\n",
                     o.setting.label().c_str(), o.seconds_per_cycle(), o.us_per_step(),
                     num("%.3e", r.vs_reference.gamma).c_str(), num("%.2e", r.vs_reference.phi).c_str(),
                     num("%.3e", r.vs_reference.dgamma).c_str(), num("%.2e", r.vs_reference.fn).c_str(),
                     num("%.2e", r.vs_reference.xi).c_str(), r.vs_reference.shared,
+                    r.in_dt_sweep ? num("%.2e", r.vs_dt_reference.gamma).c_str() : "",
                     &r == &st.rows[static_cast<std::size_t>(st.reference)] ? "reference"
                     : r.on_front                                           ? "*"
                                                                            : "");

@@ -100,7 +100,12 @@ double parse_tolerance(const std::string& text) {
   if (t.empty() || end != t.c_str() + t.size() || !std::isfinite(v) || v <= 0.0)
     throw UsageError("--tolerance: expected a positive number or percentage (e.g. 1% or 0.01), got '" + text +
                      "'");
-  return percent ? v / 100.0 : v;
+  const double tol = percent ? v / 100.0 : v;
+  // A relative error of 100 % or more bounds nothing: "5" was surely meant as 5 %.
+  if (tol >= 1.0)
+    throw UsageError("--tolerance: '" + text + "' is " + format("%g", 100.0 * tol) +
+                     " %, which bounds nothing; give it below 100 % (e.g. 5% or 0.05)");
+  return tol;
 }
 
 // [SECTION] grid
@@ -570,7 +575,11 @@ Study run_study(const Options& o, std::FILE* log) {
   if (!(o.hold >= 0.0) || !std::isfinite(o.hold)) throw UsageError("--hold: must be >= 0");
   st.tolerance = o.tolerance;
   st.grid = make_grid(file.scene, cycle_stage->t0, o);
-  for (const double dt : st.grid.dts) {
+  // Every setting's dt (the sweep's, and the scene's own in the t0 and skin sweeps), so that all
+  // start cycling from the same held state.
+  std::vector<double> all_dts = st.grid.dts;
+  for (const Setting& s : st.grid.settings) all_dts.push_back(s.dt);
+  for (const double dt : all_dts) {
     const double n = o.hold / dt;
     if (std::abs(n - std::round(n)) > 1e-9 * std::max(1.0, n))
       throw UsageError("--hold " + format("%g", o.hold) +
@@ -582,10 +591,12 @@ Study run_study(const Options& o, std::FILE* log) {
   Prepared prepared = prepare(file, st.dir, o.threads, log);
   st.prepare_seconds = prepared.seconds;
   // Everything a cached outcome depends on: the scene text (protocol, measurements), the prepared
-  // sample, K and the engine's version.
+  // sample, K, the engine's version, and the thread count (the results are the same on any, the
+  // cost is not: a study compares costs measured on as many threads).
   const std::string study_key =
       hex(fnv1a(prepared.bytes, fnv1a(file.text, fnv1a(std::to_string(o.cycles) + " " + g17(o.hold) + " " +
-                                                       std::to_string(kStudyFormat) + " " RATCHET_VERSION))));
+                                                       std::to_string(kStudyFormat) + " " RATCHET_VERSION +
+                                                       " threads " + std::to_string(o.threads)))));
 
   std::vector<Setting> todo = st.grid.settings;
   if (st.grid.verify) todo.push_back(*st.grid.verify);

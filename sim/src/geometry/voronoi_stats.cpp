@@ -30,7 +30,7 @@ VoronoiStats voronoi_stats(const VoronoiSample& sample) {
   st.area_std = std::sqrt(var / n);
   st.fraction_4_to_8 = static_cast<double>(in_range) / n;
   st.mean_edges = edges / n;
-  st.mean_edges_bulk = bulk ? bulk_edges / bulk : 0.0;
+  st.mean_edges_bulk = bulk ? bulk_edges / bulk : std::numeric_limits<double>::quiet_NaN();
   return st;
 }
 
