@@ -37,7 +37,8 @@ struct VoronoiStats {
   double area_std = 0.0;         ///< population standard deviation of the areas (unit: ℓ²)
   double fraction_4_to_8 = 0.0;  ///< share of cells with 4 to 8 edges
   double mean_edges = 0.0;       ///< over all cells
-  double mean_edges_bulk = 0.0;  ///< over the cells the rectangle did not clip; NaN when every cell is clipped
+  double mean_edges_bulk =
+      0.0;  ///< over the cells the rectangle did not clip; NaN when every cell is clipped
   int min_edges = 0, max_edges = 0;
   std::array<int, 17> edge_histogram{};  ///< [k] = cells with k edges (k ≥ 16 counted in [16])
 };
