@@ -132,8 +132,9 @@ void add_sample_command(CLI::App& app, Runner& run) {
       app.add_subcommand("sample", "Generate the paper's Voronoi sample and compare its statistics");
   sub->add_option("--nx", opts->nx, "lattice columns")->check(CLI::Range(1, 2000))->capture_default_str();
   sub->add_option("--ny", opts->ny, "lattice rows")->check(CLI::Range(1, 2000))->capture_default_str();
-  sub->add_option("--cell", opts->cell, "lattice side (unit: l)")
+  sub->add_option("--cell", opts->cell, "lattice side (unit: l), 1e-6 ... 1e6")
       ->check(positive_number())
+      ->check(CLI::Range(1e-6, 1e6))  // beyond, the cells' vertices are lost to rounding or overflow
       ->capture_default_str();
   sub->add_option("--seed", opts->seed, "random seed of the first sample")
       ->check(CLI::Validator(

@@ -161,13 +161,13 @@ Grid make_grid(const SceneDef& scene, double scene_t0, const Options& o) {
                       : o.integrators;
   for (const double v : g.dts)
     if (!(v > 0.0) || !std::isfinite(v))
-      throw UsageError("--dt: every time step must be > 0, got " + format("%g", v));
+      throw UsageError("--dt: every time step must be a finite number > 0, got " + format("%g", v));
   for (const double v : g.t0s)
     if (!(v > 0.0) || !std::isfinite(v))
-      throw UsageError("--t0: every t0 must be > 0, got " + format("%g", v));
+      throw UsageError("--t0: every t0 must be a finite number > 0, got " + format("%g", v));
   for (const double v : g.skins)
     if (!(v >= 0.0) || !std::isfinite(v))
-      throw UsageError("--skin: every skin must be >= 0, got " + format("%g", v));
+      throw UsageError("--skin: every skin must be a finite number >= 0, got " + format("%g", v));
   g.dts = sorted_unique(g.dts, true);
   g.t0s = sorted_unique(g.t0s, false);
   g.skins = sorted_unique(g.skins, false);
