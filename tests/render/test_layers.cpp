@@ -210,6 +210,32 @@ TEST_CASE("layers: a ratchet arrow points along +u (more ink on its head side), 
   CHECK(count(render_frame(c, f, l), blue) == 0);
 }
 
+TEST_CASE("layers: a sliding marker covers no other contact's point", "[render][layers]") {
+  // A sliding contact with a non-sliding one 0.06 l away (the marker's full radius is 0.11 l): the
+  // non-sliding point keeps no red, and a far sliding contact keeps its full-size marker.
+  Frame f = grains_frame({{0, 0}, {1, 0}, {5, 0}, {6, 0}}, 0.9);
+  f.contacts.push_back(contact(0, 1, {0.5, 0.0}, {-1, 0}, 1.0));
+  f.contacts.push_back(contact(0, 1, {0.5, 0.06}, {-1, 0}, 1.0));
+  f.contacts.push_back(contact(2, 3, {5.5, 0.0}, {-1, 0}, 1.0));
+  f.contacts[0].sliding = true, f.contacts[2].sliding = true;
+  Layers l = none();
+  l.sliding = true;
+  Canvas c(800, 300);
+  const Palette& pal = palette(Theme::kLight);
+  const Image img = render_frame(c, f, l);
+  const auto red_near = [&](Vec2 w, int half) {
+    const PixelPos q = pixel_of(c, f, l, w);
+    return count(
+        img, [&](Color k) { return near(k, pal.sliding, 30); }, ix(q.x) - half, ix(q.y) - half, ix(q.x) + half + 1,
+        ix(q.y) + half + 1);
+  };
+  CHECK(red_near({0.5, 0.0}, 0) == 1);   // the sliding contact is marked
+  CHECK(red_near({0.5, 0.06}, 0) == 0);  // its non-sliding neighbour is not covered
+  // The lone sliding contact's marker is full size: red 0.08 l from its centre.
+  CHECK(red_near({5.5, 0.08}, 0) == 1);
+  CHECK(red_near({0.5, -0.08}, 0) == 0);  // the crowded one was made smaller
+}
+
 TEST_CASE("layers: sliding contacts, walls and the strain set are drawn only when on", "[render][layers]") {
   Frame f = grains_frame({{0, 0}, {1, 0}, {3, 0}}, 1.0);
   f.contacts.push_back(contact(0, 1, {0.5, 0}, {-1, 0}, 1.0));

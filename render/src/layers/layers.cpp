@@ -177,13 +177,20 @@ void draw_forces(Canvas& c, const Frame& frame, const Layers& layers, const Fram
 }
 
 void draw_sliding(Canvas& c, const Frame& frame, const FrameLayout& lay) {
-  const double r = sliding_marker_radius(lay);
+  const double r = sliding_marker_radius(lay), ppl = lay.view.to_pixels(1.0);
   const Palette& pal = c.colors();
   for (const FrameContact& k : frame.contacts) {
     if (!k.sliding) continue;
+    // No larger than half the way to the nearest other contact point (down to 1.5 px), so that a
+    // marker covers no other contact's point: a neighbour that does not slide would look as if it
+    // did, and a sliding one could vanish under the next marker's ring.
+    double nearest2 = HUGE_VAL;
+    for (const FrameContact& o : frame.contacts)
+      if (&o != &k) nearest2 = std::min(nearest2, (o.point - k.point).squaredNorm());
+    const double rk = std::clamp(0.4 * std::sqrt(nearest2) * ppl, std::min(1.5, r), r);
     const PixelPos p = lay.view.to_pixel(k.point);
-    c.fill_circle(p, r, pal.sliding);
-    c.circle(p, r, pal.background, std::max(1.0, 0.25 * r));
+    c.fill_circle(p, rk, pal.sliding);
+    c.circle(p, rk, pal.background, std::max(1.0, 0.25 * rk));
   }
 }
 
