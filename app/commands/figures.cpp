@@ -323,7 +323,14 @@ void sweep_figures(const fs::path& dir, Writer& w) {
   std::map<int, std::pair<std::vector<double>, std::vector<double>>> by_seed;
   int dropped = 0;
   std::map<int, double> unloaded;  // the control without load cycles (amplitude 0): the creep floor
+  // A run that did not complete has no rate (rates.csv's status; absent in sweeps of older versions).
+  const bool has_status = rates.has("status");
+  int unfinished = 0;
   for (std::size_t r = 0; r < rates.size(); ++r) {
+    if (has_status && rates.text(r, rates.col("status")) != "completed") {
+      ++unfinished;
+      continue;
+    }
     const double a = rates.num(r, ca), rate = rates.num(r, cr);
     if (!(a > 0.0)) {  // no place on a log axis: a horizontal line instead
       if (rate > 0.0) unloaded[static_cast<int>(rates.num(r, cs))] = rate;
@@ -353,6 +360,8 @@ void sweep_figures(const fs::path& dir, Writer& w) {
   if (dropped > 0)
     f2.title +=
         " (" + std::to_string(dropped) + (dropped == 1 ? " run" : " runs") + " with rate <= 0 not shown)";
+  if (unfinished > 0)
+    f2.title += " (" + std::to_string(unfinished) + (unfinished == 1 ? " run" : " runs") + " not completed)";
   if (!by_seed.empty())
     w.plot("fig2", f2);
   else

@@ -94,11 +94,13 @@ std::string summary(const History& h, double t0) {
            " % of the samples it is at the Coulomb limit, with " + format("%.3g", h.forward) +
            " l of forward and " + format("%.3g", h.back) + " l of backward slip";
   } else {
-    mode = std::string("slides in one direction (") + (h.forward >= h.back ? "forward" : "backward") +
+    const bool fwd = h.forward >= h.back;
+    mode = std::string("slides in one direction (") + (fwd ? "forward" : "backward") +
            ") and sticks in between (slip-stick): at the Coulomb limit in " +
            format("%.0f", 100.0 * h.sliding_fraction) + " % of the samples, " +
-           format("%.3g", std::max(h.forward, h.back)) + " l of slip against " +
-           format("%.3g", std::min(h.forward, h.back)) + " l back";
+           format("%.3g", std::max(h.forward, h.back)) + " l of " + (fwd ? "forward" : "backward") +
+           " slip against " + format("%.3g", std::min(h.forward, h.back)) + " l " +
+           (fwd ? "backward" : "forward");
   }
   const Sample &a = h.samples.front(), &b = h.samples.back();
   return "Contact " + std::to_string(h.i) + ":" + std::to_string(h.j) +
@@ -154,11 +156,16 @@ int run_inspect(const InspectOptions& o) {
   if (!run.has("tracked.csv"))
     throw UsageError(o.dir + ": no tracked.csv: the run tracked no contacts ([output] track or track_auto)");
   std::vector<History> all = read_histories(run);
+  if (all.empty())
+    throw UsageError(o.dir +
+                     ": tracked.csv has no samples (the run tracked no contact, or had not reached its "
+                     "cycles)");
   std::vector<History> chosen;
   if (!o.contact.empty()) {
-    int i = -1, j = -1;
+    int i = -1, j = -1, used = 0;
     char colon = 0;
-    if (std::sscanf(o.contact.c_str(), "%d%c%d", &i, &colon, &j) != 3 || colon != ':' || i < 0 || j < 0)
+    if (std::sscanf(o.contact.c_str(), "%d%c%d%n", &i, &colon, &j, &used) != 3 || colon != ':' || i < 0 ||
+        j < 0 || static_cast<std::size_t>(used) != o.contact.size())
       throw UsageError("--contact: \"" + o.contact + "\" is not I:J (two grain ids)");
     if (i > j) std::swap(i, j);
     const auto it =
@@ -177,6 +184,9 @@ int run_inspect(const InspectOptions& o) {
     });
     chosen.assign(all.begin(),
                   all.begin() + std::min<std::size_t>(all.size(), static_cast<std::size_t>(o.top)));
+    if (static_cast<std::size_t>(o.top) > all.size())
+      std::printf("(--top %d: the run tracked %zu contact%s, all shown)\n\n", o.top, all.size(),
+                  all.size() == 1 ? "" : "s");
   }
   const fs::path out = o.out.empty() ? run.dir() / "inspect" : fs::path(o.out);
   fs::create_directories(out);

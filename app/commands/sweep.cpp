@@ -20,6 +20,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -107,6 +108,9 @@ pid_t spawn(const std::string& exe, const std::vector<std::string>& args, const 
     for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
     argv.push_back(nullptr);
     ::execv(exe.c_str(), argv.data());
+    // The log is where the sweep says to look (the sweep has no threads: stdio is safe here).
+    std::fprintf(stderr, "ratchet sweep: cannot start %s: %s\n", exe.c_str(), std::strerror(errno));
+    std::fflush(stderr);
     std::_Exit(127);
   }
   return pid;
@@ -278,8 +282,9 @@ int run_sweep(const SweepOptions& o) {
   }
   // The rate table.
   std::string csv = "# ratchet sweep of " + o.scene +
-                    ": ratcheting rate = slope of gamma_N over N >= N_max/2\n"
-                    "amplitude,seed,cycles,rate,gamma_N,phi_0,phi_N\n";
+                    ": ratcheting rate = slope of gamma_N over N >= N_max/2; a run that did not complete "
+                    "(status) has no rate and is left out of the means\n"
+                    "amplitude,seed,cycles,rate,gamma_N,phi_0,phi_N,status\n";
   std::string md =
       "| Δσ/p0 | samples | cycles | rate Δγ/ΔN (mean ± sd) | γ_N (mean) | Φ0 (mean) | Φ_N (mean) |\n"
       "|---|---|---|---|---|---|---|\n";
@@ -287,12 +292,27 @@ int run_sweep(const SweepOptions& o) {
               "gamma_N", "phi_0", "phi_N");
   bool too_short = false;        // a run of one cycle: no rate
   std::set<std::int64_t> tiled;  // seeds whose prepared sample packed back into its tessellation
+  int unfinished = 0;            // runs that did not complete: in the table, not in the means
   for (const double a : o.amplitudes) {
     std::vector<RateReading> rs;
     for (const std::int64_t seed : o.seeds) {
-      const RateReading r = read_rate(dir / ("seed-" + std::to_string(seed)) / amp_name(a));
+      const fs::path run = dir / ("seed-" + std::to_string(seed)) / amp_name(a);
+      RateReading r = read_rate(run);
+      const std::string status = run_status(run);
+      if (status != "completed") {
+        // A run that failed or was stopped part-way: its tables end where it did, and a rate over
+        // them is not the rate of the grid's cycles.
+        ++unfinished;
+        csv += amp_text(a) + "," + std::to_string(seed) + "," + std::to_string(r.cycles) +
+               ",nan,nan,nan,nan," +
+               (status.empty()                 ? std::string("not run")
+                : status.starts_with("failed") ? std::string("failed")
+                                               : status) +
+               "\n";  // the words of run.json's status, without a failure's message (its commas)
+        continue;
+      }
       csv += amp_text(a) + "," + std::to_string(seed) + "," + std::to_string(r.cycles) + "," + g17(r.rate) +
-             "," + g17(r.gamma) + "," + g17(r.phi0) + "," + g17(r.phi) + "\n";
+             "," + g17(r.gamma) + "," + g17(r.phi0) + "," + g17(r.phi) + ",completed\n";
       if (r.cycles > 0) rs.push_back(r);
       too_short = too_short || r.cycles == 1;
       if (r.cycles > 0 && r.phi0 > kTiled) tiled.insert(seed);
@@ -311,17 +331,25 @@ int run_sweep(const SweepOptions& o) {
     for (const RateReading& r : rs)
       if (std::isfinite(r.rate)) sd += (r.rate - mean) * (r.rate - mean);
     sd = rated > 1 ? std::sqrt(sd / (rated - 1)) : 0.0;
-    const int cycles = rs.empty() ? 0 : rs.front().cycles;
-    const std::string rate = rated == 0 ? "-" : format("%.3e", mean) + " +- " + format("%.1e", sd);
-    std::printf("%-10s %7zu %7d %24s %12s %9s %9s\n", amp_text(a).c_str(), rs.size(), cycles, rate.c_str(),
-                rs.empty() ? "-" : format("%.4e", g).c_str(), rs.empty() ? "-" : format("%.4f", p0).c_str(),
-                rs.empty() ? "-" : format("%.4f", p).c_str());
-    md += "| " + amp_text(a) + " | " + std::to_string(rs.size()) + " | " + std::to_string(cycles) + " | " +
-          (rated == 0 ? "-" : format("%.2e", mean) + " ± " + format("%.1e", sd)) + " | " +
+    // The runs' cycles: one number when they agree.
+    int lo = 0, hi = 0;
+    for (const RateReading& r : rs) lo = lo ? std::min(lo, r.cycles) : r.cycles, hi = std::max(hi, r.cycles);
+    const std::string cycles = lo == hi ? std::to_string(hi) : std::to_string(lo) + "-" + std::to_string(hi);
+    // One sample has no standard deviation (n − 1 = 0).
+    const std::string spread = rated > 1 ? format("%.1e", sd) : std::string("(n = 1)");
+    const std::string rate = rated == 0 ? "-" : format("%.3e", mean) + (rated > 1 ? " +- " : " ") + spread;
+    std::printf("%-10s %7zu %7s %24s %12s %9s %9s\n", amp_text(a).c_str(), rs.size(), cycles.c_str(),
+                rate.c_str(), rs.empty() ? "-" : format("%.4e", g).c_str(),
+                rs.empty() ? "-" : format("%.4f", p0).c_str(), rs.empty() ? "-" : format("%.4f", p).c_str());
+    md += "| " + amp_text(a) + " | " + std::to_string(rs.size()) + " | " + cycles + " | " +
+          (rated == 0 ? "-" : format("%.2e", mean) + (rated > 1 ? " ± " : " ") + spread) + " | " +
           (rs.empty() ? "-" : format("%.3e", g)) + " | " + (rs.empty() ? "-" : format("%.4f", p0)) + " | " +
           (rs.empty() ? "-" : format("%.4f", p)) + " |\n";
   }
   if (too_short) std::printf("(rate -: a run of one cycle has no rate, which needs two: N >= 2)\n");
+  if (unfinished > 0)
+    std::printf("(%d run%s did not complete: in rates.csv with %s status, not in the means)\n", unfinished,
+                unfinished == 1 ? "" : "s", unfinished == 1 ? "its" : "their");
   for (const std::int64_t seed : tiled)
     std::printf(
         "(seed %lld: Phi_0 above %.2f: its grains fitted back into their tessellation while prepared, "
@@ -349,6 +377,11 @@ void add_sweep_command(CLI::App& app, Runner& run) {
   sub->add_option("-o,--out", o->out, "sweep directory (default: out/sweep)")->check(non_empty_path());
   sub->add_option("--seeds", o->seeds, "Voronoi seeds, one sample each")
       ->delimiter(',')
+      ->check(CLI::Validator(
+          [](std::string& s) {
+            return s.empty() ? std::string("an empty seed (two commas, or none given)") : "";
+          },
+          "SEED"))
       ->capture_default_str();
   sub->add_option("--amplitudes", o->amplitudes, "load amplitudes dsigma/p0 (0: an unloaded control)")
       ->delimiter(',')

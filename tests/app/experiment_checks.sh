@@ -205,6 +205,7 @@ case $check in
     done
     grep -Eq '^0\.6 +2 +2 ' "$work/out.txt" || fail "no rate row for 0.6: $(cat "$work/out.txt")"
     [ "$(rows "$work/S/rates.csv" | wc -l)" -eq 4 ] || fail "rates.csv does not have 4 rows"
+    [ "$(rows "$work/S/rates.csv" | grep -c ',completed$')" -eq 4 ] || fail "rates.csv: not every run completed: $(rows "$work/S/rates.csv")"
     # A seed whose sample packed back into its tessellation (Phi_0 > 0.99) is named under the table, and only such.
     for s in 1 2; do
       tiled=$(rows "$work/S/rates.csv" | awk -F, -v s=$s '$2==s && $6>0.99 {t=1} END {print t+0}')
@@ -245,6 +246,9 @@ case $check in
     [ $rc -eq 143 ] && grep -q 'stopped by SIGTERM' "$work/w.err" || fail "sweep on SIGTERM: exit $rc, $(cat "$work/w.err")"
     sleep 0.2
     pgrep -f "run $work/W/" >/dev/null && fail "a run of the stopped sweep is still going"
+    # One sample has no standard deviation: "(n = 1)", not "+- 0".
+    "$ratchet" sweep "$scene" --seeds 1 --amplitudes 0.6 --cycles 2 -o "$work/U" >"$work/u.out" 2>&1 || fail "one-seed sweep exited $?"
+    grep -Eq '^0\.6 +1 +2 +[0-9.e+-]+ \(n = 1\)' "$work/u.out" || fail "one-seed table: $(grep '^0.6' "$work/u.out")"
     # One cycle: the runs are samples, without a rate, and the table says why.
     grep -Eq '^0\.6000001 +1 +1 +- ' "$work/out5.txt" && grep -q 'a run of one cycle has no rate' "$work/out5.txt" ||
       fail "one-cycle table: $(cat "$work/out5.txt")"
@@ -344,6 +348,14 @@ case $check in
     "$ratchet" inspect "$work/A" --contact 0:63 >/dev/null 2>"$work/err.txt"
     [ $? -eq 2 ] && [ "$(wc -l <"$work/err.txt")" -eq 1 ] && grep -q 'not tracked' "$work/err.txt" || fail "untracked contact: $(cat "$work/err.txt")"
     "$ratchet" inspect "$work/A" --contact 1:2 --top 1 >/dev/null 2>&1; [ $? -eq 2 ] || fail "both --contact and --top accepted"
+    "$ratchet" inspect "$work/A" --contact "$1:$2abc" >/dev/null 2>"$work/err.txt"
+    [ $? -eq 2 ] && grep -q 'is not I:J' "$work/err.txt" || fail "--contact with trailing text: $(cat "$work/err.txt")"
+    "$ratchet" inspect "$work/A" --top 99 >"$work/out.txt" 2>&1 || fail "--top 99 exited $?"
+    grep -q '^(--top 99: the run tracked [0-9]* contacts*, all shown)' "$work/out.txt" || fail "--top beyond the tracked: $(head -1 "$work/out.txt")"
+    # A run stopped before cycling has tracked nothing: one line, exit 2, no inspect/ left behind.
+    "$ratchet" run "$scene" -o "$work/P" --stop-after-stage compress >/dev/null 2>&1 || fail "prepare exited $?"
+    "$ratchet" inspect "$work/P" --top 1 >/dev/null 2>"$work/err.txt"
+    [ $? -eq 2 ] && grep -q 'tracked.csv has no samples' "$work/err.txt" && [ ! -e "$work/P/inspect" ] || fail "no tracked samples: $(cat "$work/err.txt")"
     exit 0 ;;
   run_writes_frames)
     # paper_small.toml with frames (its [output] table is last, so appended keys go into it): a frame every
