@@ -226,8 +226,8 @@ TEST_CASE("layers: a sliding marker covers no other contact's point", "[render][
   const auto red_near = [&](Vec2 w, int half) {
     const PixelPos q = pixel_of(c, f, l, w);
     return count(
-        img, [&](Color k) { return near(k, pal.sliding, 30); }, ix(q.x) - half, ix(q.y) - half, ix(q.x) + half + 1,
-        ix(q.y) + half + 1);
+        img, [&](Color k) { return near(k, pal.sliding, 30); }, ix(q.x) - half, ix(q.y) - half,
+        ix(q.x) + half + 1, ix(q.y) + half + 1);
   };
   CHECK(red_near({0.5, 0.0}, 0) == 1);   // the sliding contact is marked
   CHECK(red_near({0.5, 0.06}, 0) == 0);  // its non-sliding neighbour is not covered
