@@ -289,6 +289,9 @@ std::int64_t read_voronoi(const Table& v, std::vector<GrainDef>& grains) {
     v.fail_here("nx × ny = " + std::to_string(static_cast<std::int64_t>(def.nx) * def.ny) +
                 " grains, more than " + std::to_string(kMaxGrains));
   def.cell = v.number("cell", "ℓ", Bound::kPositive).value_or(def.cell);
+  if (def.cell < 1e-6 || def.cell > 1e6)
+    v.fail("cell", "must be within 1e-6 ... 1e6 l (beyond, the cells' vertices are lost to rounding), got " +
+                       show(def.cell));
   def.seed = static_cast<std::uint64_t>(v.integer("seed", "", 0).value_or(1));
   const double spread = v.number("spread", "", Bound::kNonNegative).value_or(0.0);
   const Vec2 origin = v.vec2("origin", "ℓ").value_or(Vec2::Zero());
@@ -349,6 +352,7 @@ void read_polygon(const Table& p, std::size_t entry, std::vector<GrainDef>& grai
   if (static_cast<std::int64_t>(grains.size()) + copies > kMaxGrains)
     p.fail("copies", "makes more than " + std::to_string(kMaxGrains) + " grains");
   if (copies > 1) p.require("step", " (copies > 1)");
+  p.only_if("step", copies > 1, "copies > 1 (it is the offset between copies)");
   const Vec2 step = p.vec2("step", "ℓ").value_or(Vec2::Zero());
   for (std::int64_t k = 0; k < copies; ++k) {
     grains.push_back(grain);
@@ -467,6 +471,8 @@ void read_effects(const Table& top, SceneDef& s) {
     const bool rate = v->one_of("nu", "t_r") == "nu";
     s.viscosity = ViscosityDef{rate ? *v->number("nu", "1/t_s", Bound::kNonNegative)
                                     : 1.0 / *v->number("t_r", "t_s", Bound::kPositive)};
+    if (!rate && !std::isfinite(s.viscosity->nu))
+      v->fail("t_r", "too small: the damping rate 1/t_r is not a finite number");
   }
 }
 
@@ -507,6 +513,7 @@ std::int64_t read_run(const Table& top, double dt, bool protocol, int& checkpoin
     return 0;
   }
   const Table& run = *t;
+  run.only_if("checkpoint_cycles", protocol, "a [protocol] (a run without one has no cycles)");
   checkpoint_cycles =
       static_cast<int>(run.integer("checkpoint_cycles", "cycles", 1, INT_MAX).value_or(checkpoint_cycles));
   if (protocol) {
@@ -608,7 +615,8 @@ void read_output(const Table& top, OutputDef& o, const ProtocolDef* protocol_def
   read_frames(*t, o, protocol_def, dt);
   o.states_every = t->integer("states_every", "steps", 0).value_or(o.states_every);
   o.contacts_every = t->integer("contacts_every", "steps", 0).value_or(o.contacts_every);
-  for (const char* key : {"series_every", "cycles", "cycle_contacts", "track", "track_auto"})
+  for (const char* key : {"series_every", "cycles", "cycle_contacts", "track", "track_auto",
+                          "track_select_cycles", "track_samples_per_cycle"})
     t->only_if(key, protocol, "a [protocol] (it is a measurement of the experiment)");
   o.series_every = t->integer("series_every", "steps", 0).value_or(o.series_every);
   o.cycles = t->boolean("cycles").value_or(o.cycles);
@@ -825,10 +833,11 @@ int cycle_count(const ProtocolDef& protocol) {
 }
 
 std::string SceneFile::locate(const std::string& message) const {
-  // The first "grain N" of the message.
-  for (std::size_t at = message.find("grain "); at != std::string::npos;
-       at = message.find("grain ", at + 1)) {
-    const char* digits = message.c_str() + at + 6;
+  // The first "grain N" (or "grains N and M") of the message.
+  for (std::size_t at = message.find("grain"); at != std::string::npos; at = message.find("grain", at + 1)) {
+    const std::size_t after = message.compare(at, 7, "grains ") == 0 ? at + 7 : at + 6;
+    if (message.compare(at, 6, "grain ") != 0 && message.compare(at, 7, "grains ") != 0) continue;
+    const char* digits = message.c_str() + after;
     if (!std::isdigit(static_cast<unsigned char>(*digits))) continue;
     const unsigned long i = std::strtoul(digits, nullptr, 10);
     if (i < grain_at.size()) return grain_at[i] + message;

@@ -349,6 +349,17 @@ TEST_CASE("a bad value is one line at the value, saying what was expected", "[ap
       {"[integrator]\ndt = -0.05\n", "t.toml:7:6: integrator.dt: must be > 0, got -0.05"},
       {"[integrator]\ndt = 0\n", "t.toml:7:6: integrator.dt: must be > 0, got 0"},
       {"[integrator]\ndt = nan\n", "t.toml:7:6: integrator.dt: must be finite, got nan"},
+      // a t_r so small that 1/t_r is not a number: named, at t_r
+      {"[effects]\nviscosity = { t_r = 1e-320 }\n",
+       "t.toml:7:21: effects.viscosity.t_r: too small: the damping rate 1/t_r is not a finite number"},
+      // keys that would do nothing: refused, as their siblings are
+      {"[output]\ntrack_samples_per_cycle = 3\n",
+       "t.toml:7:27: output.track_samples_per_cycle: only allowed with a [protocol] (it is a measurement of "
+       "the "
+       "experiment)"},
+      {"[output]\ntrack_select_cycles = 7\n",
+       "t.toml:7:23: output.track_select_cycles: only allowed with a [protocol] (it is a measurement of the "
+       "experiment)"},
       // an unknown enum string
       {"[integrator]\nkind = \"gear6\"\n",
        "t.toml:7:8: integrator.kind: unknown value \"gear6\"; expected one of \"gear5\", \"verlet\""},
@@ -357,6 +368,44 @@ TEST_CASE("a bad value is one line at the value, saying what was expected", "[ap
     INFO(tail);
     CHECK(error_of(kBase + tail) == message);
   }
+}
+
+TEST_CASE("keys that would do nothing where they stand are refused", "[app][scene]") {
+  // checkpoint_cycles without a protocol (no cycles); step with one copy (no offset to take).
+  CHECK(
+      error_of(kBase + "checkpoint_cycles = 3\n") ==
+      "t.toml:6:21: run.checkpoint_cycles: only allowed with a [protocol] (a run without one has no cycles)");
+  const std::string one_copy = R"([[grains.polygon]]
+vertices = [[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]]
+position = [0.0, 0.5]
+step = [5.0, 0.0]
+[run]
+steps = 10
+)";
+  CHECK(error_of(one_copy) ==
+        "t.toml:4:8: grains.polygon[0].step: only allowed with copies > 1 (it is the offset between copies)");
+  CHECK(error_of("[grains.voronoi]\nnx = 2\nny = 2\ncell = 1e300\n[run]\nsteps = 1\n")
+            .starts_with("t.toml:4:8: grains.voronoi.cell: must be within 1e-6 ... 1e6 l"));
+}
+
+TEST_CASE("a bad initial state of two grains points at the first one's entry", "[app][scene]") {
+  // "grains 0 and 1 overlap": located at grain 0's [[grains.polygon]], as "grain 0 ..." messages are.
+  const std::string grains = R"([grains]
+allow_overlap = true
+[[grains.polygon]]
+vertices = [[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]]
+position = [0.0, 0.0]
+[[grains.polygon]]
+vertices = [[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]]
+position = [0.5, 0.0]
+[run]
+steps = 1
+)";
+  const SceneFile f = parse_scene(grains, "t.toml");
+  CHECK(f.locate("initial state: grains 0 and 1 overlap by 50 %") ==
+        "t.toml:3:1: initial state: grains 0 and 1 overlap by 50 %");
+  CHECK(f.locate("grain 1 is bad") == "t.toml:6:1: grain 1 is bad");
+  CHECK(f.locate("grainsize 3") == "t.toml: grainsize 3");
 }
 
 TEST_CASE("overlapping explicit grains are an error unless allow_overlap = true", "[app][scene]") {
