@@ -276,6 +276,19 @@ TEST_CASE("plot: point labels that would collide are set on other sides of their
   // The corner point's label cannot go up or right: it hangs to the lower left.
   CHECK(l.labels[4].h == Align::kEnd);
   CHECK(l.labels[4].v == Align::kStart);
+  // Ten labels at one point: four sides, so at most four are drawn, none over another.
+  Plot crowd;
+  crowd.x.min = 0.0, crowd.x.max = 1.0, crowd.y.min = 0.0, crowd.y.max = 1.0;
+  crowd.markers("", std::vector<double>(10, 0.5), std::vector<double>(10, 0.5)).labels =
+      std::vector<std::string>(10, "5.5 t0");
+  const PlotLayout lc = crowd.layout(c, c.bounds());
+  CHECK(lc.labels.size() == 4);
+  for (std::size_t a = 0; a < lc.labels.size(); ++a)
+    for (std::size_t b = a + 1; b < lc.labels.size(); ++b) {
+      const PixelRect &r = lc.labels[a].box, &q = lc.labels[b].box;
+      CHECK_FALSE((r.x0 < q.x1 && q.x0 < r.x1 && r.y0 < q.y1 && q.y0 < r.y1));
+    }
+  CHECK(crowd.csv().find("5.5 t0") != std::string::npos);
   // And the pixels agree: ink in each label's box.
   const Image img = p.render(c);
   for (const PlacedLabel& q : l.labels)

@@ -113,7 +113,7 @@ PlotLayout Plot::layout(const Canvas& canvas, const PixelRect& area) const {
                          l.box);
 
   // Point labels: each on the first side of its point where it covers no label placed before it
-  // and stays inside the axes box (the upper right when none is free).
+  // and stays inside the axes box; a label with no such side is not drawn (the CSV keeps it).
   const double label_size = 0.75 * l.text_size;
   for (const Series& sr : series) {
     const std::size_t n = std::min({sr.x.size(), sr.y.size(), sr.labels.size()});
@@ -124,7 +124,7 @@ PlotLayout Plot::layout(const Canvas& canvas, const PixelRect& area) const {
       const double off = 0.6 * sr.size * l.unit + 2.0;
       const PixelPos ext = canvas.text_size(sr.labels[k], label_size);
       PlacedLabel best;
-      bool placed = false;
+      bool placed = false;  // best: the first free side
       for (int side = 0; side < 4 && !placed; ++side) {
         const bool right = side == 0 || side == 1, up = side == 0 || side == 2;
         PlacedLabel c;
@@ -134,14 +134,13 @@ PlotLayout Plot::layout(const Canvas& canvas, const PixelRect& area) const {
         c.v = up ? Align::kEnd : Align::kStart;
         c.box = {right ? c.anchor.x : c.anchor.x - ext.x, up ? c.anchor.y - ext.y : c.anchor.y,
                  right ? c.anchor.x + ext.x : c.anchor.x, up ? c.anchor.y : c.anchor.y + ext.y};
-        if (side == 0) best = c;
         const bool inside =
             c.box.x0 >= l.box.x0 && c.box.x1 <= l.box.x1 && c.box.y0 >= l.box.y0 && c.box.y1 <= l.box.y1;
         const bool free = std::none_of(l.labels.begin(), l.labels.end(),
                                        [&](const PlacedLabel& q) { return overlaps(q.box, c.box); });
         if (inside && free) best = c, placed = true;
       }
-      l.labels.push_back(best);
+      if (placed) l.labels.push_back(best);  // no free side: left out rather than drawn over another
     }
   }
   return l;

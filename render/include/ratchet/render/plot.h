@@ -107,7 +107,7 @@ struct AxisRange {
 
 /// A point label as it is drawn: its text beside its point, on the first side where it covers no
 /// label placed before it and stays inside the axes box (upper right, lower right, upper left,
-/// lower left; the upper right when none is free).
+/// lower left); a label with no such side is not drawn (the plot's CSV still has it).
 struct PlacedLabel {
   std::string text;
   PixelPos anchor;    ///< the corner of `box` nearest the point
@@ -125,7 +125,7 @@ struct PlotLayout {
   std::vector<Tick> x_ticks, y_ticks;
   double text_size = 16.0;          ///< axis-label text height (unit: px)
   double unit = 1.0;                ///< px per "px of a 1000 px wide plot"
-  std::vector<PlacedLabel> labels;  ///< the point labels of all series, in series and point order
+  std::vector<PlacedLabel> labels;  ///< the point labels drawn, in series and point order
   /// The pixel of a data point; nullopt when the axes cannot show it (NaN, ≤ 0 on a log axis).
   std::optional<PixelPos> to_pixel(double x, double y) const;
 };
