@@ -807,10 +807,20 @@ SceneFile parse_scene(std::string_view text, const std::string& path) {
   if (protocol) {
     const Result<Protocol> p = Protocol::create(*file.protocol, s);
     if (!p) {
-      std::string at = "protocol";  // the stage the message names, if it names one
+      std::string at = "protocol";  // the stage the message names, if it names one, and its key
       for (std::size_t k = 0; k < file.protocol->stages.size(); ++k)
-        if (p.error().starts_with("protocol stage '" + file.protocol->stages[k].name + "'"))
+        if (p.error().starts_with("protocol stage '" + file.protocol->stages[k].name + "'")) {
           at = "protocol.stage[" + std::to_string(k) + "]";
+          // The key a message is about (nearest_node falls back to the stage when it is absent).
+          for (const auto& [words, key] :
+               {std::pair{"a cycle (2 t0", "t0"}, std::pair{"t0 must", "t0"},
+                std::pair{"cycles must", "cycles"}, std::pair{"amplitude (", "amplitude"},
+                std::pair{"stress_tolerance must", "stress_tolerance"}})
+            if (p.error().find(words) != std::string::npos) {
+              at += std::string(".") + key;
+              break;
+            }
+        }
       throw SceneError(location(path, nearest_node(root, at).source()) + p.error());
     }
     // The automatic choice of tracked contacts is made after cycle track_select_cycles: a protocol

@@ -636,6 +636,10 @@ TEST_CASE("protocol stages that no run could meet are refused at the key, before
              StartsWith("t.toml:75:10: protocol.stage[3].cycles: 3 cycles of 2 t0 = 2e+300 t_s are"));
   CHECK_THAT(error_with("max_duration = 20000.0", "max_duration = 1e300"),
              Contains("protocol.stage[0].max_duration: is 1e+301 steps of dt = 0.1, too many"));
+  // A cycle that is not a whole number of steps: at the stage's t0, not at its header.
+  CHECK_THAT(
+      error_with("cycles = 3\nt0 = 200.0", "cycles = 3\nt0 = 200.03"),
+      StartsWith("t.toml:76:6: protocol stage 'cycle': a cycle (2 t0 = 400.06 t_s) must be a whole number"));
 }
 
 TEST_CASE("a time step below 1e-9 t_s is refused at integrator.dt", "[app][scene]") {
