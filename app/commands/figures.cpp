@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "commands/commands.h"
+#include "commands/frame_layers.h"
 #include "io/atomic_file.h"
 #include "io/text.h"
 #include "ratchet/render/canvas.h"
@@ -301,11 +302,8 @@ void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
         for (std::size_t r = 0; r < cy.size(); ++r)
           if (static_cast<int>(cy.num(r, cn)) == n) width = cy.num(r, cw);
       }
-      if (width > 0.0 && longest > 0.25 * width)
-        std::printf(
-            "  fig4: arrows up to %s l at gain %g, %s of the box's width; --gain %s keeps them under %s l\n",
-            format("%.3g", longest).c_str(), o.gain, format("%.0f %%", 100.0 * longest / width).c_str(),
-            format("%.2g", o.gain * 0.1 * width / longest).c_str(), format("%.2g", 0.1 * width).c_str());
+      if (const std::string note = long_arrows(longest, width, o.gain); !note.empty())
+        std::printf("  fig4: %s\n", note.c_str());
     }
   } else {
     w.skip("fig4", "no cycle_grains.csv / cycle_contacts.csv ([output] cycle_contacts)");

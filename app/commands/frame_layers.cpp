@@ -1,10 +1,23 @@
 // render::Layers from names (commands/frame_layers.h).
 #include "commands/frame_layers.h"
 
+#include <cstdio>
+
 #include "commands/commands.h"
 #include "scene/frame_names.h"
 
 namespace ratchet::app {
+
+std::string long_arrows(double longest, double width, double gain, std::string_view note) {
+  if (!(width > 0.0) || !(longest > 0.25 * width)) return "";
+  char buf[256];
+  std::snprintf(buf, sizeof buf,
+                "arrows up to %.3g l at gain %g, %.0f %% of the box's width%.*s; --gain %.2g keeps "
+                "them under %.2g l",
+                longest, gain, 100.0 * longest / width, static_cast<int>(note.size()), note.data(),
+                gain * 0.1 * width / longest, 0.1 * width);
+  return buf;
+}
 
 render::Layers frame_layers(const std::vector<std::string>& layers, const std::string& fill, double gain,
                             std::string_view layers_what, std::string_view fill_what) {

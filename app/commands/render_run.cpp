@@ -185,12 +185,8 @@ int run_render(const RenderOptions& o) {
       for (const FrameContact& k : f.contacts)
         if (std::isfinite(k.dxi_cycle)) longest = std::max(longest, std::abs(o.gain * k.dxi_cycle));
     }
-    if (width > 0.0 && longest > 0.25 * width)
-      std::printf(
-          "ratchet arrows up to %.3g l at gain %g, %.0f %% of the box's width (cut at its edge); --gain %.2g "
-          "keeps "
-          "them under %.2g l\n",
-          longest, o.gain, 100.0 * longest / width, o.gain * 0.1 * width / longest, 0.1 * width);
+    if (const std::string note = long_arrows(longest, width, o.gain, " (cut at its edge)"); !note.empty())
+      std::printf("ratchet %s\n", note.c_str());
   }
   // The frames go into a directory beside `out` and replace its frame_*.png only once all are
   // written: an interrupted render leaves the earlier frames as they were (and OUT.partial, which
