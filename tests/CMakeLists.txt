@@ -22,7 +22,10 @@ add_executable(ratchet_tests
 )
 target_link_libraries(ratchet_tests PRIVATE ratchet_sim ratchet_sim_voronoi ratchet_exact_reference Catch2::Catch2WithMain)
 target_include_directories(ratchet_tests PRIVATE ${CMAKE_SOURCE_DIR}/sim/src)  # the overlap paths, compared
-catch_discover_tests(ratchet_tests TEST_PREFIX "unit: ")
+# A discovered name that does not select its case (catch_discover_tests splits names at ';') would
+# run no case and pass: every unit test fails instead when Catch says no case matched.
+set(_one_case PROPERTIES FAIL_REGULAR_EXPRESSION "No test cases matched|No tests ran")
+catch_discover_tests(ratchet_tests TEST_PREFIX "unit: " ${_one_case})
 
 # The engine (sim/world): analytic cases, conservation, integrators, determinism, checkpoints.
 add_executable(ratchet_world_tests
@@ -35,7 +38,7 @@ add_executable(ratchet_world_tests
 )
 target_include_directories(ratchet_world_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ratchet_world_tests PRIVATE ratchet_sim ratchet_sim_voronoi Catch2::Catch2WithMain)
-catch_discover_tests(ratchet_world_tests TEST_PREFIX "unit: ")
+catch_discover_tests(ratchet_world_tests TEST_PREFIX "unit: " ${_one_case})
 
 # The renderer (render/): pixels of small known frames, PNG bytes, plots, sequences. No display.
 add_executable(ratchet_render_tests
@@ -48,13 +51,13 @@ add_executable(ratchet_render_tests
 target_include_directories(ratchet_render_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(ratchet_render_tests SYSTEM PRIVATE /usr/include/stb)  # stb_image, to decode PNGs
 target_link_libraries(ratchet_render_tests PRIVATE ratchet_render ratchet_sim ratchet_sim_voronoi Catch2::Catch2WithMain)
-catch_discover_tests(ratchet_render_tests TEST_PREFIX "unit: ")
+catch_discover_tests(ratchet_render_tests TEST_PREFIX "unit: " ${_one_case})
 
 # The app's own code: the scene-file loader and the shipped scenes.
 add_executable(ratchet_app_tests app/test_scene_file.cpp)
 target_link_libraries(ratchet_app_tests PRIVATE ratchet_scene Catch2::Catch2WithMain)
 target_compile_definitions(ratchet_app_tests PRIVATE RATCHET_SCENES_DIR="${CMAKE_SOURCE_DIR}/assets/scenes")
-catch_discover_tests(ratchet_app_tests TEST_PREFIX "unit: ")
+catch_discover_tests(ratchet_app_tests TEST_PREFIX "unit: " ${_one_case})
 
 # The command line, as a user calls it.
 set(_cli ${CMAKE_CURRENT_SOURCE_DIR}/app/cli_checks.sh)
@@ -119,7 +122,7 @@ add_executable(ratchet_accuracy_tests app/test_accuracy.cpp)
 target_link_libraries(ratchet_accuracy_tests PRIVATE ratchet_accuracy Catch2::Catch2WithMain)
 target_compile_definitions(ratchet_accuracy_tests PRIVATE RATCHET_SCENES_DIR="${CMAKE_SOURCE_DIR}/assets/scenes"
                            RATCHET_ACCURACY_TEST_DIR="${CMAKE_CURRENT_BINARY_DIR}/accuracy_study")
-catch_discover_tests(ratchet_accuracy_tests TEST_PREFIX "unit: ")
+catch_discover_tests(ratchet_accuracy_tests TEST_PREFIX "unit: " ${_one_case})
 set(_acc ${CMAKE_CURRENT_SOURCE_DIR}/app/accuracy_checks.sh)
 foreach(check accuracy_writes_table_plot_recommendation accuracy_bad_usage_exits_2)
   add_test(NAME "cli: ${check}" COMMAND bash ${_acc} ${check} $<TARGET_FILE:ratchet> ${CMAKE_CURRENT_BINARY_DIR}/cli_${check} ${CMAKE_SOURCE_DIR})

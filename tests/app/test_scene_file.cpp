@@ -560,7 +560,7 @@ TEST_CASE("[output] frames_*: cadences, size, layers and fill, each bad value at
 }
 
 TEST_CASE(
-    "track_select_cycles beyond the protocol's cycles is an error; a variant with fewer cycles "
+    "track_select_cycles beyond the protocol's cycles is an error, a variant with fewer cycles "
     "looks at them all",
     "[app][scene]") {
   std::ifstream in(std::string(RATCHET_SCENES_DIR) + "/paper_small.toml");

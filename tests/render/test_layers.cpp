@@ -270,7 +270,7 @@ TEST_CASE("layers: sliding contacts, walls and the strain set are drawn only whe
             ix(e0.x) + 3, ix(e0.y) + 3) == 0);
 }
 
-TEST_CASE("layers: the panel shows only what the frame knows; the world area stays clear of it",
+TEST_CASE("layers: the panel shows only what the frame knows, the world area stays clear of it",
           "[render][layers]") {
   Frame f = grains_frame({{0, 0}, {2, 0}});
   Layers l = none();

@@ -41,7 +41,7 @@ std::vector<std::uint8_t> slurp(const std::filesystem::path& p) {
 }
 }  // namespace
 
-TEST_CASE("png: decodes to the same pixels; opaque images are stored as RGB", "[render][png]") {
+TEST_CASE("png: decodes to the same pixels, opaque images are stored as RGB", "[render][png]") {
   for (bool alpha : {false, true}) {
     const Image img = gradient(67, 41, alpha);
     for (int level : {1, 6, 9}) {

@@ -311,7 +311,7 @@ TEST_CASE("checkpoint: truncated, corrupt, other-scene and other-version data ar
   CHECK(target.state_hash() == before);  // nothing was half-restored
 }
 
-TEST_CASE("effects: a frictionless scene carries no tangential memory; friction allocates it",
+TEST_CASE("effects: a frictionless scene carries no tangential memory, friction allocates it",
           "[world][effects]") {
   SceneDef s = voronoi_box(5, 5, 1);
   s.friction.reset();
@@ -367,14 +367,37 @@ TEST_CASE("health: the likely cause is the scene before any step, and not the ti
              "recommended dt <= "));
 }
 
-TEST_CASE("effects: without viscosity nothing damps; an absent gravity pulls nothing", "[world][effects]") {
+TEST_CASE("effects: without viscosity nothing damps, an absent gravity pulls nothing", "[world][effects]") {
+  // Two squares pressed 1 % into each other, closing or at rest. The contact force (its total,
+  // along the normal) is evaluated when the world is made, before any step, at the same overlap in
+  // both: without viscosity it does not depend on the grains' velocities at all (bitwise), with ν
+  // it grows by the viscous force m* ν v_n = 0.5 · 0.5 · 0.2 = 0.05 (to rounding: 1e-12).
+  auto pair_fn = [](double v, bool viscous) {
+    SceneDef s;
+    s.grains.push_back(grain(rectangle(1.0, 1.0), Vec2(-0.495, 0.0), Vec2(v, 0.0)));
+    s.grains.push_back(grain(rectangle(1.0, 1.0), Vec2(0.495, 0.0), Vec2(-v, 0.0)));
+    if (viscous) s.viscosity = ViscosityDef{0.5};
+    World w = make_world(s);
+    double fn = 0.0;
+    int contacts = 0;
+    w.for_each_contact([&](const ContactView& c) { fn = c.force.dot(c.normal), ++contacts; });
+    REQUIRE(contacts == 1);
+    CHECK(w.potential_energy_gravity() == 0.0);
+    return fn;
+  };
+  const double still = pair_fn(0.0, false), closing = pair_fn(0.1, false);
+  CHECK(still > 0.0);
+  CHECK(closing == still);
+  const double damped_still = pair_fn(0.0, true), damped_closing = pair_fn(0.1, true);
+  CHECK(damped_still == still);  // at rest the viscous force is 0
+  CHECK(damped_closing - still == Approx(0.05).margin(1e-12));
+  // A free grain without gravity keeps its velocity and spin exactly.
   SceneDef s;
   s.grains.push_back(grain(rectangle(1.0, 1.0), Vec2(0.0, 5.0), Vec2(0.01, 0.0), 0.0, 0.001));
   World w = make_world(s);
   REQUIRE(w.advance(1000));
   CHECK(w.velocity(0) == Vec2(0.01, 0.0));
   CHECK(w.omega(0) == 0.001);
-  CHECK(w.potential_energy_gravity() == 0.0);
 }
 
 TEST_CASE("health: a time step far too large stops the run with the step, the grains and the cause",
