@@ -499,6 +499,14 @@ class Run {
       throw UsageError(o_.start_from + ": not taken at the end of a stage (use a stage-<name>.bin)");
     const std::string after = exp_->last_completed_stage();
     const Protocol& pr = exp_->protocol();
+    // A stage checkpoint is taken as its stage ends, before a step of the next; a checkpoint from
+    // inside a stage (checkpoint.bin, a health check's checkpoint-last-good.bin) would start that
+    // stage again from its beginning, at a state in the middle of it.
+    if (const std::int64_t into = pr.stage_steps(world_);
+        into != 0 || pr.state().stage != pr.find_stage(after) + 1)
+      throw UsageError(o_.start_from + ": taken " + std::to_string(into) + " steps into stage '" +
+                       (pr.done() ? std::string("(none)") : pr.stage().name) +
+                       "', not at the end of a stage (use a stage-<name>.bin)");
     if (pr.find_stage(after) + 1 >= static_cast<int>(pr.def().stages.size()))
       throw UsageError(o_.start_from + ": taken after the last stage ('" + after +
                        "'): nothing is left to run");
@@ -1059,6 +1067,17 @@ int run_scene(RunOptions o) {
   World world = std::move(made).value();
   world.set_threads(o.threads);
   warn_if_oversubscribed(o.threads);
+  // A time step well above the engine's recommendation may run unstably without tripping a health
+  // check (a collision that gains energy, a packing that never settles): said before the first
+  // step. The recommendation rests on an upper estimate of the stiffest mode, below the measured
+  // limits by 1.2–1.6× on paper_small's samples (seeds 1 and 7: stable at 0.125 and 0.1, not at
+  // 0.156 and 0.125, recommended 0.108 and 0.0757): the warning comes above 1.4× it.
+  if (const TimeStepAdvice advice = world.time_step_advice(); !(file.scene.dt <= 1.4 * advice.dt))
+    std::fprintf(
+        stderr,
+        "ratchet run: warning: dt = %.3g is %.3gx the recommended dt <= %.3g (set by %s): the run may "
+        "be unstable (gain energy, never settle) without a health check stopping it\n",
+        file.scene.dt, file.scene.dt / advice.dt, advice.dt, advice.limit.c_str());
   Run run(o, std::move(file), std::move(world));
   return run.start();
 }

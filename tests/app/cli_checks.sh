@@ -221,8 +221,12 @@ case $check in
     "$ratchet" run "$work/big_dt.toml" -o "$work/f" >"$work/out.txt" 2>"$work/err.txt"
     rc=$?
     [ $rc -eq 1 ] || fail "exited $rc, expected 1"
-    one_line "$work/err.txt" "the failed run"
-    grep -q "^ratchet: $work/big_dt.toml: step 1 .*time step" "$work/err.txt" || fail "message names no step or time step: $(cat "$work/err.txt")"
+    # Before the first step, a warning that dt is 2.7x the recommended 0.186; then the failure, one line.
+    head -1 "$work/err.txt" | grep -q '^ratchet run: warning: dt = 0.5 is 2.69x the recommended dt <= 0.186 (set by the stiffest contact, of grain 0)' ||
+      fail "no time-step warning first: $(cat "$work/err.txt")"
+    sed 1d "$work/err.txt" >"$work/err1.txt"
+    one_line "$work/err1.txt" "the failed run, after the warning,"
+    grep -q "^ratchet: $work/big_dt.toml: step 1 .*time step too large for the stiffest contact, of grain 0: dt <= 0.186 recommended" "$work/err1.txt" || fail "message names no step or time step: $(cat "$work/err.txt")"
     [ -s "$work/f/checkpoint-last-good.bin" ] || fail "no checkpoint-last-good.bin"
     json_field "$work/f" status | grep -q '^"failed: step 1 ' || fail "run.json status $(json_field "$work/f" status)"
     exit 0 ;;

@@ -161,6 +161,12 @@ case $check in
     [ $? -eq 2 ] && [ "$(wc -l <"$work/err.txt")" -eq 1 ] && grep -q 'already done' "$work/err.txt" || fail "resume to settle: $(cat "$work/err.txt")"
     # Damaged tables or run.json of a stopped run are refused on resume, not continued with a gap.
     "$ratchet" run "$scene" -o "$work/H" --stop-after $(( $(rows "$work/A/cycles.csv" | sed -n 3p | cut -d, -f1) + 10 )) >/dev/null 2>&1 || fail "run H exited $?"
+    # H's checkpoint.bin is from inside the cycling stage (its last cycle end): --start-from it would
+    # start the stage again from its beginning at a state in its middle. Refused, one line, exit 2.
+    "$ratchet" run "$scene" -o "$work/Z2" --start-from "$work/H/checkpoint.bin" >/dev/null 2>"$work/err.txt"
+    rc=$?
+    [ $rc -eq 2 ] && [ "$(wc -l <"$work/err.txt")" -eq 1 ] && grep -q "steps into stage 'cycle', not at the end of a stage" "$work/err.txt" ||
+      fail "--start-from a mid-stage checkpoint: exit $rc, $(cat "$work/err.txt")"
     for f in series cycles; do
       cp -r "$work/H" "$work/H_$f"
       sed -i '$d' "$work/H_$f/$f.csv.partial"  # the last row of the checkpoint's

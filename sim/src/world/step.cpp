@@ -789,13 +789,72 @@ void World::Impl::correct_walls() {
 
 // [SECTION] health
 
+namespace {
+std::string short_number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
+}  // namespace
+
+TimeStepAdvice World::Impl::dt_advice() const {
+  // Three limits, each a fraction of a stability bound measured with this engine (README, The
+  // engine: Stability), the least of them recommended.
+  // Contacts: a grain's stiffest contact is a face contact along its longest edge e with a grain
+  // like it, k = k_n e / L_c(R, R) (MODEL.md case 3's k_eff), and the top mode of a row of grains
+  // joined by such springs is ω² = 4 k / m, an upper estimate. Gear-5 is stable to ω dt ≈ 0.35
+  // for one contact: 0.35 / ω, which is 0.108 for paper_small's sample, where it settles at
+  // dt = 0.125 and not at 0.156. Velocity Verlet is stable to ω dt < 2: 1 / ω.
+  // Stress walls: the wall's mass M on the grains along it, ω² = (L / 2R̄) k_w / M with the
+  // grain–wall contact's k_w = k_n ē / (4 R̄) (ē, R̄ the grains' means, L the box side).
+  // Viscosity: a grain's rotation is damped at about 9 ν for a square (measured), and at
+  // 9 ν (m R² / I) / (m R² / I)_square for a grain of equivalent radius R; Gear-5 is stable to a damping rate
+  // × dt ≈ 0.15 (the lattice at ν = 0.5 settles at dt = 0.02, not at 0.03): 0.1 / rate; Verlet to about 0.6
+  // (settles at 0.1, not at 0.15): 0.4 / rate.
+  const bool verlet = !gear;
+  const double elastic = verlet ? 1.0 : 0.35, damped = verlet ? 0.4 : 0.1;
+  TimeStepAdvice best{std::numeric_limits<double>::infinity(), "", -1};
+  double edge_sum = 0.0, r_sum = 0.0;
+  double r_mean = 0.0;
+  for (int i = 0; i < n; ++i) r_mean += req[i] / n;
+  for (int i = 0; i < n; ++i) {
+    const ConvexPolygon& shape = scene.grains[static_cast<std::size_t>(i)].shape;
+    double e = 0.0;
+    for (int k = 0; k < shape.size(); ++k)
+      e = std::max(e, (shape.vertex((k + 1) % shape.size()) - shape.vertex(k)).norm());
+    edge_sum += e, r_sum += req[i];
+    const double k_face = scene.kn * e / characteristic_length(req[i], r_mean);
+    const double dt_i = elastic / std::sqrt(4.0 * k_face / mass[i]);
+    if (dt_i < best.dt) best = {dt_i, "the stiffest contact, of grain " + std::to_string(i), i};
+    if (viscous && nu > 0.0) {
+      const double rate = 9.0 * nu * (mass[i] * req[i] * req[i] / inertia[i]) / (6.0 / M_PI);
+      if (damped / rate < best.dt)
+        best = {damped / rate,
+                "viscosity nu = " + short_number(nu) + " on the rotation of grain " + std::to_string(i) +
+                    (verlet ? "" : " with Gear-5"),
+                i};
+    }
+  }
+  if (n > 0) {
+    const double e_mean = edge_sum / n, r_mean = r_sum / n;
+    for (int k = 0; k < kWallCount; ++k) {
+      if (!is_stress_wall(k)) continue;
+      const double length = k <= 1 ? wall[3].x - wall[2].x : wall[1].x - wall[0].x;
+      const double along = std::max(1.0, std::abs(length) / (2.0 * r_mean));
+      const double k_wall = scene.kn * e_mean / characteristic_length_wall(r_mean);
+      const double dt_w = elastic / std::sqrt(along * k_wall / scene.walls[k]->mass);
+      if (dt_w < best.dt)
+        best = {dt_w,
+                std::string("the ") + to_string(static_cast<WallSide>(k)) + " wall's mass, " +
+                    short_number(scene.walls[k]->mass),
+                -1};
+    }
+  }
+  return best;
+}
+
 double World::Impl::dt_recommended() const {
-  // The stiffest contact: a face contact between the two lightest grains, k_eff ≈ k_n, m* = m/2;
-  // a twentieth of its period 2π/ω with ω = sqrt(2 k_n / m_min). Viscosity needs ν dt ≪ 1 too.
-  const double m_min = *std::min_element(mass.begin(), mass.end());
-  double dt = 2.0 * M_PI / std::sqrt(2.0 * scene.kn / m_min) / 20.0;
-  if (viscous && nu > 0.0) dt = std::min(dt, 0.1 / nu);
-  return dt;
+  return dt_advice().dt;
 }
 
 std::string World::Impl::likely_cause(const char* other) const {
@@ -804,17 +863,16 @@ std::string World::Impl::likely_cause(const char* other) const {
   if (step == 0)
     return "likely cause: the scene's initial state (before any step: the grains' positions, velocities and "
            "loads as given)";
-  const double rec = dt_recommended();
-  char buf[320];
-  if (!(scene.dt <= rec))
+  const TimeStepAdvice rec = dt_advice();
+  char buf[480];
+  if (!(scene.dt <= rec.dt))
     std::snprintf(buf, sizeof buf,
-                  "likely cause: time step too large for k_n and the smallest grain mass: dt <= %.3g "
-                  "recommended, dt = %.3g%s%s",
-                  rec, scene.dt, *other ? ", or " : "", other);
+                  "likely cause: time step too large for %s: dt <= %.3g recommended, dt = %.3g%s%s",
+                  rec.limit.c_str(), rec.dt, scene.dt, *other ? ", or " : "", other);
   else
     std::snprintf(buf, sizeof buf,
                   "likely cause: %s (the time step, dt = %.3g, is within the recommended dt <= %.3g)",
-                  *other ? other : "initial velocities or loads too large for k_n", scene.dt, rec);
+                  *other ? other : "initial velocities or loads too large for k_n", scene.dt, rec.dt);
   return buf;
 }
 
@@ -846,11 +904,13 @@ bool World::Impl::check_health() {
     return fail([&](std::ostream& why) {
       const std::uint32_t i = detail::key_first(nl.keys[bad_pair]), j = detail::key_second(nl.keys[bad_pair]);
       const double frac = pair_out[bad_pair].area / std::min(area[i], area[j]);
-      if (pair_out[bad_pair].area >= OverlapTolerance::kContainment * std::min(area[i], area[j]))
-        why << "grain " << std::min(i, j) << " lies inside grain " << std::max(i, j) << "; ";
-      else
+      if (pair_out[bad_pair].area >= OverlapTolerance::kContainment * std::min(area[i], area[j])) {
+        const bool i_inside = area[i] <= area[j];  // the smaller one (the first of equals)
+        why << "grain " << (i_inside ? i : j) << " lies inside grain " << (i_inside ? j : i) << "; ";
+      } else {
         why << "grains " << i << " and " << j << " overlap by " << frac * 100.0
             << " % of the smaller grain (limit " << scene.health.max_overlap_fraction * 100.0 << " %); ";
+      }
       why << likely_cause("velocities or loads too large for k_n");
     });
   }
@@ -859,8 +919,22 @@ bool World::Impl::check_health() {
       const auto i = bad_wall / kWallCount;
       const auto k = static_cast<WallSide>(bad_wall % kWallCount);
       why << "grain " << i << " is " << wall_out[bad_wall].area / area[i] * 100.0 << " % into the "
-          << to_string(k) << " wall (limit " << scene.health.max_overlap_fraction * 100.0 << " %); "
-          << likely_cause("wall loads too large for k_n");
+          << to_string(k) << " wall (limit " << scene.health.max_overlap_fraction * 100.0 << " %); ";
+      // What pushes a grain into this wall: its load, its motion, or (a fixed wall) the grains.
+      std::string cause;
+      switch (scene.walls[static_cast<int>(k)]->mode) {
+        case WallMode::kStress:
+          cause = "the wall's stress too large for k_n, or its mass too small";
+          break;
+        case WallMode::kVelocity:
+          cause = "the wall moving too fast for k_n";
+          break;
+        case WallMode::kFixed:
+          cause = gravity ? "gravity or the grains' velocities too large for k_n"
+                          : "the grains' velocities or loads too large for k_n";
+          break;
+      }
+      why << likely_cause(cause.c_str());
     });
   }
   if (step % scene.health.check_every != 0) return true;
@@ -890,12 +964,13 @@ bool World::Impl::check_health() {
       });
     }
   }
-  if (ke / n > scene.health.max_kinetic_energy) {
+  // The limit is in k_n ℓ²: the energies here are in the scene's units, where k_n is scene.kn.
+  if (ke / n > scene.health.max_kinetic_energy * scene.kn) {
     return fail([&](std::ostream& why) {
       int fastest = 0;
       for (int i = 1; i < n; ++i)
         if (g.v[i].squaredNorm() > g.v[fastest].squaredNorm()) fastest = i;
-      why << "runaway kinetic energy, " << ke / n << " k_n l^2 per grain (limit "
+      why << "runaway kinetic energy, " << ke / n / scene.kn << " k_n l^2 per grain (limit "
           << scene.health.max_kinetic_energy << "), fastest grain " << fastest << "; " << likely_cause("");
     });
   }

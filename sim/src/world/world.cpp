@@ -247,6 +247,10 @@ std::vector<std::uint64_t> World::take_ended_contacts() {
 const std::optional<Failure>& World::failure() const {
   return impl_->failure;
 }
+
+TimeStepAdvice World::time_step_advice() const {
+  return impl_->dt_advice();
+}
 int World::usable_cpus() {
   static const int count = [] {
 #if defined(__linux__)

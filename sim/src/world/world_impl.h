@@ -339,6 +339,7 @@ struct World::Impl {
   Result<bool> restore(std::span<const std::uint8_t> bytes);
   std::uint64_t hash() const;
 
+  TimeStepAdvice dt_advice() const;  ///< World::time_step_advice
   double dt_recommended() const;
   /// "likely cause: …" of a failure: the initial state at step 0; else the time step when it is
   /// above dt_recommended(), and `other` (may be empty) besides or instead.

@@ -400,6 +400,85 @@ TEST_CASE("effects: without viscosity nothing damps, an absent gravity pulls not
   CHECK(w.omega(0) == 0.001);
 }
 
+TEST_CASE("health: the recommended time step is the least of the contact, viscous and wall bounds",
+          "[world][health]") {
+  // Unit squares (m = 1, I = 1/6, R = 1/sqrt(π)): the face contact k = k_n · 1 / L_c(R, R) with
+  // L_c = 2R, the row's top mode ω = sqrt(4 k / m); Gear-5 0.35 / ω, Verlet 1 / ω (step.cpp's
+  // bounds, to rounding: 1e-12).
+  const double r = 1.0 / std::sqrt(M_PI), omega = std::sqrt(4.0 / (2.0 * r));
+  auto advice = [](IntegratorKind kind, std::optional<double> nu, std::optional<double> wall_mass) {
+    SceneDef s;
+    s.integrator = kind;
+    s.grains.push_back(grain(rectangle(1.0, 1.0), Vec2(0.0, 0.5)));
+    s.grains.push_back(grain(rectangle(1.0, 1.0), Vec2(3.0, 0.5)));
+    if (nu) s.viscosity = ViscosityDef{*nu};
+    if (wall_mass) {
+      wall(s, WallSide::kBottom) = fixed_wall(0.0);
+      wall(s, WallSide::kLeft) = fixed_wall(-0.5);
+      wall(s, WallSide::kRight) = fixed_wall(3.5);
+      wall(s, WallSide::kTop) = stress_wall(1.0, 1e-3, *wall_mass);
+    }
+    return make_world(s).time_step_advice();
+  };
+  const TimeStepAdvice gear = advice(IntegratorKind::kGear5, std::nullopt, std::nullopt);
+  CHECK(gear.dt == Approx(0.35 / omega).epsilon(1e-12));
+  CHECK(gear.limit == "the stiffest contact, of grain 0");
+  CHECK(advice(IntegratorKind::kVerlet, std::nullopt, std::nullopt).dt == Approx(1.0 / omega).epsilon(1e-12));
+  // ν = 0.5 damps a square's rotation at 9 ν (measured): Gear-5 0.1 / 4.5, Verlet 0.4 / 4.5.
+  const TimeStepAdvice viscous = advice(IntegratorKind::kGear5, 0.5, std::nullopt);
+  CHECK(viscous.dt == Approx(0.1 / 4.5).epsilon(1e-12));
+  CHECK(viscous.limit == "viscosity nu = 0.5 on the rotation of grain 0 with Gear-5");
+  CHECK(advice(IntegratorKind::kVerlet, 0.5, std::nullopt).dt == Approx(0.4 / 4.5).epsilon(1e-12));
+  // A stress wall of mass 1e-4 across a box 4 wide: 4 / (2R) grains along it, each contact
+  // k_w = k_n · 1 / (4R): ω² = (4 / 2R) k_w / M.
+  const TimeStepAdvice light = advice(IntegratorKind::kGear5, std::nullopt, 1e-4);
+  CHECK(light.dt == Approx(0.35 / std::sqrt(4.0 / (2.0 * r) / (4.0 * r) / 1e-4)).epsilon(1e-12));
+  CHECK(light.limit == "the top wall's mass, 0.0001");
+  CHECK(advice(IntegratorKind::kGear5, std::nullopt, 20.0).dt == gear.dt);  // a heavy wall: the contacts
+}
+
+TEST_CASE("health: the grain inside the other is the smaller one, in either order", "[world][health]") {
+  for (const bool small_first : {true, false}) {
+    SceneDef s;
+    const GrainDef big = grain(rectangle(2.0, 2.0), Vec2(0.0, 0.0));
+    const GrainDef small = grain(rectangle(0.2, 0.2), Vec2(0.2, 0.1));
+    s.grains = small_first ? std::vector<GrainDef>{small, big} : std::vector<GrainDef>{big, small};
+    const Result<World> made = World::create(s);
+    REQUIRE(!made);
+    CHECK_THAT(made.error(),
+               Catch::Contains(small_first ? "grain 0 lies inside grain 1" : "grain 1 lies inside grain 0"));
+  }
+}
+
+TEST_CASE(
+    "health: the kinetic-energy limit is in k_n l^2, and a grain pushed into a fixed floor blames gravity",
+    "[world][health]") {
+  // k_n = 1000: two free squares at speed 1.5 carry 1.125 per grain in the scene's units, 1.125e-3
+  // k_n l^2: far below the limit 0.5. At speed 40, 800 = 0.8 k_n l^2: above it.
+  auto ke_run = [](double v) {
+    SceneDef s;
+    s.kn = 1000.0;
+    s.dt = 0.001;
+    s.grains.push_back(grain(rectangle(1.0, 1.0), Vec2(0.0, 0.0), Vec2(v, 0.0)));
+    s.grains.push_back(grain(rectangle(1.0, 1.0), Vec2(0.0, 1e4), Vec2(-v, 0.0)));
+    return World::create(s);
+  };
+  REQUIRE(ke_run(1.5));
+  const Result<World> fast = ke_run(40.0);
+  REQUIRE(!fast);
+  CHECK_THAT(fast.error(), Catch::Contains("runaway kinetic energy, 0.8 k_n l^2 per grain (limit 0.5)"));
+  // Gravity 10 against a fixed floor: the equilibrium overlap m g L_c / k_n = 22.6 is past the grain.
+  SceneDef g;
+  g.gravity = Vec2(0.0, -10.0);
+  g.grains.push_back(grain(rectangle(1.0, 1.0), Vec2(0.0, 0.5)));
+  wall(g, WallSide::kBottom) = fixed_wall(0.0);
+  World w = make_world(g);
+  REQUIRE(!w.advance(1000));
+  CHECK_THAT(w.failure()->message, Catch::Contains("% into the bottom wall"));
+  CHECK_THAT(w.failure()->message,
+             Catch::Contains("likely cause: gravity or the grains' velocities too large"));
+}
+
 TEST_CASE("health: a time step far too large stops the run with the step, the grains and the cause",
           "[world][health]") {
   // A loaded packing at dt = 1: ω dt ≈ 1.4 for its stiffest contacts, far outside Gear-5's

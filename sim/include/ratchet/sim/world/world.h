@@ -43,6 +43,15 @@ struct Failure {
   std::string message;
 };
 
+/// The largest time step this engine recommends for a scene, and what sets it: a fraction of the
+/// stability bounds measured for its integrator (README, The engine: Stability), from the grains'
+/// stiffest contacts, the viscosity on their rotation, and the stress walls' masses.
+struct TimeStepAdvice {
+  double dt = 0.0;    ///< (unit: t_s)
+  std::string limit;  ///< what sets it, e.g. "the stiffest contact, of grain 12"
+  int grain = -1;     ///< the grain that sets it, or −1 (a wall)
+};
+
 /// One active contact, as outputs and measurements see it.
 struct ContactView {
   int i = 0;          ///< grain id
@@ -92,6 +101,8 @@ class World {
   /// own. An exception it throws stops the steps and leaves advance() after the step it followed.
   bool advance(std::int64_t steps, const std::function<bool()>& after_each);
   const std::optional<Failure>& failure() const;
+  /// The recommended time step for this scene (the health check's message names it too).
+  TimeStepAdvice time_step_advice() const;
 
   /// Threads for the contact loop (OpenMP); results are bitwise the same for any count.
   void set_threads(int threads);
