@@ -17,6 +17,7 @@ add_executable(ratchet
   commands/figures.cpp
   commands/render_run.cpp
   commands/inspect.cpp
+  commands/tracked.cpp
   rundir/run_dir.cpp
   commands/bench_contacts.cpp
   commands/bench_step.cpp

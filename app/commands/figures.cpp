@@ -19,6 +19,7 @@
 
 #include "commands/commands.h"
 #include "commands/frame_layers.h"
+#include "commands/tracked.h"
 #include "io/atomic_file.h"
 #include "io/text.h"
 #include "ratchet/render/canvas.h"
@@ -40,6 +41,7 @@ struct FiguresOptions {
   std::string dir;
   int width = 1200, height = 900;
   int cycle = -1;       ///< fig4: the cycle whose ratchet field is drawn (default: the last)
+  int loop_cycle = -1;  ///< fig3b–d: the cycle of the force loops (default: the last tracked)
   double gain = 500.0;  ///< fig4: arrow length per unit of plastic slip (the paper's 500)
   bool dark = false;
 };
@@ -89,7 +91,7 @@ std::pair<std::vector<double>, std::vector<double>> pick(const CsvTable& t, cons
 }
 
 void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
-  const double p0 = run.p0(), mu = run.mu(), t0 = run.t0();
+  const double p0 = run.p0(), mu = run.mu();
   if (!std::isfinite(p0))
     throw UsageError(run.dir().string() + ": the run's scene has no [protocol]: no figures to draw");
   // Figure 1 from series.csv and cycles.csv.
@@ -170,15 +172,30 @@ void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
         "(slope of gamma_N over N >= %d) %.3e per cycle\n",
         run.dir().c_str(), rr.cycles, rr.phi0, rr.z0, rr.cycles, rr.gamma, rr.phi, rr.z, (rr.cycles + 1) / 2,
         rr.rate);
+    // Fig. 5: n_s through the cycles, as the paper's, which reads off it that n_s rises in each
+    // load phase and drops at the turn to unloading: series.csv's rows against the time in cycles,
+    // N = (t − t at N = 0) / 2 t0, with each cycle's mean (cycles.csv) at its middle.
     Plot f5;
-    f5.title = "Fig. 5: fraction of sliding contacts";
-    f5.x.label = "cycles N";
+    f5.title = "Fig. 5: fraction of sliding contacts n_s";
+    f5.x.label = "cycles N (t / 2 t0 from the start of cycling)";
     f5.x.min_step = 1.0;
     f5.y.label = "n_s";
-    auto [n3, ns] = pick(t, "N", "n_s_mean", all);
-    f5.line("mean over the cycle", n3, ns);
-    auto [n4, ns0] = pick(t, "N", "n_s", all);
-    f5.markers("at the unloaded state", n4, ns0).size = 6.0;
+    const std::size_t kn = t.col("N"), kt = t.col("t");
+    double t_start = NAN;
+    for (std::size_t r = 0; r < t.size(); ++r)
+      if (t.num(r, kn) == 0.0) t_start = t.num(r, kt);
+    if (run.has("series.csv") && std::isfinite(t_start)) {
+      const CsvTable& s = run.table("series.csv");
+      const std::size_t stage = s.col("stage"), st = s.col("t"), sn = s.col("n_s");
+      std::vector<double> x, y;
+      for (std::size_t r = 0; r < s.size(); ++r)
+        if (s.text(r, stage) == "cycle" && std::isfinite(s.num(r, sn)))
+          x.push_back((s.num(r, st) - t_start) / (2.0 * run.t0())), y.push_back(s.num(r, sn));
+      f5.line("n_s (series.csv)", x, y).width = 1.2;
+    }
+    auto [n3, ns] = pick(t, "N", "n_s_mean", [&](std::size_t r) { return t.num(r, kn) >= 1.0; });
+    for (double& x : n3) x -= 0.5;
+    f5.markers("mean over cycle N, at N - 1/2", n3, ns).size = 6.0;
     w.plot("fig5", f5);
   } else {
     w.skip("fig1b, fig1d, fig5", "no cycles.csv ([output] cycles)");
@@ -209,65 +226,112 @@ void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
     w.skip("fig3a", "no cycle_contacts.csv ([output] cycle_contacts)");
   }
   if (run.has("tracked.csv")) {
-    const CsvTable& t = run.table("tracked.csv");
-    const std::size_t ci = t.col("i"), cj = t.col("j"), ct = t.col("t_over_t0");
-    std::vector<std::pair<int, int>> pairs;
-    for (std::size_t r = 0; r < t.size(); ++r) {
-      const std::pair<int, int> p(static_cast<int>(t.num(r, ci)), static_cast<int>(t.num(r, cj)));
-      if (std::find(pairs.begin(), pairs.end(), p) == pairs.end()) pairs.push_back(p);
-    }
-    const char* names[] = {"fig3b", "fig3c"};
-    for (std::size_t k = 0; k < 2; ++k) {
-      if (k >= pairs.size()) {
-        w.skip(names[k], "fewer than " + std::to_string(k + 1) + " tracked contacts");
-        continue;
+    const std::vector<TrackedHistory> all = read_tracked(run);
+    // The cycle of the loops: the paper's are of the quasi-periodic regime "after some loading
+    // cycles", one cycle long (dots at t = 0, 0.5 t0, …, 2 t0). Cycle N spans t/t0 in
+    // [2 (N − 1), 2 N]; by default the last one the tracked samples cover whole.
+    double t_end = -INFINITY;
+    for (const TrackedHistory& h : all) t_end = std::max(t_end, h.samples.back().t_over_t0);
+    const int covered = static_cast<int>(std::floor(t_end / 2.0 + 1e-6));
+    const int n = o.loop_cycle > 0 ? o.loop_cycle : std::max(1, covered);
+    if (all.empty()) {
+      w.skip("fig3b-d", "tracked.csv has no samples");
+    } else if (n > std::max(1, covered)) {
+      throw UsageError("--loop-cycle " + std::to_string(n) + ": the tracked contacts cover " +
+                       std::to_string(covered) + (covered == 1 ? " cycle" : " cycles"));
+    } else {
+      const double from = 2.0 * (n - 1), to = 2.0 * n;
+      // The paper's two modes: (b) a contact sliding forward in the load phase and back in the
+      // unload one, (c) one sliding in one phase and sticking in the other. Of the tracked
+      // contacts, the one of each mode that slid most in the cycle; a mode no contact shows is
+      // taken by the contact that slid most of those left.
+      std::vector<std::size_t> order(all.size());
+      for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+      std::vector<SlipTally> tally;
+      for (const TrackedHistory& h : all) tally.push_back(h.between(from, to));
+      std::stable_sort(order.begin(), order.end(),
+                       [&](std::size_t u, std::size_t v) { return tally[u].total() > tally[v].total(); });
+      std::vector<std::size_t> picked;
+      for (const SlipMode want : {SlipMode::kForwardBack, SlipMode::kSlipStick}) {
+        std::size_t best = all.size();
+        for (const std::size_t k : order)
+          if (slip_mode(tally[k]) == want && std::find(picked.begin(), picked.end(), k) == picked.end()) {
+            best = k;
+            break;
+          }
+        if (best == all.size())
+          for (const std::size_t k : order)
+            if (std::find(picked.begin(), picked.end(), k) == picked.end()) {
+              best = k;
+              break;
+            }
+        if (best < all.size()) picked.push_back(best);
       }
-      const auto [i, j] = pairs[k];
-      const auto mine = [&](std::size_t r) {
-        return static_cast<int>(t.num(r, ci)) == i && static_cast<int>(t.num(r, cj)) == j &&
-               t.num(r, ct) <= 4.0;
+      const auto mode_words = [](const SlipTally& s) {
+        switch (slip_mode(s)) {
+          case SlipMode::kForwardBack:
+            return std::string("slides forward and back");
+          case SlipMode::kSlipStick:
+            return std::string("slip-stick (slides one way, sticks in between)");
+          case SlipMode::kSticks:
+            break;
+        }
+        return std::string("does not slide");
       };
-      Plot p;
-      p.title = std::string("Fig. 3") + static_cast<char>('b' + k) + ": force loop of contact " +
-                std::to_string(i) + ":" + std::to_string(j) + ", first two cycles";
-      p.x.label = "normal force f_n (k_n l)";
-      p.y.label = "tangential force f_t (k_n l)";
-      auto [fn, ft] = pick(t, "fn", "ft", mine);
-      p.line("(f_n, f_t)", fn, ft).width = 1.5;
-      // Dots at t = 0, t0/2, t0, … (the samples nearest to them).
-      std::vector<double> dx, dy;
-      std::vector<std::string> labels;
-      for (int h = 0; h <= 8; ++h) {
-        double best = 1e300;
-        std::size_t at = t.size();
-        for (std::size_t r = 0; r < t.size(); ++r)
-          if (mine(r) && std::abs(t.num(r, ct) - 0.5 * h) < best)
-            best = std::abs(t.num(r, ct) - 0.5 * h), at = r;
-        if (at == t.size() || best > 0.05) continue;
-        dx.push_back(t.num(at, t.col("fn"))), dy.push_back(t.num(at, t.col("ft")));
-        labels.push_back(format("%g", 0.5 * h) + " t0");
+      const char* names[] = {"fig3b", "fig3c"};
+      for (std::size_t k = 0; k < 2; ++k) {
+        if (k >= picked.size()) {
+          w.skip(names[k], "fewer than " + std::to_string(k + 1) + " tracked contacts");
+          continue;
+        }
+        const TrackedHistory& h = all[picked[k]];
+        const std::string id = std::to_string(h.i) + ":" + std::to_string(h.j);
+        Plot p;
+        p.title = std::string("Fig. 3") + static_cast<char>('b' + k) + ": force loop of contact " + id +
+                  " in cycle " + std::to_string(n) + ", " + mode_words(tally[picked[k]]);
+        p.x.label = "normal force f_n (k_n l)";
+        p.y.label = "tangential force f_t (k_n l)";
+        std::vector<double> fn, ft;
+        for (const TrackedSample& m : h.samples)
+          if (m.t_over_t0 >= from - 1e-9 && m.t_over_t0 <= to + 1e-9) fn.push_back(m.fn), ft.push_back(m.ft);
+        p.line("(f_n, f_t)", fn, ft).width = 1.5;
+        // Dots at t = 0, t0/2, …, 2 t0 from the cycle's start (the samples nearest to them).
+        std::vector<double> dx, dy;
+        std::vector<std::string> labels;
+        for (int half = 0; half <= 4; ++half) {
+          const double at_t = from + 0.5 * half;
+          const TrackedSample* best = nullptr;
+          for (const TrackedSample& m : h.samples)
+            if (best == nullptr || std::abs(m.t_over_t0 - at_t) < std::abs(best->t_over_t0 - at_t)) best = &m;
+          if (best == nullptr || std::abs(best->t_over_t0 - at_t) > 0.05) continue;
+          dx.push_back(best->fn), dy.push_back(best->ft);
+          labels.push_back(half == 0 ? std::string("0") : format("%g", 0.5 * half) + " t0");
+        }
+        p.markers("t = 0, 0.5 t0, …, 2 t0 into cycle " + std::to_string(n), dx, dy).labels = labels;
+        const double fmax = fn.empty() ? 1.0 : *std::max_element(fn.begin(), fn.end());
+        if (std::isfinite(mu)) {
+          p.through(0.0, 0.0, fmax, mu * fmax, "|f_t| = μ f_n").ray = true;
+          p.through(0.0, 0.0, fmax, -mu * fmax).ray = true;
+        }
+        w.plot(names[k], p);
+        // Fig. 3d: ξ(t) of the contact of Fig. 3c, as the paper's (of 3b when only one is tracked),
+        // over all its samples, with the cycle of the loops marked.
+        if (k == std::min<std::size_t>(1, picked.size() - 1)) {
+          Plot x;
+          x.title = "Fig. 3d: plastic slip of contact " + id + " (cycle " + std::to_string(n) + " of Fig. 3" +
+                    static_cast<char>('b' + k) + " between the marks)";
+          x.x.label = "t / t0";
+          x.y.label = "plastic slip ξ (l)";
+          std::vector<double> tt, xi;
+          for (const TrackedSample& m : h.samples) tt.push_back(m.t_over_t0), xi.push_back(m.xi);
+          x.line("ξ(t)", tt, xi);
+          x.vline(from, "cycle " + std::to_string(n));
+          x.vline(to);
+          w.plot("fig3d", x);
+        }
       }
-      p.markers("t = 0, t0/2, …", dx, dy).labels = labels;
-      const double fmax = fn.empty() ? 1.0 : *std::max_element(fn.begin(), fn.end());
-      if (std::isfinite(mu)) {
-        p.through(0.0, 0.0, fmax, mu * fmax, "|f_t| = μ f_n").ray = true;
-        p.through(0.0, 0.0, fmax, -mu * fmax).ray = true;
-      }
-      w.plot(names[k], p);
-      // Fig. 3d: ξ(t) of the contact of Fig. 3c, as the paper's (of 3b when only one is tracked).
-      if (k == std::min<std::size_t>(1, pairs.size() - 1)) {
-        Plot x;
-        x.title = "Fig. 3d: plastic slip of contact " + std::to_string(i) + ":" + std::to_string(j);
-        x.x.label = "t / t0";
-        x.y.label = "plastic slip ξ (l)";
-        auto [tt, xi] = pick(t, "t_over_t0", "xi", [&](std::size_t r) {
-          return static_cast<int>(t.num(r, ci)) == i && static_cast<int>(t.num(r, cj)) == j;
-        });
-        x.line("ξ(t)", tt, xi);
-        w.plot("fig3d", x);
-      }
+      std::printf("  fig3b-d: cycle %d of %d (--loop-cycle)\n", n, std::max(1, covered));
     }
-    (void)t0;
   } else {
     w.skip("fig3b-d", "no tracked.csv ([output] track or track_auto)");
   }
@@ -366,20 +430,23 @@ void sweep_figures(const fs::path& dir, Writer& w) {
     w.skip("fig2", "no positive rates in rates.csv");
   // γ_N and n_s per amplitude, first seed.
   Plot b, f5;
-  b.title = "Fig. 1b: γ_N against N for each amplitude (first sample)";
+  b.title = "Fig. 1b: γ_N against N for each amplitude (first sample): seed";
   b.x.label = "cycles N";
   b.x.min_step = 1.0;
   b.y.label = "γ_N";
-  f5.title = "Fig. 5: fraction of sliding contacts (first sample)";
-  f5.x.label = "cycles N";
+  f5.title = "Fig. 5: fraction of sliding contacts for each amplitude (first sample): seed";
+  f5.x.label = "cycles N (t / 2 t0 from the start of cycling)";
   f5.x.min_step = 1.0;
-  f5.y.label = "n_s (mean over the cycle)";
+  f5.y.label = "n_s";
+  bool means = false;  // a run without series.csv: its cycles' means
   std::vector<std::string> amps;
   int seed0 = -1;
   for (std::size_t r = 0; r < rates.size(); ++r) {
     if (seed0 < 0) seed0 = static_cast<int>(rates.num(r, cs));
     if (static_cast<int>(rates.num(r, cs)) == seed0) amps.push_back(rates.text(r, ca));
   }
+  b.title += " " + std::to_string(seed0);
+  f5.title += " " + std::to_string(seed0);
   for (const std::string& a : amps) {
     const fs::path cycles = dir / ("seed-" + std::to_string(seed0)) / ("amp-" + a) / "cycles.csv";
     std::error_code ec;
@@ -388,9 +455,27 @@ void sweep_figures(const fs::path& dir, Writer& w) {
     const auto all = [](std::size_t) { return true; };
     auto [n, g] = pick(t, "N", "gamma", all);
     b.line("Δσ = " + a + " p0", n, g);
-    auto [n2, ns] = pick(t, "N", "n_s_mean", all);
-    f5.line("Δσ = " + a + " p0", n2, ns);
+    // n_s through the cycles (series.csv, as the run's Fig. 5) where the run wrote it, else the
+    // cycles' means.
+    const fs::path run_dir = cycles.parent_path();
+    std::vector<double> x, y;
+    double t_start = NAN;
+    for (std::size_t r = 0; r < t.size(); ++r)
+      if (t.num(r, t.col("N")) == 0.0) t_start = t.num(r, t.col("t"));
+    if (fs::exists(run_dir / "series.csv", ec) && std::isfinite(t_start)) {
+      const RunDir one(run_dir.string());
+      const CsvTable& sr = one.table("series.csv");
+      const std::size_t stage = sr.col("stage"), st = sr.col("t"), sn = sr.col("n_s");
+      for (std::size_t r = 0; r < sr.size(); ++r)
+        if (sr.text(r, stage) == "cycle" && std::isfinite(sr.num(r, sn)))
+          x.push_back((sr.num(r, st) - t_start) / (2.0 * one.t0())), y.push_back(sr.num(r, sn));
+    } else {
+      std::tie(x, y) = pick(t, "N", "n_s_mean", all);
+      means = true;
+    }
+    f5.line("Δσ = " + a + " p0", x, y);
   }
+  if (means) f5.y.label = "n_s (some runs: the mean over each cycle)";
   // γ_N grows with the amplitude by orders of magnitude: on a linear axis the small amplitudes lie
   // flat on zero. A log axis when every γ_N after the first cycle is positive (N = 0, γ = 0, has no
   // place on it and is left out of the line).
@@ -445,6 +530,9 @@ void add_figures_command(CLI::App& app, Runner& run) {
       ->check(CLI::Range(240, 8192))
       ->capture_default_str();
   sub->add_option("--cycle", o->cycle, "Fig. 4: the cycle whose ratchet field is drawn (default: the last)")
+      ->check(CLI::Range(1, 100000000));
+  sub->add_option("--loop-cycle", o->loop_cycle,
+                  "Fig. 3b-d: the cycle of the force loops (default: the last the tracked contacts cover)")
       ->check(CLI::Range(1, 100000000));
   sub->add_option("--gain", o->gain, "Fig. 4: arrow length per unit of plastic slip")
       ->check(positive_number())

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "commands/commands.h"
+#include "commands/tracked.h"
 #include "io/text.h"
 #include "ratchet/render/canvas.h"
 #include "ratchet/render/plot.h"
@@ -31,93 +32,46 @@ struct InspectOptions {
   std::string out;  ///< default RUN_DIR/inspect
 };
 
-struct Sample {
-  double t_over_t0, fn, ft, xi;
-  int cycle;
-  bool sliding;
-  bool formed;  ///< the contact's memory started again since the sample before (tracked.csv `formed`)
-};
-
-struct History {
-  int i = 0, j = 0;
-  std::vector<Sample> samples;
-  /// net: the sum of ξ's changes between samples, but for those across a break of the contact
-  /// (its memory, ξ, started again there: the change is memory lost, not slip).
-  double net = 0.0, net_per_cycle = 0.0, forward = 0.0, back = 0.0, sliding_fraction = 0.0;
-  int cycles = 0, breaks = 0;
-};
-
-std::vector<History> read_histories(const RunDir& run) {
-  const CsvTable& t = run.table("tracked.csv");
-  const std::size_t ci = t.col("i"), cj = t.col("j"), ct = t.col("t_over_t0"), cfn = t.col("fn"),
-                    cft = t.col("ft"), cxi = t.col("xi"), cc = t.col("cycle"), cs = t.col("sliding");
-  const bool has_formed = t.has("formed");  // absent in runs of older versions
-  const std::size_t cf = has_formed ? t.col("formed") : 0;
-  std::vector<History> out;
-  for (std::size_t r = 0; r < t.size(); ++r) {
-    const int i = static_cast<int>(t.num(r, ci)), j = static_cast<int>(t.num(r, cj));
-    auto it = std::find_if(out.begin(), out.end(), [&](const History& h) { return h.i == i && h.j == j; });
-    if (it == out.end()) out.push_back({i, j, {}}), it = out.end() - 1;
-    it->samples.push_back({t.num(r, ct), t.num(r, cfn), t.num(r, cft), t.num(r, cxi),
-                           static_cast<int>(t.num(r, cc)), t.text(r, cs) == "1",
-                           has_formed && t.text(r, cf) == "1"});
-  }
-  for (History& h : out) {
-    const Sample &a = h.samples.front(), &b = h.samples.back();
-    h.cycles = std::max(1, static_cast<int>(std::floor((b.t_over_t0 - a.t_over_t0) / 2.0 + 1e-9)));
-    int sliding = 0;
-    for (std::size_t k = 1; k < h.samples.size(); ++k) {
-      sliding += h.samples[k].sliding;
-      if (h.samples[k].formed) {
-        ++h.breaks;
-        continue;
-      }
-      const double d = h.samples[k].xi - h.samples[k - 1].xi;
-      (d > 0 ? h.forward : h.back) += std::abs(d);
-      h.net += d;
-    }
-    h.net_per_cycle = h.net / ((b.t_over_t0 - a.t_over_t0) / 2.0);
-    h.sliding_fraction =
-        h.samples.size() > 1 ? static_cast<double>(sliding) / static_cast<double>(h.samples.size() - 1) : 0.0;
-  }
-  return out;
-}
-
 /// The paragraph: how the contact slides and what it accumulates.
-std::string summary(const History& h, double t0) {
-  const double total = h.forward + h.back;
+std::string summary(const TrackedHistory& h, double t0) {
+  const SlipTally& s = h.all;
   std::string mode;
-  if (total == 0.0 || h.sliding_fraction == 0.0) {
-    mode = "never reached the Coulomb limit: it sticks, and its plastic slip does not change";
-  } else if (std::min(h.forward, h.back) > 0.1 * total) {
-    mode = "slides forward and back: in " + format("%.0f", 100.0 * h.sliding_fraction) +
-           " % of the samples it is at the Coulomb limit, with " + format("%.3g", h.forward) +
-           " l of forward and " + format("%.3g", h.back) + " l of backward slip";
-  } else {
-    const bool fwd = h.forward >= h.back;
-    mode = std::string("slides in one direction (") + (fwd ? "forward" : "backward") +
-           ") and sticks in between (slip-stick): at the Coulomb limit in " +
-           format("%.0f", 100.0 * h.sliding_fraction) + " % of the samples, " +
-           format("%.3g", std::max(h.forward, h.back)) + " l of " + (fwd ? "forward" : "backward") +
-           " slip against " + format("%.3g", std::min(h.forward, h.back)) + " l " +
-           (fwd ? "backward" : "forward");
+  switch (slip_mode(s)) {
+    case SlipMode::kSticks:
+      mode = "never reached the Coulomb limit: it sticks, and its plastic slip does not change";
+      break;
+    case SlipMode::kForwardBack:
+      mode = "slides forward and back: in " + format("%.0f", 100.0 * s.sliding_fraction) +
+             " % of the samples it is at the Coulomb limit, with " + format("%.3g", s.forward) +
+             " l of forward and " + format("%.3g", s.back) + " l of backward slip";
+      break;
+    case SlipMode::kSlipStick: {
+      const bool fwd = s.forward >= s.back;
+      mode = std::string("slides in one direction (") + (fwd ? "forward" : "backward") +
+             ") and sticks in between (slip-stick): at the Coulomb limit in " +
+             format("%.0f", 100.0 * s.sliding_fraction) + " % of the samples, " +
+             format("%.3g", std::max(s.forward, s.back)) + " l of " + (fwd ? "forward" : "backward") +
+             " slip against " + format("%.3g", std::min(s.forward, s.back)) + " l " +
+             (fwd ? "backward" : "forward");
+      break;
+    }
   }
-  const Sample &a = h.samples.front(), &b = h.samples.back();
+  const TrackedSample &a = h.samples.front(), &b = h.samples.back();
   return "Contact " + std::to_string(h.i) + ":" + std::to_string(h.j) +
          ", followed from t = " + format("%.3g", a.t_over_t0) + " t0 to " + format("%.3g", b.t_over_t0) +
          " t0 (" + std::to_string(h.samples.size()) + " samples, t0 = " + format("%g", t0) + " t_s), " +
          mode +
-         (h.breaks > 0 ? "; it opened and closed again " + std::to_string(h.breaks) +
-                             (h.breaks == 1 ? " time" : " times") + ", its slip counted while closed"
+         (s.breaks > 0 ? "; it opened and closed again " + std::to_string(s.breaks) +
+                             (s.breaks == 1 ? " time" : " times") + ", its slip counted while closed"
                        : std::string()) +
-         ". Its net plastic slip is " + format("%.3e", h.net) + " l, " + format("%.3e", h.net_per_cycle) +
+         ". Its net plastic slip is " + format("%.3e", s.net) + " l, " + format("%.3e", h.net_per_cycle) +
          " l per cycle" +
-         (std::abs(h.net_per_cycle) > 0.0 && std::min(h.forward, h.back) > 0.1 * total
+         (std::abs(h.net_per_cycle) > 0.0 && slip_mode(s) == SlipMode::kForwardBack
               ? ": it ratchets (forward and back slips that do not cancel)."
               : ".");
 }
 
-void write_contact(const History& h, double mu, const fs::path& out, render::Canvas& canvas) {
+void write_contact(const TrackedHistory& h, double mu, const fs::path& out, render::Canvas& canvas) {
   const std::string base = "contact-" + std::to_string(h.i) + "-" + std::to_string(h.j);
   render::Plot loop;
   loop.title = "Force loop of contact " + std::to_string(h.i) + ":" + std::to_string(h.j);
@@ -126,7 +80,7 @@ void write_contact(const History& h, double mu, const fs::path& out, render::Can
   std::vector<double> fn, ft, dx, dy, t, xi;
   std::vector<std::string> labels;
   double next_dot = std::ceil(h.samples.front().t_over_t0 * 2.0 - 1e-9) / 2.0 + 0.0;  // + 0.0: no "-0"
-  for (const Sample& s : h.samples) {
+  for (const TrackedSample& s : h.samples) {
     fn.push_back(s.fn), ft.push_back(s.ft), t.push_back(s.t_over_t0), xi.push_back(s.xi);
     if (s.t_over_t0 >= next_dot - 1e-9 && dx.size() < 40) {
       dx.push_back(s.fn), dy.push_back(s.ft), labels.push_back(format("%g", next_dot) + " t0");
@@ -155,12 +109,12 @@ int run_inspect(const InspectOptions& o) {
   run.warn_if_unfinished("inspect");
   if (!run.has("tracked.csv"))
     throw UsageError(o.dir + ": no tracked.csv: the run tracked no contacts ([output] track or track_auto)");
-  std::vector<History> all = read_histories(run);
+  std::vector<TrackedHistory> all = read_tracked(run);
   if (all.empty())
     throw UsageError(o.dir +
                      ": tracked.csv has no samples (the run tracked no contact, or had not reached its "
                      "cycles)");
-  std::vector<History> chosen;
+  std::vector<TrackedHistory> chosen;
   if (!o.contact.empty()) {
     int i = -1, j = -1, used = 0;
     char colon = 0;
@@ -169,17 +123,17 @@ int run_inspect(const InspectOptions& o) {
       throw UsageError("--contact: \"" + o.contact + "\" is not I:J (two grain ids)");
     if (i > j) std::swap(i, j);
     const auto it =
-        std::find_if(all.begin(), all.end(), [&](const History& h) { return h.i == i && h.j == j; });
+        std::find_if(all.begin(), all.end(), [&](const TrackedHistory& h) { return h.i == i && h.j == j; });
     if (it == all.end()) {
       std::string tracked;
-      for (const History& h : all)
+      for (const TrackedHistory& h : all)
         tracked += (tracked.empty() ? "" : ", ") + std::to_string(h.i) + ":" + std::to_string(h.j);
       throw UsageError("--contact " + o.contact + ": not tracked in " + o.dir + " (tracked: " + tracked +
                        ")");
     }
     chosen.push_back(*it);
   } else {
-    std::sort(all.begin(), all.end(), [](const History& a, const History& b) {
+    std::sort(all.begin(), all.end(), [](const TrackedHistory& a, const TrackedHistory& b) {
       return std::abs(a.net_per_cycle) > std::abs(b.net_per_cycle);
     });
     chosen.assign(all.begin(),
@@ -191,7 +145,7 @@ int run_inspect(const InspectOptions& o) {
   const fs::path out = o.out.empty() ? run.dir() / "inspect" : fs::path(o.out);
   fs::create_directories(out);
   render::Canvas canvas(1000, 750);
-  for (const History& h : chosen) {
+  for (const TrackedHistory& h : chosen) {
     write_contact(h, run.mu(), out, canvas);
     std::printf("%s\n  wrote %s/contact-%d-%d-{loop,xi}.{png,csv}\n\n", summary(h, run.t0()).c_str(),
                 out.c_str(), h.i, h.j);

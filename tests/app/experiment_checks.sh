@@ -269,6 +269,20 @@ case $check in
     # Fig. 1b's CSV is cycles.csv's (N, gamma): the figure shows the run's data.
     [ "$(grep -v '^#' "$work/A/figures/fig1b.csv" | awk -F, '$1=="γ_N" {print $2 "," $3}')" = \
       "$(rows "$work/A/cycles.csv" | cut -d, -f2,5)" ] || fail "fig1b.csv is not the run's gamma_N"
+    # Fig. 3b-d are of one cycle, by default the last the tracked contacts cover (3 here), with the
+    # five dots at 0, 0.5 t0, ..., 2 t0 into it; --loop-cycle picks another; one past them is refused.
+    head -1 "$work/A/figures/fig3b.csv" | grep -q '^# Fig. 3b: force loop of contact [0-9]*:[0-9]* in cycle 3, ' ||
+      fail "fig3b is not of cycle 3: $(head -1 "$work/A/figures/fig3b.csv")"
+    [ "$(grep -c '^"t = 0, 0.5 t0, …, 2 t0 into cycle 3",' "$work/A/figures/fig3b.csv")" -eq 5 ] || fail "fig3b: not 5 dots"
+    "$ratchet" figures "$work/A" --loop-cycle 1 >/dev/null 2>&1 || fail "--loop-cycle 1 exited $?"
+    head -1 "$work/A/figures/fig3c.csv" | grep -q ' in cycle 1, ' || fail "--loop-cycle 1: $(head -1 "$work/A/figures/fig3c.csv")"
+    "$ratchet" figures "$work/A" --loop-cycle 4 >/dev/null 2>"$work/err.txt"
+    [ $? -eq 2 ] && [ "$(wc -l <"$work/err.txt")" -eq 1 ] && grep -q 'cover 3 cycles' "$work/err.txt" ||
+      fail "--loop-cycle 4: $(cat "$work/err.txt")"
+    # Fig. 5 follows n_s through the cycles: every series.csv row of the cycling stage, then a mean per cycle.
+    [ "$(grep -c '^n_s (series.csv),' "$work/A/figures/fig5.csv")" -eq "$(rows "$work/A/series.csv" | grep -c ',cycle,')" ] ||
+      fail "fig5: not every cycling row of series.csv"
+    [ "$(grep -c '^"mean over cycle N, at N - 1/2",' "$work/A/figures/fig5.csv")" -eq 3 ] || fail "fig5: not 3 cycle means"
     "$ratchet" sweep "$scene" --seeds 1,2 --amplitudes 0,0.01,0.6 --cycles 2 -o "$work/S" >/dev/null 2>&1 || fail "sweep exited $?"
     "$ratchet" figures "$work/S" >"$work/out.txt" 2>&1 || fail "sweep figures exited $?: $(cat "$work/out.txt")"
     for f in fig2 fig1b fig5; do [ -s "$work/S/figures/$f.png" ] && [ -s "$work/S/figures/$f.csv" ] || fail "sweep: no $f"; done

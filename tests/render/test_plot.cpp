@@ -322,6 +322,28 @@ TEST_CASE("plot: a ray is drawn from its first point on, a through line across t
   CHECK(p.csv().find("ray") != std::string::npos);
 }
 
+TEST_CASE("plot: a thick line turning back draws no spike past its turning point", "[render][plot]") {
+  // Up to (1, 1) and straight back down beside itself: joined by the mean of the two segments'
+  // normals, ImGui's polyline shot a spike out beyond y = 1 (fig1c's loops dipped below q = 0).
+  Plot p;
+  p.x.min = 0.0, p.x.max = 2.0, p.y.min = 0.0, p.y.max = 2.0;
+  p.line("q", {0.5, 1.0, 1.02}, {0.0, 1.0, 0.0}).width = 6.0;
+  Canvas c(800, 600);
+  const PlotLayout l = p.layout(c, c.bounds());
+  const Image img = p.render(c);
+  const Palette& pal = palette(Theme::kLight);
+  const PixelPos top = *l.to_pixel(1.0, 1.0);
+  const double half = 0.5 * 6.0 * l.unit;
+  const auto ink = [&](int y0, int y1) {
+    return count(
+        img, [&](Color k) { return near(k, pal.series[0], 60); }, static_cast<int>(top.x) - 40, y0,
+        static_cast<int>(top.x) + 40, y1);
+  };
+  CHECK(ink(static_cast<int>(top.y - half) - 1, static_cast<int>(top.y) + 1) > 0);  // the joint is drawn
+  CHECK(ink(static_cast<int>(top.y - half) - 30, static_cast<int>(top.y - half) - 2) ==
+        0);  // nothing above it
+}
+
 TEST_CASE("plot: a line with points has a marker at each point and each point once in its CSV",
           "[render][plot]") {
   Plot p;

@@ -254,17 +254,39 @@ void draw_ref_line(Canvas& c, const PlotLayout& l, const RefLine& r, Color col) 
 void draw_series(Canvas& c, const PlotLayout& l, const Series& s, Color col, const Palette& pal) {
   const std::size_t n = std::min(s.x.size(), s.y.size());
   if (s.kind == Series::Kind::kLine) {
-    // Polylines broken where a point cannot be shown.
+    // Polylines broken where a point cannot be shown, and at sharp turns: ImGui joins two segments
+    // by the mean of their normals, which at a turn back (a load reversal, say) shoots a spike
+    // out several widths past the data. There the line ends and starts again, and a dot of its
+    // width fills the joint. Points within a quarter pixel of the last one kept add nothing.
     std::vector<PixelPos> run;
+    const double width = s.width * l.unit;
     const auto flush = [&] {
-      if (run.size() >= 2) c.polyline(run, col, s.width * l.unit, false);
+      if (run.size() >= 2) c.polyline(run, col, width, false);
       run.clear();
     };
     for (std::size_t k = 0; k < n; ++k) {
-      if (const auto p = l.to_pixel(s.x[k], s.y[k]))
-        run.push_back(*p);
-      else
+      const auto p = l.to_pixel(s.x[k], s.y[k]);
+      if (!p) {
         flush();
+        continue;
+      }
+      if (!run.empty()) {
+        const PixelPos& b = run.back();
+        const double dx = p->x - b.x, dy = p->y - b.y;
+        if (dx * dx + dy * dy < 0.0625) continue;
+        if (run.size() >= 2) {
+          const PixelPos& a = run[run.size() - 2];
+          const double ux = b.x - a.x, uy = b.y - a.y;
+          const double cosine = (ux * dx + uy * dy) / std::sqrt((ux * ux + uy * uy) * (dx * dx + dy * dy));
+          if (cosine < -0.3) {  // a turn by more than about 107°
+            const PixelPos joint = b;
+            flush();
+            if (width > 1.5) c.fill_circle(joint, 0.5 * width, col);
+            run.push_back(joint);
+          }
+        }
+      }
+      run.push_back(*p);
     }
     flush();
     if (!s.points) return;
