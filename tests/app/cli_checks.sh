@@ -151,7 +151,15 @@ case $check in
     [ "$(grep -c '^[0-9]' "$work/impact/contacts.csv")" -ge 1 ] || fail "impact: no contact rows"
     # lattice: 16 grains and 4 walls every 100 of 75000 steps
     [ "$(grep -c '^[0-9]' "$work/lattice/states.csv")" -eq $((751 * 20)) ] || fail "lattice: wrong number of state rows"
-    grep -q '^75000,1500,wall,top,,3\.4' "$work/lattice/states.csv" || fail "lattice: no top wall row at the end"
+    grep -q '^75000,1500,wall,top,' "$work/lattice/states.csv" || fail "lattice: no top wall row at the end"
+    # MODEL.md case 6: each column carries σ L / 4 (L the box width) through 3 face contacts (L_c = 2R)
+    # and 2 wall contacts (L_c = 4R), each pressed A / a = f L_c / k_n deep: the top wall ends at
+    # 3.5 - 14 σ R L / 4. Within 3e-3 of that compression: the corner overlaps of diagonal
+    # neighbours carry a share of order δ / a (test_analytic.cpp, case 6).
+    awk -F, '$1 == 75000 && $3 == "wall" && $4 == "top" {y = $6} $1 == 75000 && $3 == "wall" && $4 == "right" {x = $5}
+      END {r = 1 / sqrt(atan2(0, -1)); want = 14e-3 * r * (x + 0.5) / 4; got = 3.5 - y
+           if (!(got > 0) || (got - want) / want > 3e-3 || (want - got) / want > 3e-3) {print "compression " got ", analytic " want; exit 1}}' \
+      "$work/lattice/states.csv" || fail "lattice: the top wall is not where the analytic compression puts it"
     # The default run directory is out/<scene file stem>, relative to where ratchet runs.
     (cd "$work" && "$ratchet" run "$scenes/resting_grain.toml" >/dev/null) || fail "run without -o exited $?"
     [ -s "$work/out/resting_grain/states.csv" ] || fail "no default run directory out/resting_grain"

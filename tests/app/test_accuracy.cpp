@@ -60,8 +60,8 @@ TEST_CASE("parse_tolerance reads percentages and fractions, refuses the rest", "
 
 // The CI version of the study: paper_small.toml (64 grains), K = 2 cycles after a 50 t_s hold, the
 // dt sweep (0.1 … 0.00625, both integrators) at t0 = 25, the t0 sweep 25, 50, skins 0.02, 0.1, 0.3,
-// and the reference check (Gear-5 at dt = 0.003125). About 6 s of CPU. One test case without
-// SECTIONs: Catch2 would run the study again for each section.
+// and the reference (Gear-5 at dt = 0.00625, t0 = 50) checked against a run at half its dt, 0.003125. About 6
+// s of CPU. One test case without SECTIONs: Catch2 would run the study again for each section.
 TEST_CASE("the accuracy study on paper_small: convergence, reference, front, skins, cache",
           "[app][accuracy]") {
   const std::filesystem::path dir = RATCHET_ACCURACY_TEST_DIR;

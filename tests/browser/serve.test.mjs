@@ -54,19 +54,10 @@ async function waitFor(what, fn, timeoutMs = 15000, everyMs = 50) {
 }
 
 // [SECTION] the server
-function freePort() {
-  return new Promise((resolve, reject) => {
-    const s = net.createServer();
-    s.on('error', reject);
-    s.listen(0, '127.0.0.1', () => {
-      const { port } = s.address();
-      s.close(() => resolve(port));
-    });
-  });
-}
-
+// A server asked for port 0 takes a free one and prints it; asking for a port found free first
+// would race with any other process taking it in between.
 const servers = [];  // killed at the end whatever happened
-function startServer(target, port, extra = []) {
+function startServer(target, port = 0, extra = []) {
   const proc = spawn(RATCHET, ['serve', target, '--port', String(port), ...extra], {
     cwd: SRC,
     stdio: ['ignore', 'pipe', 'pipe'],
@@ -83,7 +74,9 @@ function startServer(target, port, extra = []) {
     }));
   server.ready = waitFor(`${target} to serve`, () => {
     if (server.code !== null) throw new Error(`ratchet serve exited ${server.code}: ${server.err.trim()}`);
-    return server.out.includes('ratchet serve: http://');
+    const m = /ratchet serve: http:\/\/[^:/]+:(\d+)\//.exec(server.out);
+    if (m) server.port = Number(m[1]);
+    return m !== null;
   }, 60000);
   server.ready.catch(() => {});  // awaited by the caller when it matters
   return server;
@@ -187,9 +180,9 @@ async function measureLatency(page, port, clicks) {
 
 // [SECTION] the checks
 async function liveChecks() {
-  const port = await freePort();
-  const srv = startServer('assets/scenes/paper_small.toml', port);
+  const srv = startServer('assets/scenes/paper_small.toml');
   await srv.ready;
+  const port = srv.port;
   check('serve prints its URL', srv.out.includes(`http://127.0.0.1:${port}/`), srv.out.trim());
   const a = await openBrowser(port);
   let s = await state(port);
@@ -343,9 +336,9 @@ async function replayChecks() {
   const run = spawn(RATCHET, ['run', 'assets/scenes/paper_small.toml', '-o', dir], { cwd: SRC, stdio: 'ignore' });
   const code = await new Promise((resolve) => run.on('exit', resolve));
   if (!check('a recorded run to replay', code === 0, `ratchet run exit ${code}`)) return;
-  const port = await freePort();
-  const srv = startServer(dir, port);
+  const srv = startServer(dir);
   await srv.ready;
+  const port = srv.port;
   const a = await openBrowser(port);
   let s = await state(port);
   check('replay: a recorded run with its cycles', s.mode === 'replay' && s.replay.cycles >= 2, JSON.stringify(s.replay));
@@ -369,9 +362,9 @@ async function replayChecks() {
 // settled into a packing with force chains (or after 40 s of it). The median depends on how busy
 // the machine is; the check only catches what would wait for a whole speed batch (≥ 1 s here).
 async function paperLatency() {
-  const port = await freePort();
-  const srv = startServer('assets/scenes/paper.toml', port);
+  const srv = startServer('assets/scenes/paper.toml');
   await srv.ready;
+  const port = srv.port;
   const a = await openBrowser(port);
   await clickWidget(a.page, port, 'play');
   const speed = (await state(port)).widgets.speed;

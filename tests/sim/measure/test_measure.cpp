@@ -127,19 +127,34 @@ TEST_CASE("packing: Φ equals the covered area of the box, rasterised independen
 }
 
 TEST_CASE("packing: Z and n_s count the grain–grain contacts", "[measure][packing]") {
+  // The reference apart from the engine's contact list: every pair of grains clipped afresh at its
+  // pose (a contact has an overlap area the law acts on: a kind with a reliable normal), and a
+  // contact sliding when its elastic tangential force is at the Coulomb limit μ f_n (to rounding,
+  // 1e-9 relative: the law clips the spring to that limit when it slides, and a sticking contact
+  // of a settled packing is far inside it).
   SceneDef s = voronoi_box(6, 6, 2, 0.0);
   s.gravity = Vec2(0.0, -1e-3);
   World w = make_world(s);
   REQUIRE(w.advance(4000));
   const PackingReading pk = measure_packing(w);
-  int contacts = 0, sliding = 0;
+  int contacts = 0;
+  for (int i = 0; i < w.grain_count(); ++i)
+    for (int j = i + 1; j < w.grain_count(); ++j) {
+      const Overlap o = overlap(s.grains[i].shape, Pose::from(w.position(i), w.angle(i)), s.grains[j].shape,
+                                Pose::from(w.position(j), w.angle(j)));
+      contacts += o.area > 0.0 && (o.normal_is_reliable() || o.kind == OverlapKind::kDegenerate);
+    }
+  const double mu = s.friction->mu;
+  int sliding = 0, at_limit = 0;
   w.for_each_contact([&](const ContactView& c) {
     if (c.wall >= 0) return;
-    ++contacts;
+    at_limit += std::abs(c.ft) >= mu * c.fn * (1.0 - 1e-9);
     sliding += c.sliding;
   });
   REQUIRE(contacts > 20);
   CHECK(pk.contacts == contacts);
-  CHECK(pk.coordination == Approx(2.0 * contacts / 36.0));
-  CHECK(pk.sliding_fraction == Approx(static_cast<double>(sliding) / contacts));
+  CHECK(pk.coordination == Approx(2.0 * contacts / 36.0).epsilon(1e-12));
+  CHECK(at_limit > 0);
+  CHECK(sliding == at_limit);
+  CHECK(pk.sliding_fraction == Approx(static_cast<double>(at_limit) / contacts).epsilon(1e-12));
 }

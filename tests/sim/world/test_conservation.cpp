@@ -106,6 +106,10 @@ TEST_CASE("conservation: frictionless undamped bounces on a wall keep energy wit
   }
   INFO("bounces seen (sampled) " << bounces);
   CHECK(w.step_count() == 1000000);
+  // It bounced: without the floor the energy would be conserved as well, by free flight. A fall of
+  // 0.5 at g = 1e-3 and back takes 2 sqrt(2 · 0.5 / 1e-3) ≈ 63 t_s: about 31 bounces in 2000 t_s;
+  // samples 2 t_s apart see the centroid below its resting height in 19 of them.
+  CHECK(bounces >= 15);
   // Symplectic: the error stays bounded (O((ω dt)²) ≈ 2e-6 of the contact energy, a tiny part of
   // mgh), it does not drift.
   CHECK(worst < 1e-6 * scale);

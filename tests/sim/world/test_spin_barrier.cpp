@@ -56,6 +56,9 @@ TEST_CASE("spin barrier: a long wait (past the spins and yields, asleep) still e
   ratchet::detail::SpinBarrier barrier;
   long seen = 0;
   long written = 0;
+  // Taken before the late thread exists, so that the wait measured cannot be shorter than its 40 ms
+  // sleep, however the threads are scheduled.
+  const auto t0 = std::chrono::steady_clock::now();
   std::thread late([&] {
     barrier.set_team(2);
     int sense = 0;
@@ -65,7 +68,6 @@ TEST_CASE("spin barrier: a long wait (past the spins and yields, asleep) still e
   });
   barrier.set_team(2);
   int sense = 0;
-  const auto t0 = std::chrono::steady_clock::now();
   barrier.wait(sense);
   seen = written;
   const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
