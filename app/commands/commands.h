@@ -9,6 +9,11 @@
 
 namespace ratchet::app {
 
+/// A prepared sample above this volume fraction has packed back into its Voronoi tessellation
+/// (the paper's samples: Φ0 = 0.845; a disordered packing here, 0.90–0.92): `sweep` and
+/// `figures` say so.
+constexpr double kTiled = 0.99;
+
 using Runner = std::function<int()>;
 
 /// Bad usage or bad input found after parsing: printed as one line, exit code 2.

@@ -385,6 +385,9 @@ void sweep_figures(const fs::path& dir, Writer& w) {
   std::map<int, std::pair<std::vector<double>, std::vector<double>>> by_seed;
   int dropped = 0;
   std::map<int, double> unloaded;  // the control without load cycles (amplitude 0): the creep floor
+  // Samples whose grains fitted back into their tessellation (Φ0 > kTiled): no voids, far lower
+  // rates than a disordered packing's; said in their legend entries, as sweep's table says.
+  std::map<int, double> tiled;
   // A run that did not complete has no rate (rates.csv's status; absent in sweeps of older versions).
   const bool has_status = rates.has("status");
   int unfinished = 0;
@@ -404,6 +407,8 @@ void sweep_figures(const fs::path& dir, Writer& w) {
     }
     auto& [x, y] = by_seed[static_cast<int>(rates.num(r, cs))];
     x.push_back(a), y.push_back(rate);
+    if (rates.has("phi_0") && rates.num(r, rates.col("phi_0")) > kTiled)
+      tiled[static_cast<int>(rates.num(r, cs))] = rates.num(r, rates.col("phi_0"));
   }
   // Each sample's unloaded control in the colour of its markers.
   const std::vector<render::Color>& colors = w.colors().series;
@@ -411,7 +416,11 @@ void sweep_figures(const fs::path& dir, Writer& w) {
   int m = 0;
   for (auto& [seed, xy] : by_seed) {
     const render::Color c = colors[static_cast<std::size_t>(m) % colors.size()];
-    f2.markers("sample " + std::to_string(seed), xy.first, xy.second, static_cast<render::Marker>(m++ % 6))
+    const std::string note =
+        tiled.count(seed) ? " (Φ0 = " + format("%.4f", tiled[seed]) + ": fitted back into its tessellation)"
+                          : "";
+    f2.markers("sample " + std::to_string(seed) + note, xy.first, xy.second,
+               static_cast<render::Marker>(m++ % 6))
         .color = c;
     color_of[seed] = c;
   }

@@ -76,10 +76,6 @@ std::string amp_name(double a) {
   return "amp-" + amp_text(a);
 }
 
-/// A prepared sample above this volume fraction has packed back into its Voronoi tessellation
-/// (the paper's samples: Φ0 = 0.845; a disordered packing here, 0.90–0.92).
-constexpr double kTiled = 0.99;
-
 /// What a run directory says about itself: "completed", "running" (resumable) or "" (nothing).
 std::string run_status(const fs::path& dir) {
   std::error_code ec;

@@ -291,6 +291,10 @@ case $check in
       <(grep -v '^#' "$work/S/rates.csv" | tail -n +2) | sort >"$work/want.txt"
     grep '^reference: sample' "$work/S/figures/fig2.csv" | sort >"$work/got.txt"
     [ -s "$work/want.txt" ] && cmp -s "$work/want.txt" "$work/got.txt" || fail "fig2: the unloaded controls are not lines at their rates"
+    # A sample whose grains fitted back into their tessellation (phi_0 > 0.99) says so in fig2's legend.
+    want=$(grep -v '^#' "$work/S/rates.csv" | awk -F, 'NR > 1 && $6 > 0.99 && $1 > 0 {print "sample " $2 " (Φ0 = "}' | sort -u)
+    got=$(grep -v '^#' "$work/S/figures/fig2.csv" | grep -o '^"\?sample [0-9]* (Φ0 = ' | tr -d '"' | sort -u)
+    [ "$want" = "$got" ] || fail "fig2: tiled samples in the legend: $got, want $want"
     "$ratchet" figures "$work/nosuch" >/dev/null 2>"$work/err.txt"
     [ $? -eq 2 ] && [ "$(wc -l <"$work/err.txt")" -eq 1 ] || fail "a missing directory: not exit 2 with one line"
     exit 0 ;;
