@@ -902,9 +902,24 @@ bool World::Impl::check_health() {
   };
   if (bad_pair >= 0) {
     return fail([&](std::ostream& why) {
-      const std::uint32_t i = detail::key_first(nl.keys[bad_pair]), j = detail::key_second(nl.keys[bad_pair]);
-      const double frac = pair_out[bad_pair].area / std::min(area[i], area[j]);
-      if (pair_out[bad_pair].area >= OverlapTolerance::kContainment * std::min(area[i], area[j])) {
+      // The contact loop kept the first pair too deep; the message names the deepest (the first
+      // of equals), which is where the trouble is worst, and how many more there are.
+      const double limit = scene.health.max_overlap_fraction;
+      auto fraction = [&](std::size_t p) {
+        const std::uint32_t u = detail::key_first(nl.keys[p]), v = detail::key_second(nl.keys[p]);
+        return pair_out[p].area / std::min(area[u], area[v]);
+      };
+      auto deepest = static_cast<std::size_t>(bad_pair);
+      int too_deep = 0;
+      for (std::size_t p = 0; p < nl.keys.size(); ++p) {
+        const double f = fraction(p);
+        too_deep += f > limit;
+        if (f > fraction(deepest)) deepest = p;
+      }
+      const std::uint32_t i = detail::key_first(nl.keys[deepest]), j = detail::key_second(nl.keys[deepest]);
+      const double frac = fraction(deepest);
+      if (too_deep > 1) why << "of " << too_deep << " contacts deeper than the limit, the deepest: ";
+      if (pair_out[deepest].area >= OverlapTolerance::kContainment * std::min(area[i], area[j])) {
         const bool i_inside = area[i] <= area[j];  // the smaller one (the first of equals)
         why << "grain " << (i_inside ? i : j) << " lies inside grain " << (i_inside ? j : i) << "; ";
       } else {
@@ -916,9 +931,19 @@ bool World::Impl::check_health() {
   }
   if (bad_wall >= 0) {
     return fail([&](std::ostream& why) {
-      const auto i = bad_wall / kWallCount;
-      const auto k = static_cast<WallSide>(bad_wall % kWallCount);
-      why << "grain " << i << " is " << wall_out[bad_wall].area / area[i] * 100.0 << " % into the "
+      // As for the pairs: the deepest grain–wall contact (the first of equals), and how many more.
+      const double limit = scene.health.max_overlap_fraction;
+      auto deepest = static_cast<std::size_t>(bad_wall);
+      int too_deep = 0;
+      for (std::size_t slot = 0; slot < wall_out.size(); ++slot) {
+        const double f = wall_out[slot].area / area[slot / kWallCount];
+        too_deep += f > limit;
+        if (f > wall_out[deepest].area / area[deepest / kWallCount]) deepest = slot;
+      }
+      const auto i = deepest / kWallCount;
+      const auto k = static_cast<WallSide>(deepest % kWallCount);
+      if (too_deep > 1) why << "of " << too_deep << " grains deeper than the limit in a wall, the deepest: ";
+      why << "grain " << i << " is " << wall_out[deepest].area / area[i] * 100.0 << " % into the "
           << to_string(k) << " wall (limit " << scene.health.max_overlap_fraction * 100.0 << " %); ";
       // What pushes a grain into this wall: its load, its motion, or (a fixed wall) the grains.
       std::string cause;

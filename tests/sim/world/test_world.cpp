@@ -450,6 +450,19 @@ TEST_CASE("health: the grain inside the other is the smaller one, in either orde
   }
 }
 
+TEST_CASE("health: of several contacts too deep, the message names the deepest", "[world][health]") {
+  // Unit squares side by side: grains 0 and 1 overlap by 21 % of a grain, 2 and 3 by 30 %.
+  SceneDef s;
+  s.grains.push_back(grain(rectangle(1.0, 1.0), Vec2(0.0, 0.0)));
+  s.grains.push_back(grain(rectangle(1.0, 1.0), Vec2(0.79, 0.0)));
+  s.grains.push_back(grain(rectangle(1.0, 1.0), Vec2(10.0, 0.0)));
+  s.grains.push_back(grain(rectangle(1.0, 1.0), Vec2(10.7, 0.0)));
+  const Result<World> made = World::create(s);
+  REQUIRE(!made);
+  CHECK_THAT(made.error(), Catch::Contains("of 2 contacts deeper than the limit, the deepest: grains 2 and 3 "
+                                           "overlap by 30 % of the smaller grain"));
+}
+
 TEST_CASE(
     "health: the kinetic-energy limit is in k_n l^2, and a grain pushed into a fixed floor blames gravity",
     "[world][health]") {
