@@ -33,13 +33,22 @@ done
 if ((${#missing[@]})); then
   echo "setup: installing ${missing[*]}"
   sudo=()
-  [ "$(id -u)" -eq 0 ] || sudo=(sudo)
+  if [ "$(id -u)" -ne 0 ]; then
+    command -v sudo > /dev/null || {
+      echo "setup: ${missing[*]} must be installed, which needs root or sudo (neither is available)" >&2
+      exit 1
+    }
+    sudo=(sudo)
+  fi
   "${sudo[@]}" apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive "${sudo[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+  # Set under sudo, which drops the caller's environment.
+  "${sudo[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
 build=${RATCHET_BUILD_DIR:-build}
-if [ ! -f "$build/CMakeCache.txt" ]; then
+# Configured when there is no build.ninja: a configure that failed or was interrupted leaves a
+# CMakeCache.txt without one.
+if [ ! -f "$build/build.ninja" ]; then
   cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release
 fi
 cmake --build "$build" --parallel "$(nproc)"
@@ -65,12 +74,22 @@ if [ "$mode" = run ]; then
   fi
   "$build/app/ratchet" "${job[@]}"
 else
-  # playwright-core for the browser test, at the version package-lock.json pins; skipped when present.
+  # playwright-core for the browser test, at the version package-lock.json pins (1.61, the last
+  # that runs on Debian 12's Node.js 18); skipped when present. The marker is written after a
+  # complete `npm ci`, so that an interrupted one is done again.
+  node_major=$(node -p 'process.versions.node.split(".")[0]' 2>/dev/null || echo 0)
+  if [ "$node_major" -lt 18 ]; then
+    echo "setup: the browser test needs Node.js 18 or later; $(command -v node || echo 'no node') is $(node --version 2>/dev/null || echo 'missing')" >&2
+    exit 1
+  fi
   (
     cd tests/browser
     want=$(sed -n 's/.*"playwright-core": "\([0-9.]*\)".*/\1/p' package.json)
-    have=$(sed -n 's/.*"version": "\([0-9.]*\)".*/\1/p' node_modules/playwright-core/package.json 2>/dev/null || true)
-    [ "$want" = "$have" ] || npm ci --no-audit --no-fund --loglevel=error
+    have=$(cat node_modules/.ratchet-installed 2>/dev/null || true)
+    if [ "$want" != "$have" ]; then
+      npm ci --no-audit --no-fund --loglevel=error
+      echo "$want" > node_modules/.ratchet-installed
+    fi
   )
   ctest --test-dir "$build" --output-on-failure --parallel "$(nproc)"
 fi

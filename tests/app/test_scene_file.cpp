@@ -599,12 +599,16 @@ TEST_CASE("protocol stages that no run could meet are refused at the key, before
   std::ifstream in(std::string(RATCHET_SCENES_DIR) + "/paper_small.toml");
   REQUIRE(in);
   const std::string paper((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  // paper_small.toml with `from` replaced by `to` (the first occurrence), and its error.
+  // paper_small.toml with `from` replaced by `to` (the first occurrence), and its error; the text
+  // is kept in `text` for at().
+  std::string text, text_at;
+  std::size_t replaced = 0;
   const auto error_with = [&](const std::string& from, const std::string& to) {
-    std::string text = paper;
+    text = paper;
     const std::size_t at = text.find(from);
     REQUIRE(at != std::string::npos);
     text.replace(at, from.size(), to);
+    replaced = at;
     try {
       parse_scene(text, "t.toml");
     } catch (const SceneError& e) {
@@ -612,34 +616,61 @@ TEST_CASE("protocol stages that no run could meet are refused at the key, before
     }
     return std::string("(no error)");
   };
+  // "t.toml:L:C:" of the first line of the last text from the replacement on that starts with
+  // `line` (a table header: the last before it), C the column of its value (after "= "), or 1 for
+  // the header. So the expected locations follow the shipped file.
+  const auto at = [&](const std::string& line) {
+    const bool header = line.rfind("[[", 0) == 0;
+    std::size_t start = 0, found = std::string::npos;
+    for (int number = 1; start < text.size(); ++number) {
+      const std::size_t end = std::min(text.find('\n', start), text.size());
+      if (text.compare(start, line.size(), line) == 0 && (header ? start <= replaced : end >= replaced)) {
+        const std::size_t eq = text.find("= ", start);
+        const std::size_t col = header || eq >= end ? 1 : eq + 2 - start + 1;
+        found = 0;
+        const std::string where = "t.toml:" + std::to_string(number) + ":" + std::to_string(col) + ":";
+        if (!header) return where;
+        text_at = where;
+      }
+      start = end + 1;
+    }
+    if (found == std::string::npos) FAIL("no line " << line);
+    return text_at;
+  };
+  // The error of error_with(from, to), with its location (at(line)) replaced by "@".
+  const auto located = [&](const std::string& from, const std::string& to, const std::string& line) {
+    std::string e = error_with(from, to);
+    const std::string where = at(line);
+    if (e.rfind(where, 0) == 0) e = "@" + e.substr(where.size());
+    return e;
+  };
   // A name goes into stage-<name>.bin: no '/', nothing a file name or a command line would garble.
-  CHECK_THAT(error_with("name = \"settle\"", "name = \"a/b\""),
-             StartsWith("t.toml:47:8: protocol.stage[0].name: \"a/b\": use letters, digits"));
+  CHECK_THAT(located("name = \"settle\"", "name = \"a/b\"", "name = \"a/b\""),
+             StartsWith("@ protocol.stage[0].name: \"a/b\": use letters, digits"));
   CHECK_THAT(error_with("name = \"settle\"", "name = \".hidden\""), Contains("protocol.stage[0].name"));
   CHECK(error_with("name = \"settle\"", "name = \"settle-1.a_b\"") == "(no error)");
   // At rest for longer than the stage may last; the rest checked more rarely than that.
-  CHECK(error_with("hold = 50.0", "hold = 20000.0") ==
-        "t.toml:51:8: protocol.stage[0].hold: 20000 t_s, not less than max_duration = 20000 t_s: the stage "
+  CHECK(located("hold = 50.0", "hold = 20000.0", "hold = 20000.0") ==
+        "@ protocol.stage[0].hold: 20000 t_s, not less than max_duration = 20000 t_s: the stage "
         "could never stay at rest that long");
-  CHECK(
-      error_with("hold = 50.0", "hold = 50.0\ncheck_every = 200001") ==
-      "t.toml:52:15: protocol.stage[0].check_every: 200001 steps of dt = 0.1 t_s, longer than max_duration = "
-      "20000 t_s: the rest would never be checked");
-  CHECK(error_with("hold = 50.0\nmax_duration = 20000.0", "hold = 0.0\nmax_duration = 1.0") ==
-        "t.toml:46:1: protocol.stage[0]: check_every (default): 20 steps of dt = 0.1 t_s, longer than "
+  CHECK(located("hold = 50.0", "hold = 50.0\ncheck_every = 200001", "check_every = 200001") ==
+        "@ protocol.stage[0].check_every: 200001 steps of dt = 0.1 t_s, longer than max_duration = "
+        "20000 t_s: the rest would never be checked");
+  CHECK(located("hold = 50.0\nmax_duration = 20000.0", "hold = 0.0\nmax_duration = 1.0",
+                "[[protocol.stage]]") ==
+        "@ protocol.stage[0]: check_every (default): 20 steps of dt = 0.1 t_s, longer than "
         "max_duration = 1 t_s: the rest would never be checked");
   // Compression is to p0 on every wall: gravity would load the bottom wall with the weight too.
-  CHECK_THAT(error_with("kind = \"compress\"", "kind = \"compress\"\ngravity = true"),
-             StartsWith("t.toml:57:11: protocol.stage[1].gravity: a compress stage has no gravity"));
+  CHECK_THAT(located("kind = \"compress\"", "kind = \"compress\"\ngravity = true", "gravity = true"),
+             StartsWith("@ protocol.stage[1].gravity: a compress stage has no gravity"));
   // Runs beyond 1e15 steps, as run.duration and run.steps.
-  CHECK_THAT(error_with("cycles = 3\nt0 = 200.0", "cycles = 3\nt0 = 1e300"),
-             StartsWith("t.toml:75:10: protocol.stage[3].cycles: 3 cycles of 2 t0 = 2e+300 t_s are"));
+  CHECK_THAT(located("cycles = 3\nt0 = 200.0", "cycles = 3\nt0 = 1e300", "cycles = 3"),
+             StartsWith("@ protocol.stage[3].cycles: 3 cycles of 2 t0 = 2e+300 t_s are"));
   CHECK_THAT(error_with("max_duration = 20000.0", "max_duration = 1e300"),
              Contains("protocol.stage[0].max_duration: is 1e+301 steps of dt = 0.1, too many"));
   // A cycle that is not a whole number of steps: at the stage's t0, not at its header.
-  CHECK_THAT(
-      error_with("cycles = 3\nt0 = 200.0", "cycles = 3\nt0 = 200.03"),
-      StartsWith("t.toml:76:6: protocol stage 'cycle': a cycle (2 t0 = 400.06 t_s) must be a whole number"));
+  CHECK_THAT(located("cycles = 3\nt0 = 200.0", "cycles = 3\nt0 = 200.03", "t0 = 200.03"),
+             StartsWith("@ protocol stage 'cycle': a cycle (2 t0 = 400.06 t_s) must be a whole number"));
 }
 
 TEST_CASE("a time step below 1e-9 t_s is refused at integrator.dt", "[app][scene]") {
