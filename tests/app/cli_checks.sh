@@ -160,6 +160,18 @@ case $check in
       END {r = 1 / sqrt(atan2(0, -1)); want = 14e-3 * r * (x + 0.5) / 4; got = 3.5 - y
            if (!(got > 0) || (got - want) / want > 3e-3 || (want - got) / want > 3e-3) {print "compression " got ", analytic " want; exit 1}}' \
       "$work/lattice/states.csv" || fail "lattice: the top wall is not where the analytic compression puts it"
+    # MODEL.md cases 1, 4 and 5 from what the scenes write, as a user would read them off:
+    # resting_grain: the floor contact's area m g L_c / k_n (L_c = 4R) within 1e-9, its centroid
+    # straight below the grain's (1e-12); incline: |xi_elastic| = m g sin 0.3 / k_t within 1e-6;
+    # tipping (tan β = 1.1 b/h): the block has fallen past its side, |angle| > π/2.
+    awk -F, '$1 == 10000 && $4 == "bottom" {a = $9; cx = $5} END {r = 1 / sqrt(atan2(0, -1)); want = 1e-3 * 4 * r
+      if ((a - want) / want > 1e-9 || (want - a) / want > 1e-9 || cx > 1e-12 || cx < -1e-12) {print a, want, cx; exit 1}}' \
+      "$work/resting_grain/contacts.csv" || fail "resting_grain: the overlap is not m g L_c / k_n below the centroid"
+    awk -F, '$1 == 75000 && $4 == "bottom" {xi = $12} END {want = 1e-3 * sin(0.3) / 0.33; got = xi < 0 ? -xi : xi
+      if ((got - want) / want > 1e-6 || (want - got) / want > 1e-6) {print got, want; exit 1}}' \
+      "$work/incline/contacts.csv" || fail "incline: xi_elastic is not m g sin(beta) / k_t"
+    awk -F, '$1 == 300000 && $3 == "grain" {a = $7} END {if (!(a < -1.5708 || a > 1.5708)) {print a; exit 1}}' \
+      "$work/tipping/states.csv" || fail "tipping: the block did not tip over"
     # The default run directory is out/<scene file stem>, relative to where ratchet runs.
     (cd "$work" && "$ratchet" run "$scenes/resting_grain.toml" >/dev/null) || fail "run without -o exited $?"
     [ -s "$work/out/resting_grain/states.csv" ] || fail "no default run directory out/resting_grain"
