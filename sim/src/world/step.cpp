@@ -995,8 +995,10 @@ bool World::Impl::check_health() {
       int fastest = 0;
       for (int i = 1; i < n; ++i)
         if (g.v[i].squaredNorm() > g.v[fastest].squaredNorm()) fastest = i;
-      why << "runaway kinetic energy, " << ke / n / scene.kn << " k_n l^2 per grain (limit "
-          << scene.health.max_kinetic_energy << "), fastest grain " << fastest << "; " << likely_cause("");
+      // Before any step nothing has run away: the scene starts too fast.
+      why << (step == 0 ? "kinetic energy " : "runaway kinetic energy, ") << ke / n / scene.kn
+          << " k_n l^2 per grain (limit " << scene.health.max_kinetic_energy << "), fastest grain " << fastest
+          << "; " << likely_cause("");
     });
   }
   keep_last_good_shared();

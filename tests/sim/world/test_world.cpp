@@ -479,7 +479,9 @@ TEST_CASE(
   REQUIRE(ke_run(1.5));
   const Result<World> fast = ke_run(40.0);
   REQUIRE(!fast);
-  CHECK_THAT(fast.error(), Catch::Contains("runaway kinetic energy, 0.8 k_n l^2 per grain (limit 0.5)"));
+  CHECK_THAT(
+      fast.error(),
+      Catch::Contains("initial state: step 0 (t = 0): kinetic energy 0.8 k_n l^2 per grain (limit 0.5)"));
   // Gravity 10 against a fixed floor: the equilibrium overlap m g L_c / k_n = 22.6 is past the grain.
   SceneDef g;
   g.gravity = Vec2(0.0, -10.0);
