@@ -69,6 +69,9 @@ struct RunOptions {
 
 constexpr const char* kCheckpoint = "checkpoint.bin";
 constexpr const char* kLastGood = "checkpoint-last-good.bin";
+// That state as tables (written with it).
+constexpr const char* kLastGoodStates = "last-good-states.csv";
+constexpr const char* kLastGoodContacts = "last-good-contacts.csv";
 constexpr const char* kRunJson = "run.json";
 
 /// run.json's stages_done entries (JSON strings, as written) of the stages that ended at or before
@@ -585,6 +588,8 @@ class Run {
     }
     std::error_code ec;
     fs::remove(dir_ / kLastGood, ec);
+    fs::remove(dir_ / kLastGoodStates, ec);
+    fs::remove(dir_ / kLastGoodContacts, ec);
     remove_temporaries();
     // A resumed run goes on past the stage it stopped after, unless that is the stage to stop after
     // again: then it ends as it is (run.json says so again); a stage before it is refused, as
@@ -811,6 +816,23 @@ class Run {
       std::vector<std::uint8_t> e;
       if (exp_) e = exp_->save();
       write_checkpoint(kLastGood, pack_checkpoint(w, exp_ ? &e : nullptr));
+      // The same state as tables a user can read without the engine: every grain and wall, every
+      // contact (the world went back to that state).
+      struct Table {
+        const char *name, *notes, *columns;
+        void (*rows)(const World&, std::string&);
+      };
+      for (const Table& t :
+           {Table{"last-good-states.csv", kStatesNotes, kStatesHeader, append_states},
+            Table{"last-good-contacts.csv", kContactsNotes, kContactsHeader, append_contacts}}) {
+        std::string text = std::string("# ratchet ") + t.name + ": scene \"" + one_line(file_.scene.name) +
+                           "\", the last state that passed a health check (step " +
+                           std::to_string(world_.step_count()) + "), before the numerical failure at step " +
+                           std::to_string(at_step) + " (dt = " + format("%g", file_.scene.dt) + " t_s)\n" +
+                           t.notes + t.columns;
+        t.rows(world_, text);
+        io::write_atomic(dir_ / t.name, text);
+      }
     }
     std::string message = why;
     for (char& ch : message)
@@ -818,9 +840,11 @@ class Run {
     write_json("failed: " + message, numerical ? at_step - 1 : at_step);
     std::fprintf(stderr, "ratchet: %s: %s\n", o_.scene.c_str(), message.c_str());
     if (numerical)
-      std::printf("stopped at step %lld; wrote %s (state of step %lld) and %s\n",
-                  static_cast<long long>(at_step), (dir_ / kLastGood).c_str(),
-                  static_cast<long long>(world_.step_count()), (dir_ / kRunJson).c_str());
+      std::printf(
+          "stopped at step %lld; wrote %s (state of step %lld; as tables: last-good-states.csv, "
+          "last-good-contacts.csv) and %s\n",
+          static_cast<long long>(at_step), (dir_ / kLastGood).c_str(),
+          static_cast<long long>(world_.step_count()), (dir_ / kRunJson).c_str());
     return 1;
   }
 
@@ -1002,7 +1026,7 @@ class Run {
 
   /// Every file name a run writes into its directory (stage checkpoints aside).
   std::vector<std::string> run_files() const {
-    std::vector<std::string> names = {kCheckpoint, kLastGood, kRunJson};
+    std::vector<std::string> names = {kCheckpoint, kLastGood, kLastGoodStates, kLastGoodContacts, kRunJson};
     for (const Csv& c : csvs_) names.push_back(c.name), names.push_back(c.name + ".partial");
     return names;
   }

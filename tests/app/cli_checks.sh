@@ -248,6 +248,14 @@ case $check in
     one_line "$work/err1.txt" "the failed run, after the warning,"
     grep -q "^ratchet: $work/big_dt.toml: step 1 .*time step too large for the stiffest contact, of grain 0: dt <= 0.186 recommended" "$work/err1.txt" || fail "message names no step or time step: $(cat "$work/err.txt")"
     [ -s "$work/f/checkpoint-last-good.bin" ] || fail "no checkpoint-last-good.bin"
+    # The same state as tables: the two grains at step 0 (the last check passed, before step 1 failed),
+    # the step the summary names, and their contact.
+    grep -q 'wrote .*checkpoint-last-good.bin (state of step 0; as tables: last-good-states.csv, last-good-contacts.csv)' "$work/out.txt" ||
+      fail "summary: $(cat "$work/out.txt")"
+    [ "$(grep -c '^0,0,grain,' "$work/f/last-good-states.csv")" -eq 2 ] || fail "last-good-states.csv: $(cat "$work/f/last-good-states.csv")"
+    head -1 "$work/f/last-good-states.csv" | grep -q 'the last state that passed a health check (step 0), before the numerical failure at step 1' ||
+      fail "last-good-states.csv header: $(head -1 "$work/f/last-good-states.csv")"
+    grep -qx 'step,t,i,j,x,y,nx,ny,area,fn,ft,xi_elastic,xi_total,sliding' "$work/f/last-good-contacts.csv" || fail "no last-good-contacts.csv"
     json_field "$work/f" status | grep -q '^"failed: step 1 ' || fail "run.json status $(json_field "$work/f" status)"
     exit 0 ;;
   run_threads_identical)
