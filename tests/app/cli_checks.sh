@@ -170,7 +170,7 @@ case $check in
     awk -F, '$1 == 75000 && $4 == "bottom" {xi = $12} END {want = 1e-3 * sin(0.3) / 0.33; got = xi < 0 ? -xi : xi
       if ((got - want) / want > 1e-6 || (want - got) / want > 1e-6) {print got, want; exit 1}}' \
       "$work/incline/contacts.csv" || fail "incline: xi_elastic is not m g sin(beta) / k_t"
-    awk -F, '$1 == 300000 && $3 == "grain" {a = $7} END {if (!(a < -1.5708 || a > 1.5708)) {print a; exit 1}}' \
+    awk -F, '$1 == 200000 && $3 == "grain" {a = $7} END {if (!(a < -1.5708 || a > 1.5708)) {print a; exit 1}}' \
       "$work/tipping/states.csv" || fail "tipping: the block did not tip over"
     # The default run directory is out/<scene file stem>, relative to where ratchet runs.
     (cd "$work" && "$ratchet" run "$scenes/resting_grain.toml" >/dev/null) || fail "run without -o exited $?"
