@@ -101,6 +101,9 @@ if(RATCHET_FUZZ)
       BINARY_DIR ${CMAKE_BINARY_DIR}/fuzz
       CMAKE_ARGS -DCMAKE_CXX_COMPILER=${RATCHET_CLANGXX} -DCMAKE_BUILD_TYPE=RelWithDebInfo
       CMAKE_GENERATOR ${CMAKE_GENERATOR}
+      # The fuzzer and what it links, not the rest of sim/ (the Voronoi sample's CGAL translation
+      # units take the most time to compile and the fuzzer does not use them).
+      BUILD_COMMAND ${CMAKE_COMMAND} --build <BINARY_DIR> --target fuzz_overlap
       BUILD_ALWAYS ON
       INSTALL_COMMAND "")
     # A short, seeded, bounded run; README says how to run it longer. The committed inputs are

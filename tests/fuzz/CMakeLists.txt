@@ -4,7 +4,9 @@ cmake_minimum_required(VERSION 3.25)
 project(ratchet_fuzz LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
-add_compile_options(-ffp-contract=off -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize=vptr -fno-sanitize-recover=undefined)
+# Warnings as errors, as the main build (clang 14 gives none on these sources).
+add_compile_options(-Wall -Wextra -Wpedantic -Werror -ffp-contract=off -fsanitize=fuzzer-no-link,address,undefined
+                    -fno-sanitize=vptr -fno-sanitize-recover=undefined)
 add_compile_definitions(EIGEN_DONT_VECTORIZE)
 add_link_options(-fsanitize=address,undefined -fno-sanitize=vptr)
 
