@@ -290,7 +290,7 @@ void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
         p.title = std::string("Fig. 3") + static_cast<char>('b' + k) + ": force loop of contact " + id +
                   " in cycle " + std::to_string(n) + ", " + mode_words(tally[picked[k]]);
         p.x.label = "normal force f_n (k_n l)";
-        p.y.label = "tangential force f_t (k_n l)";
+        p.y.label = "tangential force f_t = −k_t ξ_e (k_n l)";
         std::vector<double> fn, ft;
         for (const TrackedSample& m : h.samples)
           if (m.t_over_t0 >= from - 1e-9 && m.t_over_t0 <= to + 1e-9) fn.push_back(m.fn), ft.push_back(m.ft);
