@@ -289,10 +289,14 @@ void wall_loop(World::Impl& w, double dt_memory, World::Impl::Range grains, Thre
       s.inv_length = 1.0 / characteristic_length_wall(w.req[i]);
       s.reduced_mass = stress ? w.mass[i] * wall_mass / (w.mass[i] + wall_mass) : w.mass[i];
       s.velocity = w.vel[i] + w.omega[i] * perp(o.centroid) - wd.v * wall_axis(k);
-      const ContactLaw<kWallFriction, kViscous> law{w.wall_params[k]};
+      // With wall friction in the scene, a wall of its own with μ = 0 still takes the frictionless
+      // law: no tangential memory, no slip, not sliding (the μ = 0 law would keep a spring clamped
+      // at 0 and count every step as sliding, ξ_total growing).
       ContactMemory scratch;
-      ContactMemory& mem = kWallFriction ? w.wall_memory[slot] : scratch;
-      const ContactForce f = law(s, dt_memory, mem);
+      const ContactForce f =
+          kWallFriction && w.wall_params[k].mu > 0.0
+              ? ContactLaw<kWallFriction, kViscous>{w.wall_params[k]}(s, dt_memory, w.wall_memory[slot])
+              : ContactLaw<false, kViscous>{w.wall_params[k]}(s, dt_memory, scratch);
       out.force = f.force;
       out.point = o.centroid;
       out.torque = cross(o.centroid, f.force);

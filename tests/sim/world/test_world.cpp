@@ -367,6 +367,39 @@ TEST_CASE("health: the likely cause is the scene before any step, and not the ti
              "recommended dt <= "));
 }
 
+TEST_CASE("effects: a wall with friction 0 has no slip or sliding when another wall has friction",
+          "[world][effects]") {
+  // A square sliding on a frictionless floor (μ = 0), with a rough wall (μ = 0.5) far away: the
+  // floor contact takes the frictionless law, so it carries no slip and is never "sliding", as when
+  // no wall had friction.
+  auto floor_contact = [](double side_mu) {
+    SceneDef s;
+    s.grains.push_back(grain(rectangle(1.0, 1.0), Vec2(0.0, 0.5), Vec2(0.01, 0.0)));
+    wall(s, WallSide::kBottom) = fixed_wall(0.0, 0.0);
+    wall(s, WallSide::kLeft) = fixed_wall(-10.0, side_mu);
+    s.gravity = Vec2(0.0, -1e-3);
+    s.friction = FrictionDef{0.5, 0.33};
+    World w = make_world(s);
+    REQUIRE(w.advance(500));
+    ContactView floor;
+    int found = 0;
+    w.for_each_contact([&](const ContactView& c) {
+      if (c.wall == static_cast<int>(WallSide::kBottom)) floor = c, ++found;
+    });
+    REQUIRE(found == 1);
+    return floor;
+  };
+  for (const double side_mu : {0.0, 0.5}) {
+    INFO("side wall mu " << side_mu);
+    const ContactView c = floor_contact(side_mu);
+    CHECK(c.fn > 0.0);
+    CHECK(c.xi_total == 0.0);
+    CHECK(c.xi_elastic == 0.0);
+    CHECK(!c.sliding);
+    CHECK(c.ft == 0.0);
+  }
+}
+
 TEST_CASE("effects: without viscosity nothing damps, an absent gravity pulls nothing", "[world][effects]") {
   // Two squares pressed 1 % into each other, closing or at rest. The contact force (its total,
   // along the normal) is evaluated when the world is made, before any step, at the same overlap in
