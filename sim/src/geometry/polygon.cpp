@@ -7,8 +7,10 @@
 namespace ratchet {
 
 namespace {
+// Counted from 0, as the scene file's vertex list and the CSVs count them; said, since a user
+// counting from 1 would look at the wrong one.
 std::string vtx(int k) {
-  return "vertex " + std::to_string(k);
+  return "vertex " + std::to_string(k) + " (from 0)";
 }
 }  // namespace
 

@@ -100,8 +100,18 @@ std::string validate(const SceneDef& s) {
     }
   }
   const auto& w = s.walls;
-  if (w[0] && w[1] && !(w[1]->position > w[0]->position)) return "top wall must be above the bottom wall";
-  if (w[2] && w[3] && !(w[3]->position > w[2]->position)) return "right wall must be right of the left wall";
+  if (w[0] && w[1] && !(w[1]->position > w[0]->position)) {
+    std::ostringstream why;
+    why << "top wall must be above the bottom wall (top at y = " << w[1]->position
+        << ", bottom at y = " << w[0]->position << ")";
+    return why.str();
+  }
+  if (w[2] && w[3] && !(w[3]->position > w[2]->position)) {
+    std::ostringstream why;
+    why << "right wall must be right of the left wall (right at x = " << w[3]->position
+        << ", left at x = " << w[2]->position << ")";
+    return why.str();
+  }
   if (!(s.health.max_overlap_fraction > 0.0) || !(s.health.max_kinetic_energy > 0.0) ||
       s.health.check_every < 1)
     return "health limits must be positive";

@@ -79,7 +79,7 @@ TEST_CASE("polygon: construction refuses bad vertex lists with a reason", "[geom
   fails_with({{0, 0}, {0, 1}, {1, 1}, {1, 0}}, "clockwise");
   fails_with({{0, 0}, {1, 0}, {1, 0}, {0, 1}}, "repeat");
   fails_with({{0, 0}, {0.5, 0}, {1, 0}, {0, 1}}, "collinear");
-  fails_with({{0, 0}, {2, 0}, {1, 0.2}, {2, 2}, {0, 2}}, "not convex");
+  fails_with({{0, 0}, {2, 0}, {1, 0.2}, {2, 2}, {0, 2}}, "not convex at vertex 2 (from 0)");
   fails_with({{0, 0}, {1, 0}, {2, 0}}, "area");
   // Finite vertices whose area (1e400) and moment of inertia are not numbers; 1e70 still is.
   fails_with({{-1e200, -1e200}, {1e200, -1e200}, {1e200, 1e200}, {-1e200, 1e200}}, "too large");

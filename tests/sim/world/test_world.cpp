@@ -367,6 +367,17 @@ TEST_CASE("health: the likely cause is the scene before any step, and not the ti
              "recommended dt <= "));
 }
 
+TEST_CASE("scene: walls in the wrong order are refused with their positions", "[world][scene]") {
+  SceneDef s;
+  s.grains.push_back(grain(rectangle(1.0, 1.0), Vec2(0.0, 5.0)));
+  wall(s, WallSide::kBottom) = fixed_wall(2.0);
+  wall(s, WallSide::kTop) = fixed_wall(1.0);
+  const Result<World> made = World::create(s);
+  REQUIRE(!made);
+  CHECK_THAT(made.error(),
+             Catch::Contains("top wall must be above the bottom wall (top at y = 1, bottom at y = 2)"));
+}
+
 TEST_CASE("effects: a wall with friction 0 has no slip or sliding when another wall has friction",
           "[world][effects]") {
   // A square sliding on a frictionless floor (μ = 0), with a rough wall (μ = 0.5) far away: the
