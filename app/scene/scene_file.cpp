@@ -439,6 +439,8 @@ WallDef read_wall(const Table& t) {
   t.only_if("stress", stress, "mode = \"stress\"");
   t.only_if("mass", stress, "mode = \"stress\"");
   if (stress) t.require("stress", " (mode = \"stress\")");
+  // A moving wall with no speed given would stand still, a fixed wall by another name.
+  if (w.mode == WallMode::kVelocity) t.require("velocity", " (mode = \"velocity\")");
   w.position = *t.number("position", "ℓ");
   w.velocity = t.number("velocity", "ℓ/t_s").value_or(0.0);
   w.stress = t.number("stress", "k_n", Bound::kNonNegative).value_or(0.0);

@@ -277,6 +277,10 @@ TEST_CASE("bad input: each class is one line at the right file:line:column", "[a
           "t.toml:1:1: the top level: missing required table [run] (or a [protocol])");
     CHECK_THAT(error_of(kBase + "[walls.top]\nmode = \"stress\"\nposition = 1\n"),
                StartsWith("t.toml:6:1: [walls.top]: missing required key \"stress\" (mode = \"stress\")"));
+    // A moving wall without its speed would stand still: no silent default.
+    CHECK_THAT(
+        error_of(kBase + "[walls.top]\nmode = \"velocity\"\nposition = 1\n"),
+        StartsWith("t.toml:6:1: [walls.top]: missing required key \"velocity\" (mode = \"velocity\")"));
   }
   SECTION("a key that only belongs with another mode or kind of grains") {
     CHECK_THAT(
