@@ -230,9 +230,9 @@ void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
     // The cycle of the loops: the paper's are of the quasi-periodic regime "after some loading
     // cycles", one cycle long (dots at t = 0, 0.5 t0, …, 2 t0). Cycle N spans t/t0 in
     // [2 (N − 1), 2 N]; by default the last one the tracked samples cover whole.
-    double t_end = -INFINITY;
+    double t_end = 0.0;
     for (const TrackedHistory& h : all) t_end = std::max(t_end, h.samples.back().t_over_t0);
-    const int covered = static_cast<int>(std::floor(t_end / 2.0 + 1e-6));
+    const int covered = static_cast<int>(std::floor(t_end / 2.0 + 1e-6));  // 0 without samples
     const int n = o.loop_cycle > 0 ? o.loop_cycle : std::max(1, covered);
     if (all.empty()) {
       w.skip("fig3b-d", "tracked.csv has no samples");

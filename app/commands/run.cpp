@@ -822,9 +822,8 @@ class Run {
         const char *name, *notes, *columns;
         void (*rows)(const World&, std::string&);
       };
-      for (const Table& t :
-           {Table{"last-good-states.csv", kStatesNotes, kStatesHeader, append_states},
-            Table{"last-good-contacts.csv", kContactsNotes, kContactsHeader, append_contacts}}) {
+      for (const Table& t : {Table{kLastGoodStates, kStatesNotes, kStatesHeader, append_states},
+                             Table{kLastGoodContacts, kContactsNotes, kContactsHeader, append_contacts}}) {
         std::string text = std::string("# ratchet ") + t.name + ": scene \"" + one_line(file_.scene.name) +
                            "\", the last state that passed a health check (step " +
                            std::to_string(world_.step_count()) + "), before the numerical failure at step " +
@@ -840,11 +839,10 @@ class Run {
     write_json("failed: " + message, numerical ? at_step - 1 : at_step);
     std::fprintf(stderr, "ratchet: %s: %s\n", o_.scene.c_str(), message.c_str());
     if (numerical)
-      std::printf(
-          "stopped at step %lld; wrote %s (state of step %lld; as tables: last-good-states.csv, "
-          "last-good-contacts.csv) and %s\n",
-          static_cast<long long>(at_step), (dir_ / kLastGood).c_str(),
-          static_cast<long long>(world_.step_count()), (dir_ / kRunJson).c_str());
+      std::printf("stopped at step %lld; wrote %s (state of step %lld; as tables: %s, %s) and %s\n",
+                  static_cast<long long>(at_step), (dir_ / kLastGood).c_str(),
+                  static_cast<long long>(world_.step_count()), kLastGoodStates, kLastGoodContacts,
+                  (dir_ / kRunJson).c_str());
     return 1;
   }
 

@@ -812,21 +812,20 @@ TimeStepAdvice World::Impl::dt_advice() const {
   // Stress walls: the wall's mass M on the grains along it, ω² = (L / 2R̄) k_w / M with the
   // grain–wall contact's k_w = k_n ē / (4 R̄) (ē, R̄ the grains' means, L the box side).
   // Viscosity: a grain's rotation is damped at about 9 ν for a square (measured), and at
-  // 9 ν (m R² / I) / (m R² / I)_square for a grain of equivalent radius R; Gear-5 is stable to a damping rate
-  // × dt ≈ 0.15 (the lattice at ν = 0.5 settles at dt = 0.02, not at 0.03): 0.1 / rate; Verlet to about 0.6
-  // (settles at 0.1, not at 0.15): 0.4 / rate.
+  // 9 ν (m R² / I) / (m R² / I)_square for a grain of equivalent radius R; Gear-5 is stable to a
+  // damping rate × dt ≈ 0.15 (the lattice at ν = 0.5 settles at dt = 0.02, not at 0.03):
+  // 0.1 / rate; Verlet to about 0.6 (settles at 0.1, not at 0.15): 0.4 / rate.
   const bool verlet = !gear;
   const double elastic = verlet ? 1.0 : 0.35, damped = verlet ? 0.4 : 0.1;
   TimeStepAdvice best{std::numeric_limits<double>::infinity(), "", -1};
-  double edge_sum = 0.0, r_sum = 0.0;
-  double r_mean = 0.0;
+  double edge_sum = 0.0, r_mean = 0.0;
   for (int i = 0; i < n; ++i) r_mean += req[i] / n;
   for (int i = 0; i < n; ++i) {
     const ConvexPolygon& shape = scene.grains[static_cast<std::size_t>(i)].shape;
     double e = 0.0;
     for (int k = 0; k < shape.size(); ++k)
       e = std::max(e, (shape.vertex((k + 1) % shape.size()) - shape.vertex(k)).norm());
-    edge_sum += e, r_sum += req[i];
+    edge_sum += e;
     const double k_face = scene.kn * e / characteristic_length(req[i], r_mean);
     const double dt_i = elastic / std::sqrt(4.0 * k_face / mass[i]);
     if (dt_i < best.dt) best = {dt_i, "the stiffest contact, of grain " + std::to_string(i), i};
@@ -840,7 +839,7 @@ TimeStepAdvice World::Impl::dt_advice() const {
     }
   }
   if (n > 0) {
-    const double e_mean = edge_sum / n, r_mean = r_sum / n;
+    const double e_mean = edge_sum / n;
     for (int k = 0; k < kWallCount; ++k) {
       if (!is_stress_wall(k)) continue;
       const double length = k <= 1 ? wall[3].x - wall[2].x : wall[1].x - wall[0].x;
