@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <tuple>
 #include <vector>
@@ -510,14 +511,20 @@ int run_figures_command(const FiguresOptions& o) {
   const fs::path dir(o.dir);
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) throw UsageError(o.dir + ": no such directory");
-  Writer w(o, dir / "figures");
-  if (fs::exists(dir / "rates.csv", ec)) {
-    sweep_figures(dir, w);
-  } else {
-    const RunDir run(dir);
-    run.warn_if_unfinished("figures");
-    run_figures(run, w, o);
+  const bool sweep = fs::exists(dir / "rates.csv", ec);
+  std::optional<RunDir> run;
+  if (!sweep) {
+    run.emplace(dir);
+    // Refused before DIR/figures is made: a run without a protocol has none to draw.
+    if (!std::isfinite(run->p0()))
+      throw UsageError(run->dir().string() + ": the run's scene has no [protocol]: no figures to draw");
+    run->warn_if_unfinished("figures");
   }
+  Writer w(o, dir / "figures");
+  if (sweep)
+    sweep_figures(dir, w);
+  else
+    run_figures(*run, w, o);
   std::printf("wrote %zu figures into %s:", w.written().size(), w.out().c_str());
   for (const std::string& n : w.written()) std::printf(" %s", n.c_str());
   std::printf(" (each .png with its .csv)\n");

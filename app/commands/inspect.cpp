@@ -107,6 +107,10 @@ int run_inspect(const InspectOptions& o) {
   if (o.contact.empty() == (o.top == 0)) throw UsageError("inspect: give either --contact I:J or --top K");
   const RunDir run(o.dir);
   run.warn_if_unfinished("inspect");
+  if (!run.scene().protocol)
+    throw UsageError(o.dir +
+                     ": a run without a [protocol] tracks no contacts (track and track_auto need one); "
+                     "its contacts.csv holds every contact at its cadence");
   if (!run.has("tracked.csv"))
     throw UsageError(o.dir + ": no tracked.csv: the run tracked no contacts ([output] track or track_auto)");
   std::vector<TrackedHistory> all = read_tracked(run);

@@ -75,6 +75,9 @@ std::vector<Frame> state_frames(const RunDir& run, int every) {
           f.walls[static_cast<std::size_t>(k)] = k <= 1 ? s.num(r, cy) : s.num(r, cx);
     }
   }
+  // The steps contacts.csv was written at: a frame at another step shows no contacts though the
+  // grains had some (a step of the cadence without rows is one without contacts).
+  const std::int64_t every_contacts = run.scene().output.contacts_every;
   if (with_contacts) {
     const CsvTable& c = run.table("contacts.csv");
     const std::size_t ks = c.col("step"), ki = c.col("i"), kj = c.col("j"), kx = c.col("x"), ky = c.col("y"),
@@ -115,9 +118,24 @@ std::vector<Frame> state_frames(const RunDir& run, int every) {
     f.hud.phi = series->num(r, series->col("phi"));
   }
   std::vector<Frame> out;
-  int k = 0;
+  int k = 0, unrecorded = 0;
   for (auto& [step, f] : frames)
-    if (k++ % every == 0) out.push_back(std::move(f));
+    if (k++ % every == 0) {
+      unrecorded += with_contacts && (every_contacts <= 0 || step % every_contacts != 0);
+      out.push_back(std::move(f));
+    }
+  // A frame without contact rows shows none: no chains, 0 contacts, a stress or coordination fill
+  // of 0. Said, so that it is not read as a packing without contacts.
+  if (!with_contacts)
+    std::fprintf(stderr,
+                 "ratchet render: warning: %s has no contacts.csv (the scene's [output] contacts_every): the "
+                 "frames show no contacts, force chains or sliding, and a stress or coordination fill is 0\n",
+                 run.dir().c_str());
+  else if (unrecorded > 0)
+    std::fprintf(stderr,
+                 "ratchet render: warning: %d of %zu frames are at steps contacts.csv was not written at "
+                 "(states_every and contacts_every differ): those show no contacts\n",
+                 unrecorded, out.size());
   return out;
 }
 
@@ -176,6 +194,15 @@ int run_render(const RenderOptions& o) {
   double reference = 0.0;
   for (const Frame& f : frames) reference = std::max(reference, render::mean_normal_force(f));
   if (reference > 0.0) so.layers.force_reference = reference;
+  // One view for the sequence, the union of the frames' bounds: fitted to each frame, a grain
+  // thrown across the box made the view zoom after it (impact.toml: 350 px a side, then 160).
+  std::array<double, 4> view{1e300, 1e300, -1e300, -1e300};
+  for (const Frame& f : frames) {
+    const auto b = f.bounds();
+    view = {std::min(view[0], b[0]), std::min(view[1], b[1]), std::max(view[2], b[2]),
+            std::max(view[3], b[3])};
+  }
+  if (!frames.empty()) so.layers.view_bounds = view;
   // The ratchet arrows at this gain: clipped at the box, a long arrow loses its head.
   if (layers.ratchet) {
     double longest = 0.0, width = 0.0;

@@ -134,6 +134,12 @@ double LiveSim::mu() const {
 Replay::Replay(const std::string& dir) : run_(dir) {
   // A run still going has its tables under working names until its first checkpoint of cycling.
   const bool running = run_.status() == "running";
+  // A replay steps through cycle ends (cycle_grains.csv); a run without a protocol has none.
+  if (!run_.scene().protocol)
+    throw UsageError(dir +
+                     ": a run without a [protocol] has no cycle ends to replay; `ratchet serve SCENE` runs "
+                     "its scene live, `ratchet render " +
+                     dir + "` draws its recorded states");
   if (!running || run_.has("cycle_grains.csv")) cycles_ = run_.frame_cycles();
   if (cycles_.empty())
     throw UsageError(

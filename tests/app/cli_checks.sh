@@ -172,6 +172,21 @@ case $check in
       "$work/incline/contacts.csv" || fail "incline: xi_elastic is not m g sin(beta) / k_t"
     awk -F, '$1 == 200000 && $3 == "grain" {a = $7} END {if (!(a < -1.5708 || a > 1.5708)) {print a; exit 1}}' \
       "$work/tipping/states.csv" || fail "tipping: the block did not tip over"
+    # A run without a [protocol]: figures, inspect and serve refuse it with one line each (exit 2),
+    # saying what serves it instead, and figures makes no DIR/figures first; render draws it with one
+    # view for the sequence, and says so when the run wrote no contacts.csv (lattice).
+    for cmd in "figures $work/lattice:no \[protocol\]: no figures" "inspect $work/lattice --top 1:tracks no contacts" \
+      "serve $work/lattice --port 0:no cycle ends to replay; .ratchet serve SCENE. runs"; do
+      "$ratchet" ${cmd%%:*} >/dev/null 2>"$work/err.txt"
+      rc=$?
+      [ $rc -eq 2 ] && [ "$(wc -l <"$work/err.txt")" -eq 1 ] && grep -q "${cmd#*:}" "$work/err.txt" ||
+        fail "${cmd%%:*}: exit $rc, $(cat "$work/err.txt")"
+    done
+    [ -e "$work/lattice/figures" ] && fail "figures made lattice/figures before refusing"
+    "$ratchet" render "$work/lattice" --every 200 -o "$work/lattice_frames" >/dev/null 2>"$work/err.txt" || fail "render lattice exited $?"
+    grep -q 'has no contacts.csv .*the frames show no contacts' "$work/err.txt" || fail "render lattice: no warning: $(cat "$work/err.txt")"
+    "$ratchet" render "$work/impact" --every 100 -o "$work/impact_frames" >/dev/null 2>"$work/err.txt" || fail "render impact exited $?"
+    [ -s "$work/err.txt" ] && fail "render impact warned: $(cat "$work/err.txt")"
     # The default run directory is out/<scene file stem>, relative to where ratchet runs.
     (cd "$work" && "$ratchet" run "$scenes/resting_grain.toml" >/dev/null) || fail "run without -o exited $?"
     [ -s "$work/out/resting_grain/states.csv" ] || fail "no default run directory out/resting_grain"

@@ -356,3 +356,22 @@ TEST_CASE("layers: a Frame made from a World draws its force network", "[render]
   CHECK(on_ink >= 0.9 * with_contacts);
   CHECK(with_contacts > 20);
 }
+
+TEST_CASE("layers: a fixed view keeps a moving grain's size, where each frame's own bounds zoom",
+          "[render][layers]") {
+  // Two frames of one unit square, the second after it moved 3 ℓ: fitted to each frame alone the
+  // square fills the view in both (same pixel size, but the motion is lost); with one view for the
+  // two (ratchet render's union of the frames' bounds) it keeps its size and is seen to move.
+  Canvas c(800, 600);
+  const Frame a = grains_frame({Vec2(0.0, 0.0)}), b = grains_frame({Vec2(3.0, 0.0)});
+  Layers own = none();
+  own.grains = true;
+  CHECK(pixel_of(c, a, own, Vec2(0.0, 0.0)).x == Approx(pixel_of(c, b, own, Vec2(3.0, 0.0)).x));
+  Layers fixed = own;
+  fixed.view_bounds = std::array<double, 4>{-0.5, -0.5, 3.5, 0.5};
+  const double side_a = pixel_of(c, a, fixed, Vec2(0.5, 0.0)).x - pixel_of(c, a, fixed, Vec2(-0.5, 0.0)).x;
+  const double side_b = pixel_of(c, b, fixed, Vec2(3.5, 0.0)).x - pixel_of(c, b, fixed, Vec2(2.5, 0.0)).x;
+  CHECK(side_a == Approx(side_b));
+  CHECK(pixel_of(c, b, fixed, Vec2(3.0, 0.0)).x - pixel_of(c, a, fixed, Vec2(0.0, 0.0)).x ==
+        Approx(3.0 * side_a));
+}

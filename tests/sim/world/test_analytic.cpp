@@ -182,7 +182,8 @@ TEST_CASE("analytic 5: a b × h block with large friction tips at tan β = b / h
     const double beta = std::atan(ratio * b / h);
     SceneDef s;
     // Placed at its equilibrium depth, so that no bounce rocks it over early.
-    const double depth = g * std::cos(beta) * 4.0 * std::sqrt(b * h / M_PI) / b;
+    const double depth =
+        b * h * g * std::cos(beta) * 4.0 * std::sqrt(b * h / M_PI) / b;  // m g cos β L_c / (k_n b)
     s.grains.push_back(grain(rectangle(b, h), Vec2(0.0, h / 2.0 - depth)));
     wall(s, WallSide::kBottom) = fixed_wall(0.0, mu);
     s.gravity = Vec2(g * std::sin(beta), -g * std::cos(beta));

@@ -11,6 +11,7 @@
 //                 paper's Fig. 4 with gain 500); contacts whose Δξ_cycle is NaN are skipped.
 #pragma once
 
+#include <array>
 #include <optional>
 #include <utility>
 #include <vector>
@@ -43,6 +44,10 @@ struct Layers {
   /// The |f_n| drawn force_width wide (unit: k_n ℓ); when absent, this frame's mean grain–grain
   /// |f_n|. A sequence should fix it, so that a wider chain means a larger force in every frame.
   std::optional<double> force_reference;
+  /// The world rectangle {xmin, ymin, xmax, ymax} the view fits (unit: ℓ); when absent, this
+  /// frame's bounds. A sequence should fix it (the union of its frames'), so that a grain that
+  /// moves is seen to move, not the view to zoom after it.
+  std::optional<std::array<double, 4>> view_bounds;
   bool sliding = true;   ///< a marker at each contact at the Coulomb limit
   bool ratchet = false;  ///< per-cycle plastic-displacement arrows
   double ratchet_gain = 500.0;
