@@ -101,7 +101,9 @@ void draw_hud(Canvas& c, const Frame& f, const FrameLayout& lay, Cursor& at) {
   int sliding = 0, gg = 0;
   for (const FrameContact& k : f.contacts) sliding += k.sliding, gg += k.wall < 0;
   // Two lines: one would shrink to fit the panel. The contacts counted are the grain–grain ones.
-  panel_text(c, lay, {lay.panel.x0, at.y}, std::to_string(f.grains.size()) + " grains", pal.muted, 0.8 * s);
+  panel_text(c, lay, {lay.panel.x0, at.y},
+             std::to_string(f.grains.size()) + (f.grains.size() == 1 ? " grain" : " grains"), pal.muted,
+             0.8 * s);
   at.y += 1.1 * s;
   const std::string counts =
       std::to_string(gg) + " grain-grain contacts, " + std::to_string(sliding) + " sliding";
