@@ -91,6 +91,24 @@ std::pair<std::vector<double>, std::vector<double>> pick(const CsvTable& t, cons
   return {x, y};
 }
 
+// n_s through the cycles, as the paper's Fig. 5: series.csv's rows of the cycling stage against
+// N = (t − t at N = 0) / 2 t0 (cycles.csv's N = 0 row); none without either table or that row.
+std::optional<std::pair<std::vector<double>, std::vector<double>>> ns_through_cycles(const RunDir& run) {
+  if (!run.has("cycles.csv") || !run.has("series.csv")) return std::nullopt;
+  const CsvTable& c = run.table("cycles.csv");
+  double t_start = NAN;
+  for (std::size_t r = 0; r < c.size(); ++r)
+    if (c.num(r, c.col("N")) == 0.0) t_start = c.num(r, c.col("t"));
+  if (!std::isfinite(t_start)) return std::nullopt;
+  const CsvTable& s = run.table("series.csv");
+  const std::size_t stage = s.col("stage"), st = s.col("t"), sn = s.col("n_s");
+  std::pair<std::vector<double>, std::vector<double>> xy;
+  for (std::size_t r = 0; r < s.size(); ++r)
+    if (s.text(r, stage) == "cycle" && std::isfinite(s.num(r, sn)))
+      xy.first.push_back((s.num(r, st) - t_start) / (2.0 * run.t0())), xy.second.push_back(s.num(r, sn));
+  return xy;
+}
+
 void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
   const double p0 = run.p0(), mu = run.mu();
   if (!std::isfinite(p0))
@@ -181,19 +199,8 @@ void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
     f5.x.label = "cycles N (t / 2 t0 from the start of cycling)";
     f5.x.min_step = 1.0;
     f5.y.label = "n_s";
-    const std::size_t kn = t.col("N"), kt = t.col("t");
-    double t_start = NAN;
-    for (std::size_t r = 0; r < t.size(); ++r)
-      if (t.num(r, kn) == 0.0) t_start = t.num(r, kt);
-    if (run.has("series.csv") && std::isfinite(t_start)) {
-      const CsvTable& s = run.table("series.csv");
-      const std::size_t stage = s.col("stage"), st = s.col("t"), sn = s.col("n_s");
-      std::vector<double> x, y;
-      for (std::size_t r = 0; r < s.size(); ++r)
-        if (s.text(r, stage) == "cycle" && std::isfinite(s.num(r, sn)))
-          x.push_back((s.num(r, st) - t_start) / (2.0 * run.t0())), y.push_back(s.num(r, sn));
-      f5.line("n_s (series.csv)", x, y).width = 1.2;
-    }
+    const std::size_t kn = t.col("N");
+    if (auto xy = ns_through_cycles(run)) f5.line("n_s (series.csv)", xy->first, xy->second).width = 1.2;
     auto [n3, ns] = pick(t, "N", "n_s_mean", [&](std::size_t r) { return t.num(r, kn) >= 1.0; });
     for (double& x : n3) x -= 0.5;
     f5.markers("mean over cycle N, at N - 1/2", n3, ns).size = 6.0;
@@ -467,23 +474,9 @@ void sweep_figures(const fs::path& dir, Writer& w) {
     b.line("Δσ = " + a + " p0", n, g);
     // n_s through the cycles (series.csv, as the run's Fig. 5) where the run wrote it, else the
     // cycles' means.
-    const fs::path run_dir = cycles.parent_path();
-    std::vector<double> x, y;
-    double t_start = NAN;
-    for (std::size_t r = 0; r < t.size(); ++r)
-      if (t.num(r, t.col("N")) == 0.0) t_start = t.num(r, t.col("t"));
-    if (fs::exists(run_dir / "series.csv", ec) && std::isfinite(t_start)) {
-      const RunDir one(run_dir.string());
-      const CsvTable& sr = one.table("series.csv");
-      const std::size_t stage = sr.col("stage"), st = sr.col("t"), sn = sr.col("n_s");
-      for (std::size_t r = 0; r < sr.size(); ++r)
-        if (sr.text(r, stage) == "cycle" && std::isfinite(sr.num(r, sn)))
-          x.push_back((sr.num(r, st) - t_start) / (2.0 * one.t0())), y.push_back(sr.num(r, sn));
-    } else {
-      std::tie(x, y) = pick(t, "N", "n_s_mean", all);
-      means = true;
-    }
-    f5.line("Δσ = " + a + " p0", x, y);
+    auto xy = ns_through_cycles(RunDir(cycles.parent_path()));
+    if (!xy) xy = pick(t, "N", "n_s_mean", all), means = true;
+    f5.line("Δσ = " + a + " p0", xy->first, xy->second);
   }
   if (means) f5.y.label = "n_s (some runs: the mean over each cycle)";
   // γ_N grows with the amplitude by orders of magnitude: on a linear axis the small amplitudes lie
