@@ -8,6 +8,15 @@ rm -rf "$work" && mkdir -p "$work"
 fail() { echo "FAIL: $*" >&2; exit 1; }
 json_field() { sed -n "s/^  \"$2\": \(.*\),\$/\1/p" "$1/run.json"; }
 rows() { grep -v '^#' "$1" | tail -n +2; }  # data rows of a CSV
+# Whether some process has $1 in its command line (read from /proc: see the sweep check).
+running() {
+  local f c
+  for f in /proc/[0-9]*/cmdline; do
+    c=$(tr '\0' ' ' <"$f" 2>/dev/null) || continue
+    [[ $c == *"$1"* ]] && return 0
+  done
+  return 1
+}
 p0=0.001 t0=200 dt=0.1 spc=4000            # paper_small.toml: a cycle is 2 t0 / dt steps
 case $check in
   experiment_stages_and_tables)
@@ -246,12 +255,15 @@ case $check in
     "$ratchet" sweep "$work/slow.toml" --seeds 1 --amplitudes 0.6 --cycles 2 -o "$work/W" >"$work/w.out" 2>"$work/w.err" &
     sweep=$!
     for _ in $(seq 1 100); do [ -s "$work/W/seed-1/prepare/run.json" ] && break; sleep 0.1; done
+    # (The runs are looked for in /proc, not with pgrep: procps is not on every Debian machine, and a
+    # missing pgrep would let the check below pass without looking.)
+    running "run $work/W/" || fail "no run of the sweep found while it goes"
     kill -TERM $sweep
     wait $sweep
     rc=$?
     [ $rc -eq 143 ] && grep -q 'stopped by SIGTERM' "$work/w.err" || fail "sweep on SIGTERM: exit $rc, $(cat "$work/w.err")"
     sleep 0.2
-    pgrep -f "run $work/W/" >/dev/null && fail "a run of the stopped sweep is still going"
+    running "run $work/W/" && fail "a run of the stopped sweep is still going"
     # One sample has no standard deviation: "(n = 1)", not "+- 0".
     "$ratchet" sweep "$scene" --seeds 1 --amplitudes 0.6 --cycles 2 -o "$work/U" >"$work/u.out" 2>&1 || fail "one-seed sweep exited $?"
     grep -Eq '^0\.6 +1 +2 +[0-9.e+-]+ \(n = 1\)' "$work/u.out" || fail "one-seed table: $(grep '^0.6' "$work/u.out")"
