@@ -573,6 +573,25 @@ std::string Inspector::state_json(std::uint64_t seq) const {
   field("size",
         "[" + std::to_string(o_.frame_width + o_.panel_width) + "," + std::to_string(o_.height) + "]");
   field("world_box", has_layout_ ? rect_json(layout_.box) : "null");
+  // The shown frame's walls: each line's coordinate (y for bottom and top, x for left and right) and,
+  // once a frame is laid out, the same in frame pixels (as /contacts gives its points); null where a
+  // side has no wall.
+  std::string walls = "{";
+  for (int k = 0; k < kWallCount; ++k) {
+    const std::optional<double>& at = frame_.walls[static_cast<std::size_t>(k)];
+    std::string wall = "null";
+    if (at) {
+      wall = "{\"at\":" + json_number(*at);
+      if (has_layout_) {
+        const bool horizontal = k <= 1;
+        const render::PixelPos p = layout_.view.to_pixel(horizontal ? Vec2(0.0, *at) : Vec2(*at, 0.0));
+        wall += ",\"pixel\":" + format("%.1f", horizontal ? p.y : p.x);
+      }
+      wall += "}";
+    }
+    walls += (walls.size() > 1 ? "," : "") + json_string(to_string(static_cast<WallSide>(k))) + ":" + wall;
+  }
+  field("walls", walls + "}");
   field("frame_ms", format("%.1f", draw_ms_));
   field("world_ms", format("%.1f", world_ms_));
   field("panel_ms", format("%.1f", panel_ms_));

@@ -231,6 +231,21 @@ async function liveChecks() {
   await waitFor('paused', async () => !(await state(port)).playing);
   await frameShot(a.page, port);
   const contacts = await getJson(port, '/contacts');
+  // The walls in /state, in the same pixels as /contacts: a grain-wall contact's point (the overlap's
+  // centroid, well under a pixel deep at this zoom) lies on its wall's line within 1.5 px.
+  {
+    const walls = (await state(port)).walls;
+    const sides = ['bottom', 'top', 'left', 'right'];
+    const onWall = contacts.filter((c) => c.j < 0);
+    const off = onWall.filter((c) => {
+      const w = walls[sides[-1 - c.j]];
+      return !w || Math.abs((-1 - c.j <= 1 ? c.y : c.x) - w.pixel) > 1.5;
+    });
+    check('state: the walls, in pixels, pass through their contacts',
+      sides.every((k) => walls[k] && Number.isFinite(walls[k].at)) && walls.bottom.pixel > walls.top.pixel &&
+        walls.left.pixel < walls.right.pixel && onWall.length > 0 && off.length === 0,
+      `${JSON.stringify(walls)}; ${onWall.length} wall contacts, off their wall: ${JSON.stringify(off.slice(0, 3))}`);
+  }
   const strongest = contacts.reduce((m, c) => (c.fn > m.fn ? c : m), contacts[0]);
   const unselected = await frameShot(a.page, port);
   await clickFrame(a.page, strongest.x, strongest.y);
