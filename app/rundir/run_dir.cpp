@@ -214,6 +214,10 @@ Frame RunDir::cycle_frame(int n) const {
   f.shapes = shapes_;
   f.strain_set = strain_set_;
   f.hud.reference = "the start of cycling (N = 0)";  // cycle_grains.csv's ux, uy, rotation
+  // As World::has_tangential_memory says of the run's scene.
+  f.friction = scene_->scene.friction.has_value() ||
+               std::any_of(scene_->scene.walls.begin(), scene_->scene.walls.end(),
+                           [](const auto& w) { return w && w->friction > 0.0; });
   const std::size_t count = shapes_->size();
   f.grains.resize(count);
   const std::size_t cn = g.col("N"), ci = g.col("i"), cx = g.col("x"), cy = g.col("y"), ca = g.col("angle"),

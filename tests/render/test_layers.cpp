@@ -294,6 +294,30 @@ TEST_CASE("layers: the panel shows only what the frame knows, the world area sta
   CHECK(count(render_frame(c, f, l), ink) == 0);
 }
 
+TEST_CASE("layers: a frictionless frame's panel neither keys nor counts sliding contacts",
+          "[render][layers]") {
+  // The key's sliding sample is a disc of the sliding colour in the panel; without friction no
+  // contact can slide, so the sample and the count's ", 0 sliding" go (less ink in the panel).
+  Frame f = grains_frame({{0, 0}, {1, 0}}, 1.0);
+  f.contacts.push_back(contact(0, 1, {0.5, 0}, {-1, 0}, 1.0));
+  Layers l = none();
+  l.hud = l.sliding = true;
+  Canvas c(800, 400);
+  const FrameLayout lay = frame_layout(c, f, l);
+  const Palette& pal = palette(Theme::kLight);
+  const auto in_panel = [&](const Image& img, auto&& pick) {
+    return count(img, pick, ix(lay.panel.x0), ix(lay.panel.y0), ix(lay.panel.x1), ix(lay.panel.y1));
+  };
+  const auto red = [&](Color p) { return near(p, pal.sliding, 30); };
+  const auto ink = [](Color p) { return p.r < 160; };
+  const Image with = render_frame(c, f, l);
+  f.friction = false;
+  const Image without = render_frame(c, f, l);
+  CHECK(in_panel(with, red) > 10);
+  CHECK(in_panel(without, red) == 0);
+  CHECK(in_panel(without, ink) < in_panel(with, ink));
+}
+
 TEST_CASE("layers: the colour bar runs from the low colour at the bottom to the high one at the top",
           "[render][layers]") {
   Frame f = grains_frame({{0, 0}, {2, 0}});

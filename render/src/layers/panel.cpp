@@ -105,8 +105,9 @@ void draw_hud(Canvas& c, const Frame& f, const FrameLayout& lay, Cursor& at) {
              std::to_string(f.grains.size()) + (f.grains.size() == 1 ? " grain" : " grains"), pal.muted,
              0.8 * s);
   at.y += 1.1 * s;
-  const std::string counts =
-      std::to_string(gg) + " grain-grain contacts, " + std::to_string(sliding) + " sliding";
+  // Without friction no contact slides: the count would always be 0.
+  const std::string counts = std::to_string(gg) + " grain-grain contacts" +
+                             (f.friction ? ", " + std::to_string(sliding) + " sliding" : "");
   panel_text(c, lay, {lay.panel.x0, at.y}, counts, pal.muted, 0.8 * s);
   at.y += 1.9 * s;
 }
@@ -134,7 +135,7 @@ void draw_key(Canvas& c, const Frame& f, const Layers& layers, const FrameLayout
       at.y += 1.0 * s;
     }
   }
-  if (layers.sliding) {
+  if (layers.sliding && f.friction) {
     const double r = std::min(sliding_marker_radius(lay), 0.45 * s);
     c.fill_circle({x0 + 0.5 * sample, at.y}, r, pal.sliding);
     row("sliding contact");

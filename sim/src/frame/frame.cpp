@@ -63,6 +63,7 @@ Frame make_frame(const World& world, const FrameReference& ref,
   f.step = world.step_count();
   f.time = world.time();
   f.shapes = shapes ? std::move(shapes) : share_shapes(world);
+  f.friction = world.has_tangential_memory();
   f.grains.resize(un);
   for (int i = 0; i < n; ++i) {
     FrameGrain& g = f.grains[static_cast<std::size_t>(i)];

@@ -77,6 +77,9 @@ struct Frame {
   std::vector<FrameContact> contacts;  ///< grain–grain first (key order), then grain–wall
   std::vector<int> strain_set;         ///< grain ids of the central strain set (may be empty)
   FrameHud hud;
+  /// Whether the scene gives any contact a Coulomb limit (grain–grain or wall friction). Without
+  /// one no contact can slide: the panel then neither counts sliding contacts nor keys them.
+  bool friction = true;
 
   /// The box the walls enclose, or the grains' bounding box where a wall is missing.
   std::array<double, 4> bounds() const;  ///< {xmin, ymin, xmax, ymax} (unit: ℓ)
