@@ -464,6 +464,10 @@ void sweep_figures(const fs::path& dir, Writer& w) {
   }
   b.title += " " + std::to_string(seed0);
   f5.title += " " + std::to_string(seed0);
+  // One line per amplitude, each in a colour and a stroke of its own (apart in grey too).
+  constexpr render::Dash kStrokes[] = {render::Dash::kSolid, render::Dash::kDashed, render::Dash::kDotted,
+                                       render::Dash::kDashDot};
+  int line = 0;
   for (const std::string& a : amps) {
     const fs::path cycles = dir / ("seed-" + std::to_string(seed0)) / ("amp-" + a) / "cycles.csv";
     std::error_code ec;
@@ -471,12 +475,13 @@ void sweep_figures(const fs::path& dir, Writer& w) {
     const CsvTable t = CsvTable::read(cycles);
     const auto all = [](std::size_t) { return true; };
     auto [n, g] = pick(t, "N", "gamma", all);
-    b.line("Δσ = " + a + " p0", n, g);
+    const render::Dash stroke = kStrokes[line++ % 4];
+    b.line("Δσ = " + a + " p0", n, g).dash = stroke;
     // n_s through the cycles (series.csv, as the run's Fig. 5) where the run wrote it, else the
     // cycles' means.
     auto xy = ns_through_cycles(RunDir(cycles.parent_path()));
     if (!xy) xy = pick(t, "N", "n_s_mean", all), means = true;
-    f5.line("Δσ = " + a + " p0", xy->first, xy->second);
+    f5.line("Δσ = " + a + " p0", xy->first, xy->second).dash = stroke;
   }
   if (means) f5.y.label = "n_s (some runs: the mean over each cycle)";
   // γ_N grows with the amplitude by orders of magnitude: on a linear axis the small amplitudes lie

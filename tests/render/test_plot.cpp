@@ -344,6 +344,50 @@ TEST_CASE("plot: a thick line turning back draws no spike past its turning point
         0);  // nothing above it
 }
 
+TEST_CASE("plot: dashed and dotted lines leave gaps along their path, their pattern running through points",
+          "[render][plot]") {
+  // A horizontal line of many close points (as a series through the cycles is): along its middle
+  // row, the solid line is inked everywhere; a dashed one in runs about 6 widths long with gaps of
+  // about 3.5; a dotted one with less ink than the dashed. The pattern does not start again at each
+  // point (it would then be solid between points closer than a dash).
+  std::vector<double> x, y;
+  for (int k = 0; k <= 400; ++k) x.push_back(0.1 + 0.002 * k), y.push_back(0.5);
+  Canvas c(1000, 600);
+  const Palette& pal = palette(Theme::kLight);
+  double unit = 0.0;
+  const auto row_ink = [&](Dash d, int& runs) {
+    Plot p;
+    p.x.min = 0.0, p.x.max = 1.0, p.y.min = 0.0, p.y.max = 1.0;
+    p.legend = LegendPos::kNone;
+    Series& s = p.line("line", x, y);
+    s.width = 4.0, s.dash = d;
+    const PlotLayout l = p.layout(c, c.bounds());
+    unit = l.unit;
+    const Image img = p.render(c);
+    const PixelPos a = *l.to_pixel(0.12, 0.5), b = *l.to_pixel(0.88, 0.5);
+    const int row = static_cast<int>(a.y);
+    int inked = 0;
+    bool was = false;
+    runs = 0;
+    for (int px = static_cast<int>(a.x); px <= static_cast<int>(b.x); ++px) {
+      const bool on = near(img.at(px, row), pal.series[0], 60);
+      inked += on, runs += on && !was, was = on;
+    }
+    return std::pair{inked, static_cast<int>(b.x) - static_cast<int>(a.x) + 1};
+  };
+  int solid_runs = 0, dashed_runs = 0, dotted_runs = 0;
+  const auto [solid, span] = row_ink(Dash::kSolid, solid_runs);
+  const auto [dashed, span2] = row_ink(Dash::kDashed, dashed_runs);
+  const auto [dotted, span3] = row_ink(Dash::kDotted, dotted_runs);
+  CHECK(solid == span);
+  CHECK(solid_runs == 1);
+  // Dashes of 6 widths, gaps of 3.5 (the width is 4 × the layout's unit, in px).
+  CHECK(dashed == Approx(span * 6.0 / 9.5).epsilon(0.1));
+  CHECK(dashed_runs == Approx(span / (9.5 * 4.0 * unit)).margin(2));
+  CHECK(dotted < dashed);
+  CHECK(dotted_runs > dashed_runs);
+}
+
 TEST_CASE("plot: a line with points has a marker at each point and each point once in its CSV",
           "[render][plot]") {
   Plot p;

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <span>
 
 namespace ratchet::render {
 
@@ -224,6 +225,61 @@ bool clip_line(double px, double py, double dx, double dy, double x0, double y0,
   return t0 < t1;
 }
 
+// A polyline stroked with a dash pattern (on, off, on, off, … in px), which goes on from `state`
+// across calls: a line broken at a turn keeps its rhythm. Each dash is one polyline of its own, so
+// that it bends with the data within it.
+struct DashState {
+  int k = 0;           // the pattern entry being drawn (even: on)
+  double left = -1.0;  // px left of it (< 0: not started)
+};
+
+std::vector<double> dash_pattern(Dash d, double width) {
+  const double w = std::max(width, 1.0);
+  switch (d) {
+    case Dash::kSolid:
+      return {};
+    case Dash::kDashed:
+      return {6.0 * w, 3.5 * w};
+    case Dash::kDotted:
+      return {1.2 * w, 2.5 * w};
+    case Dash::kDashDot:
+      return {6.0 * w, 2.5 * w, 1.2 * w, 2.5 * w};
+  }
+  return {};
+}
+
+void dashed_polyline(Canvas& c, std::span<const PixelPos> pts, Color col, double width,
+                     const std::vector<double>& pattern, DashState& st) {
+  if (pts.size() < 2) return;
+  if (st.left < 0.0) st.k = 0, st.left = pattern[0];
+  std::vector<PixelPos> on;
+  if (st.k % 2 == 0) on.push_back(pts[0]);
+  for (std::size_t i = 1; i < pts.size(); ++i) {
+    PixelPos a = pts[i - 1];
+    const PixelPos b = pts[i];
+    double len = std::hypot(b.x - a.x, b.y - a.y);
+    while (len > st.left) {
+      // The pattern's entry ends inside this segment.
+      const double t = st.left / len;
+      const PixelPos m{a.x + t * (b.x - a.x), a.y + t * (b.y - a.y)};
+      if (st.k % 2 == 0) {
+        on.push_back(m);
+        c.polyline(on, col, width, false);
+        on.clear();
+      } else {
+        on.push_back(m);
+      }
+      len -= st.left;
+      a = m;
+      st.k = (st.k + 1) % static_cast<int>(pattern.size());
+      st.left = pattern[static_cast<std::size_t>(st.k)];
+    }
+    st.left -= len;
+    if (st.k % 2 == 0) on.push_back(b);
+  }
+  if (on.size() >= 2) c.polyline(on, col, width, false);
+}
+
 void draw_ref_line(Canvas& c, const PlotLayout& l, const RefLine& r, Color col) {
   const double ax0 = l.x.to_axis(l.x.lo), ax1 = l.x.to_axis(l.x.hi);
   const double ay0 = l.y.to_axis(l.y.lo), ay1 = l.y.to_axis(l.y.hi);
@@ -260,8 +316,15 @@ void draw_series(Canvas& c, const PlotLayout& l, const Series& s, Color col, con
     // width fills the joint. Points within a quarter pixel of the last one kept add nothing.
     std::vector<PixelPos> run;
     const double width = s.width * l.unit;
+    const std::vector<double> pattern = dash_pattern(s.dash, width);
+    DashState dash;
     const auto flush = [&] {
-      if (run.size() >= 2) c.polyline(run, col, width, false);
+      if (run.size() >= 2) {
+        if (pattern.empty())
+          c.polyline(run, col, width, false);
+        else
+          dashed_polyline(c, run, col, width, pattern, dash);
+      }
       run.clear();
     };
     for (std::size_t k = 0; k < n; ++k) {
@@ -281,7 +344,8 @@ void draw_series(Canvas& c, const PlotLayout& l, const Series& s, Color col, con
           if (cosine < -0.3) {  // a turn by more than about 107°
             const PixelPos joint = b;
             flush();
-            if (width > 1.5) c.fill_circle(joint, 0.5 * width, col);
+            // (A dashed line's joint only where its pattern is drawing.)
+            if (width > 1.5 && (pattern.empty() || dash.k % 2 == 0)) c.fill_circle(joint, 0.5 * width, col);
             run.push_back(joint);
           }
         }
@@ -385,7 +449,15 @@ void draw_legend(Canvas& c, const Plot& p, const PlotLayout& l, const Palette& p
     if (e.ref) {
       segment(c, a, z, e.color, e.ref->width * l.unit, e.ref->dashed, 0.5 * l.text_size);
     } else if (e.series->kind == Series::Kind::kLine) {
-      c.line(a, z, e.color, e.series->width * l.unit);
+      const double width = e.series->width * l.unit;
+      const std::vector<double> pattern = dash_pattern(e.series->dash, width);
+      if (pattern.empty()) {
+        c.line(a, z, e.color, width);
+      } else {
+        DashState st;
+        const PixelPos ends[2] = {a, z};
+        dashed_polyline(c, ends, e.color, width, pattern, st);
+      }
       if (e.series->points)
         draw_marker(c, {0.5 * (a.x + z.x), cy}, e.series->marker, e.series->size * l.unit, e.color,
                     pal.foreground, std::max(1.0, 0.5 * e.series->width * l.unit));

@@ -62,6 +62,10 @@ struct Axis {
 };
 
 enum class Marker { kCircle, kSquare, kTriangle, kDiamond, kCross, kPlus };
+/// How a line series is stroked, so that lines stay apart without their colours (in grey, or for a
+/// reader who does not tell the colours apart). The pattern runs on along the whole line, through
+/// its points; its lengths are multiples of the line's width.
+enum class Dash { kSolid, kDashed, kDotted, kDashDot };
 
 struct Series {
   enum class Kind { kLine, kScatter, kMarkers };
@@ -75,6 +79,7 @@ struct Series {
   double width = 2.0;  ///< line width; marker outline width
   double size = 9.0;   ///< marker diameter (scatter dots: half of it)
   Marker marker = Marker::kCircle;
+  Dash dash = Dash::kSolid;  ///< a line's stroke (the legend's sample shows it too)
   /// A line: also a marker (`marker`, `size`) at each of its points, in its colour. One series, so
   /// the CSV holds each point once.
   bool points = false;
