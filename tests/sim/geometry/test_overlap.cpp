@@ -48,6 +48,15 @@ struct Expect {
   Vec2 normal = Vec2::Zero();      // for (a, b) when the kind is reliable; zero = do not check
 };
 
+// The kinds an overlap whose exact area is `area` may take: a contact where the area stands 64
+// times above what the arithmetic resolves (OverlapTolerance::kArea s², s the larger bounding
+// radius); below that, rounding may also make it touching or separate.
+std::vector<OverlapKind> kinds_by_area(double area, const ConvexPolygon& a, const ConvexPolygon& b) {
+  const double s = std::max(a.bounding_radius(), b.bounding_radius());
+  if (area > 64.0 * OverlapTolerance::kArea * s * s) return {OverlapKind::kContact};
+  return {OverlapKind::kContact, OverlapKind::kTouching, OverlapKind::kSeparate};
+}
+
 void check_case(const std::string& name, const ConvexPolygon& a, const Pose& pa, const ConvexPolygon& b,
                 const Pose& pb, const Expect& expect) {
   for (int order = 0; order < 2; ++order) {
@@ -213,9 +222,10 @@ TEST_CASE("overlap: very shallow overlaps", "[geometry][overlap][hard]") {
       const Vec2 dir = (pr.pb.r - pr.pa.r).normalized();
       // Back off to a depth `depth` (scaled from the pair's depth; the shape of the overlap stays).
       const Pose pb{pr.pb.r + (pr.depth - depth) * dir, pr.pb.q};
-      std::vector<K> kinds = {K::kContact, K::kSeparate, K::kTouching};
-      check_case("Voronoi pair at depth " + std::to_string(depth), sample.grains[pr.a], pr.pa,
-                 sample.grains[pr.b], pb, {kinds, Vec2::Zero()});
+      const ConvexPolygon &a = sample.grains[pr.a], &b = sample.grains[pr.b];
+      const std::vector<K> kinds = kinds_by_area(exact_overlap(a, pr.pa, b, pb).area, a, b);
+      if (depth >= 1e-12) CHECK(kinds.size() == 1);  // (these are contacts for certain)
+      check_case("Voronoi pair at depth " + std::to_string(depth), a, pr.pa, b, pb, {kinds, Vec2::Zero()});
     }
 }
 
@@ -233,7 +243,7 @@ TEST_CASE("overlap: an edge of length 1e-9", "[geometry][overlap][hard]") {
   const Vec2 diag = Vec2(1.0, 1.0).normalized();
   const Pose pd = Pose::from(pa.r + Vec2(0.5, 0.5) + (0.25 - 8e-10) * diag, std::numbers::pi / 4);
   check_case("tiny edge pressed by a face", c, pa, s, pd,
-             {{K::kContact, K::kTouching, K::kSeparate}, Vec2(-1.0, -1.0).normalized()});
+             {kinds_by_area(exact_overlap(c, pa, s, pd).area, c, s), Vec2(-1.0, -1.0).normalized()});
 }
 
 TEST_CASE("overlap: an interior angle of 179.9999 degrees", "[geometry][overlap][hard]") {
