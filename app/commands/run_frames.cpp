@@ -36,6 +36,24 @@ void RunFrames::remove_from(const fs::path& dir, int first) {
   for (const fs::path& p : stale) fs::remove(p, ec);
 }
 
+namespace {
+
+// Frame::bounds of the scene as it starts: its walls' lines, and the grains' extent where a side
+// has no wall.
+std::array<double, 4> starting_box(const SceneDef& scene,
+                                   std::shared_ptr<const std::vector<ConvexPolygon>> shapes) {
+  Frame f;
+  f.shapes = std::move(shapes);
+  f.grains.resize(scene.grains.size());
+  for (std::size_t i = 0; i < scene.grains.size(); ++i)
+    f.grains[i].position = scene.grains[i].position, f.grains[i].angle = scene.grains[i].angle;
+  for (std::size_t k = 0; k < scene.walls.size(); ++k)
+    if (scene.walls[k]) f.walls[k] = scene.walls[k]->position;
+  return f.bounds();
+}
+
+}  // namespace
+
 RunFrames::RunFrames(const OutputDef& output, const World& world, const fs::path& run_dir, int first_index)
     : output_(&output),
       shapes_(share_shapes(world)),
@@ -50,6 +68,12 @@ RunFrames::RunFrames(const OutputDef& output, const World& world, const fs::path
   so.layers = frame_layers(output.frames_layers, output.frames_fill, 500.0, "output.frames_layers",
                            "output.frames_fill");
   so.first_index = first_index;
+  // One view while the grains stay within the scene's starting box (its walls, where it has them,
+  // else the grains' extent as the scene places them): a run cannot know its later frames' bounds,
+  // and fitted to each frame the view zoomed with the walls as they compressed the sample. A
+  // resumed run computes the same box from the scene, so its frames are those of a run that never
+  // stopped.
+  so.layers.view_at_least = starting_box(world.scene(), shapes_);
   // The simulation comes first: on a machine busy with other jobs, drawing and encoding take the
   // cycles the stepping thread leaves (the queue still bounds how far they may fall behind).
   so.nice = 10;

@@ -399,3 +399,30 @@ TEST_CASE("layers: a fixed view keeps a moving grain's size, where each frame's 
   CHECK(pixel_of(c, b, fixed, Vec2(3.0, 0.0)).x - pixel_of(c, a, fixed, Vec2(0.0, 0.0)).x ==
         Approx(3.0 * side_a));
 }
+
+TEST_CASE("layers: a view held at least at a box stays fixed inside it and widens for what leaves it",
+          "[render][layers]") {
+  // A run writing its frames holds the scene's starting box: a square moving inside the box keeps
+  // its pixel size and is seen to move; a square beyond the box widens the view to hold it.
+  Canvas c(800, 600);
+  Layers l = none();
+  l.grains = true;
+  l.view_at_least = std::array<double, 4>{-0.5, -0.5, 5.5, 0.5};
+  const Frame a = grains_frame({Vec2(0.0, 0.0)}), b = grains_frame({Vec2(3.0, 0.0)});
+  const auto side = [&](const Frame& f, double x) {
+    return pixel_of(c, f, l, Vec2(x + 0.5, 0.0)).x - pixel_of(c, f, l, Vec2(x - 0.5, 0.0)).x;
+  };
+  CHECK(side(a, 0.0) == Approx(side(b, 3.0)));
+  CHECK(pixel_of(c, b, l, Vec2(3.0, 0.0)).x - pixel_of(c, a, l, Vec2(0.0, 0.0)).x ==
+        Approx(3.0 * side(a, 0.0)));
+  // Beyond the box: the view holds the box and the square (it reaches x = 10.5), so the square is smaller.
+  const Frame far = grains_frame({Vec2(10.0, 0.0)});
+  CHECK(side(far, 10.0) == Approx(side(a, 0.0) * 6.0 / 11.0).epsilon(0.02));
+  const FrameLayout lay = frame_layout(c, far, l);
+  CHECK(lay.view.to_pixel(Vec2(10.5, 0.0)).x <= lay.world.x1 + 1.0);
+  CHECK(lay.view.to_pixel(Vec2(-0.5, 0.0)).x >= lay.world.x0 - 1.0);
+  // A fixed view_bounds takes precedence: fitted to the square alone, it is drawn larger.
+  const double held = side(a, 0.0);
+  l.view_bounds = std::array<double, 4>{-0.5, -0.5, 0.5, 0.5};
+  CHECK(side(a, 0.0) > 2.0 * held);
+}

@@ -46,7 +46,11 @@ FrameLayout frame_layout(const Canvas& canvas, const Frame& frame, const Layers&
   const double m = std::round(0.025 * std::min(w, h));
   const bool with_panel = has_panel(layers);
   const double panel = with_panel ? std::max(12.0 * lay.text_size, 0.2 * w) : 0.0;  // panel and its gap
-  const auto b = layers.view_bounds.value_or(frame.bounds());
+  auto b = layers.view_bounds.value_or(frame.bounds());
+  if (!layers.view_bounds && layers.view_at_least) {
+    const auto& m = *layers.view_at_least;
+    b = {std::min(b[0], m[0]), std::min(b[1], m[1]), std::max(b[2], m[2]), std::max(b[3], m[3])};
+  }
   const double band = layers.walls ? kWallBand : 0.0;
   const double x0 = b[0] - band, y0 = b[1] - band, x1 = b[2] + band, y1 = b[3] + band;
   // The scale that fits the box beside the panel; then the box and the panel, side by side, are

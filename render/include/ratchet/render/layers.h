@@ -48,6 +48,10 @@ struct Layers {
   /// frame's bounds. A sequence should fix it (the union of its frames'), so that a grain that
   /// moves is seen to move, not the view to zoom after it.
   std::optional<std::array<double, 4>> view_bounds;
+  /// Without view_bounds: a rectangle the view holds besides the frame's bounds (unit: ℓ). For a
+  /// sequence whose frames are not all known when the first is drawn (a run writing its frames):
+  /// the scene's starting box keeps the view fixed while the grains stay inside it.
+  std::optional<std::array<double, 4>> view_at_least;
   bool sliding = true;   ///< a marker at each contact at the Coulomb limit
   bool ratchet = false;  ///< per-cycle plastic-displacement arrows
   double ratchet_gain = 500.0;
