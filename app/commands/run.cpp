@@ -677,7 +677,7 @@ class Run {
       throw UsageError(frames.string() + ": does not hold the " + std::to_string(count) +
                        " frames frames.csv lists up to the checkpoint's step " + std::to_string(step));
     RunFrames::remove_from(frames, count);
-    frames_ = std::make_unique<RunFrames>(file_.output, world_, dir_, count);
+    frames_ = std::make_unique<RunFrames>(file_.output, world_, dir_, count, RunFrames::camera_of(kept));
   }
 
   /// Steps to the end, writing rows and checkpoints on the way.

@@ -1,9 +1,11 @@
 // Frames written while `ratchet run` steps (commands/run_frames.h).
 #include "commands/run_frames.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <system_error>
+#include <vector>
 
 #include "commands/frame_layers.h"
 #include "io/text.h"
@@ -12,8 +14,10 @@ namespace ratchet::app {
 
 const char* const kFramesHeader =
     "# one row per frame: frame is the number of frames/frame_%06d.png; t in t_s; stage, cycle (0-based), "
-    "t_over_t0 (time in the stage / t0), sigma1_over_p0, gamma, phi: the frame's HUD (empty: not known)\n"
-    "step,frame,t,stage,cycle,t_over_t0,sigma1_over_p0,gamma,phi\n";
+    "t_over_t0 (time in the stage / t0), sigma1_over_p0, gamma, phi: the frame's HUD (empty: not known); "
+    "xmin, ymin, xmax, ymax in l: the frame's bounds (its walls, the grains' extent on a side without one); "
+    "the first frame's bounds are the view of every frame, widened for a frame reaching beyond them\n"
+    "step,frame,t,stage,cycle,t_over_t0,sigma1_over_p0,gamma,phi,xmin,ymin,xmax,ymax\n";
 
 namespace fs = std::filesystem;
 
@@ -36,26 +40,10 @@ void RunFrames::remove_from(const fs::path& dir, int first) {
   for (const fs::path& p : stale) fs::remove(p, ec);
 }
 
-namespace {
-
-// Frame::bounds of the scene as it starts: its walls' lines, and the grains' extent where a side
-// has no wall.
-std::array<double, 4> starting_box(const SceneDef& scene,
-                                   std::shared_ptr<const std::vector<ConvexPolygon>> shapes) {
-  Frame f;
-  f.shapes = std::move(shapes);
-  f.grains.resize(scene.grains.size());
-  for (std::size_t i = 0; i < scene.grains.size(); ++i)
-    f.grains[i].position = scene.grains[i].position, f.grains[i].angle = scene.grains[i].angle;
-  for (std::size_t k = 0; k < scene.walls.size(); ++k)
-    if (scene.walls[k]) f.walls[k] = scene.walls[k]->position;
-  return f.bounds();
-}
-
-}  // namespace
-
-RunFrames::RunFrames(const OutputDef& output, const World& world, const fs::path& run_dir, int first_index)
+RunFrames::RunFrames(const OutputDef& output, const World& world, const fs::path& run_dir, int first_index,
+                     std::optional<std::array<double, 4>> camera)
     : output_(&output),
+      camera_(camera),
       shapes_(share_shapes(world)),
       next_index_(first_index),
       width_(output.frames_width),
@@ -68,16 +56,41 @@ RunFrames::RunFrames(const OutputDef& output, const World& world, const fs::path
   so.layers = frame_layers(output.frames_layers, output.frames_fill, 500.0, "output.frames_layers",
                            "output.frames_fill");
   so.first_index = first_index;
-  // One view while the grains stay within the scene's starting box (its walls, where it has them,
-  // else the grains' extent as the scene places them): a run cannot know its later frames' bounds,
-  // and fitted to each frame the view zoomed with the walls as they compressed the sample. A
-  // resumed run computes the same box from the scene, so its frames are those of a run that never
-  // stopped.
-  so.layers.view_at_least = starting_box(world.scene(), shapes_);
   // The simulation comes first: on a machine busy with other jobs, drawing and encoding take the
   // cycles the stepping thread leaves (the queue still bounds how far they may fall behind).
   so.nice = 10;
   sequence_ = std::make_unique<render::Sequence>(std::move(so));
+  if (camera_) sequence_->hold_view(*camera_);
+}
+
+std::optional<std::array<double, 4>> RunFrames::camera_of(const std::string& rows) {
+  for (std::size_t at = 0; at < rows.size();) {
+    const std::size_t end = std::min(rows.find('\n', at), rows.size());
+    if (rows[at] >= '0' && rows[at] <= '9') {
+      // The first data row: its last four fields of 13.
+      std::vector<std::string> fields;
+      for (std::size_t f = at;;) {
+        const std::size_t comma = rows.find(',', f);
+        if (comma == std::string::npos || comma >= end) {
+          fields.push_back(rows.substr(f, end - f));
+          break;
+        }
+        fields.push_back(rows.substr(f, comma - f));
+        f = comma + 1;
+      }
+      if (fields.size() != 13) return std::nullopt;
+      std::array<double, 4> box{};
+      for (std::size_t k = 0; k < 4; ++k) {
+        const std::string& v = fields[9 + k];
+        char* stop = nullptr;
+        box[k] = std::strtod(v.c_str(), &stop);
+        if (v.empty() || *stop != '\0' || !std::isfinite(box[k])) return std::nullopt;
+      }
+      return box;
+    }
+    at = end + 1;
+  }
+  return std::nullopt;
 }
 
 bool RunFrames::due_in_cycle(const World& world, const Experiment* exp) const {
@@ -101,6 +114,8 @@ bool RunFrames::due(const World& world, const Experiment* exp) const {
 void RunFrames::push(const World& world, const Experiment* exp, std::string& rows) {
   using namespace io::text;
   Frame f = exp ? make_frame(world, exp->frame_reference(world), shapes_) : make_frame(world, {}, shapes_);
+  const std::array<double, 4> bounds = f.bounds();
+  if (!camera_) camera_ = bounds, sequence_->hold_view(bounds);
   const FrameHud& h = f.hud;
   const auto num = [&rows](double v) {
     rows += ',';
@@ -110,6 +125,7 @@ void RunFrames::push(const World& world, const Experiment* exp, std::string& row
   num(world.time());
   rows += ',' + h.stage + ',' + (h.cycle >= 0 ? std::to_string(h.cycle) : std::string());
   for (const double v : {h.t_over_t0, h.sigma1_over_p0, h.gamma, h.phi}) num(v);
+  for (const double v : bounds) num(v);
   rows += '\n';
   sequence_->push(std::move(f));
   ++next_index_;

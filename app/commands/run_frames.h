@@ -15,9 +15,11 @@
 // temporary name and renamed (render::write_file_atomic), so a killed run leaves no torn PNG.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "commands/experiment.h"
@@ -39,8 +41,17 @@ class RunFrames {
 
   /// Starts the Sequence (its threads) into directory(run_dir); the first frame pushed is number
   /// `first_index`. Throws render::RenderError if the directory cannot be made.
+  ///
+  /// The view: the bounds of the run's first frame (`camera`, read back from frames.csv's first row
+  /// on --resume; else taken from the first frame pushed), widened for a frame whose grains or walls
+  /// reach beyond them. Fitted to each frame, the view zoomed in with walls compressing the sample,
+  /// hiding what they did; a run cannot know its later frames (`ratchet render` takes the union of
+  /// them all).
   RunFrames(const OutputDef& output, const World& world, const std::filesystem::path& run_dir,
-            int first_index);
+            int first_index, std::optional<std::array<double, 4>> camera = std::nullopt);
+  /// The view frames.csv's rows (data rows only, as kept on --resume) say the run's frames have:
+  /// the first row's bounds; nullopt without a row, or from a frames.csv without those columns.
+  static std::optional<std::array<double, 4>> camera_of(const std::string& rows);
 
   /// frames_per_cycle: whether the state after this step is one of the cycle's frames. Asked before
   /// the Experiment's after_step, so that a cycle-end frame reads the cycle that ended (stage, cycle
@@ -62,6 +73,7 @@ class RunFrames {
 
  private:
   const OutputDef* output_;
+  std::optional<std::array<double, 4>> camera_;
   std::shared_ptr<const std::vector<ConvexPolygon>> shapes_;
   std::unique_ptr<render::Sequence> sequence_;
   int next_index_ = 0;

@@ -411,6 +411,12 @@ case $check in
     n=$(wc -l <"$work/want_steps.txt")
     [ "$(rows "$work/F/frames.csv" | cut -d, -f2 | tr '\n' ' ')" = "$(seq -s ' ' 0 $((n - 1))) " ] || fail "frames.csv numbers are not 0..$((n - 1))"
     [ "$(ls "$work/F/frames" | grep -c '^frame_[0-9]*\.png$')" -eq "$n" ] || fail "not $n frames: $(ls "$work/F/frames" | tr '\n' ' ')"
+    # Each row ends with its frame's bounds (the walls here); the first row's, the loose sample's box,
+    # holds the compressed sample's of the last row (the view every frame is drawn in).
+    rows "$work/F/frames.csv" | awk -F, 'NF != 13 { print "row of " NF " fields: " $0; exit 1 }
+      NR == 1 { x0 = $10; y0 = $11; x1 = $12; y1 = $13 } END { if (!($10 >= x0 && $11 >= y0 && $12 < x1 && $13 < y1 &&
+      ($12 - $10) < 0.9 * (x1 - x0))) { print "first " x0 " " y0 " " x1 " " y1 ", last " $10 " " $11 " " $12 " " $13; exit 1 } }' ||
+      fail "frames.csv bounds"
     [ "$(ls "$work/F/frames" | grep -vc '^frame_[0-9]*\.png$')" -eq 0 ] || fail "other files in frames/: $(ls "$work/F/frames")"
     for f in "$work/F/frames/"frame_*.png; do
       [ "$(od -An -tx1 -N8 "$f" | tr -d ' \n')" = 89504e470d0a1a0a ] || fail "$f is not a PNG"

@@ -185,6 +185,13 @@ void Sequence::push(Frame frame) {
   m.work.notify_one();
 }
 
+void Sequence::hold_view(std::array<double, 4> box) {
+  Impl& m = *impl_;
+  std::lock_guard<std::mutex> lock(m.mutex);
+  if (m.next_index != m.options.first_index) throw std::logic_error("Sequence::hold_view after a push");
+  m.options.layers.view_at_least = box;
+}
+
 void Sequence::wait() {
   Impl& m = *impl_;
   std::unique_lock<std::mutex> lock(m.mutex);

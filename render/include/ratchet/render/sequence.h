@@ -51,6 +51,9 @@ class Sequence {
   /// Queues a frame; it will be file number first_index + (frames pushed before it). Blocks while
   /// the queue is full. Rethrows the first error of the render or encoder threads.
   void push(Frame frame);
+  /// Sets the layers' view_at_least for every frame (SequenceOptions::layers); only before the first
+  /// push (a logic_error after it: frames already drawn would have another view).
+  void hold_view(std::array<double, 4> box);
   /// Blocks until every frame pushed so far is written (the threads go on), then rethrows the
   /// first error of the threads. A run calls it before a checkpoint, so that a checkpoint never
   /// counts a frame that is not on disk.
