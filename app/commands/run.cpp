@@ -176,10 +176,56 @@ struct Csv {
 
 // [SECTION] run checkpoints
 
+/// FNV-1a, 64 bits: the checksum of a run checkpoint, and its scene text's hash.
+std::uint64_t fnv1a(std::string_view bytes) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (const char c : bytes) h = (h ^ static_cast<unsigned char>(c)) * 1099511628211ull;
+  return h;
+}
+
+/// What a run checkpoint says of the run it was taken in, beside the World and the experiment: a
+/// hash of its protocol, --cycles applied (the World's own hash covers the model and the grains,
+/// so that --start-from can take another run's checkpoint; with this a resume refuses the
+/// checkpoint of another run of the same sample, say a sweep's other amplitude or a run with other
+/// --cycles), and the size of each table when it was taken (a resume cuts each table there: rows a
+/// run writes after a checkpoint for steps before it, as the automatic choice of tracked contacts
+/// does, are not kept twice). frames.csv's size is not kept (0): frames leave the checkpoint as it
+/// is without them, and its rows are cut by step.
+struct RunSection {
+  std::uint64_t protocol_hash = 0;
+  std::array<std::uint64_t, 8> table_bytes{};
+
+  std::string pack() const {
+    std::string out;
+    const auto put64 = [&out](std::uint64_t v) { out.append(reinterpret_cast<const char*>(&v), 8); };
+    put64(protocol_hash), put64(table_bytes.size());
+    for (const std::uint64_t b : table_bytes) put64(b);
+    return out;
+  }
+  /// nullopt when the bytes are not a RunSection.
+  static std::optional<RunSection> unpack(std::span<const std::uint8_t> in) {
+    RunSection r;
+    std::size_t at = 0;
+    const auto get64 = [&](std::uint64_t& v) {
+      if (at + 8 > in.size()) return false;
+      std::memcpy(&v, in.data() + at, 8);
+      at += 8;
+      return true;
+    };
+    std::uint64_t tables = 0;
+    if (!get64(r.protocol_hash) || !get64(tables) || tables != r.table_bytes.size()) return std::nullopt;
+    for (std::uint64_t& b : r.table_bytes)
+      if (!get64(b)) return std::nullopt;
+    if (at != in.size()) return std::nullopt;
+    return r;
+  }
+};
+
 /// World bytes alone (a scene without a protocol), or kRunMagic, the World's bytes, the
-/// experiment's state and a checksum.
+/// experiment's state, the RunSection and a checksum (checkpoints written before the RunSection
+/// have none: they are read as they were).
 std::string pack_checkpoint(const std::vector<std::uint8_t>& world,
-                            const std::vector<std::uint8_t>* experiment) {
+                            const std::vector<std::uint8_t>* experiment, const RunSection& run = {}) {
   if (!experiment) return std::string(reinterpret_cast<const char*>(world.data()), world.size());
   std::string out(kRunMagic, 8);
   const auto put64 = [&out](std::uint64_t v) { out.append(reinterpret_cast<const char*>(&v), 8); };
@@ -187,9 +233,10 @@ std::string pack_checkpoint(const std::vector<std::uint8_t>& world,
   out.append(reinterpret_cast<const char*>(world.data()), world.size());
   put64(experiment->size());
   out.append(reinterpret_cast<const char*>(experiment->data()), experiment->size());
-  std::uint64_t h = 1469598103934665603ull;
-  for (const char c : out) h = (h ^ static_cast<unsigned char>(c)) * 1099511628211ull;
-  put64(h);
+  const std::string section = run.pack();
+  put64(section.size());
+  out += section;
+  put64(fnv1a(out));
   return out;
 }
 
@@ -206,6 +253,7 @@ std::string json_field(const std::string& json, const std::string& key) {
 
 struct Unpacked {
   std::span<const std::uint8_t> world, experiment;
+  std::optional<RunSection> run;  ///< absent in a checkpoint written before it was kept
 };
 /// Splits a run checkpoint; `experiment` is empty for a World-only checkpoint. Throws UsageError.
 Unpacked unpack_checkpoint(const std::string& bytes, const std::string& path, bool want_experiment) {
@@ -220,7 +268,7 @@ Unpacked unpack_checkpoint(const std::string& bytes, const std::string& path, bo
                                : bytes.empty() ? ": empty: damaged, not a checkpoint"
                                                : ": damaged or not a checkpoint (no checkpoint header)"));
     }
-    return {std::span(data, bytes.size()), {}};
+    return {std::span(data, bytes.size()), {}, std::nullopt};
   }
   if (!want_experiment)
     throw UsageError(path + ": a checkpoint of a run with a [protocol]; this scene has none");
@@ -229,16 +277,21 @@ Unpacked unpack_checkpoint(const std::string& bytes, const std::string& path, bo
     if (at + 8 <= bytes.size()) std::memcpy(&v, bytes.data() + at, 8);
     return v;
   };
-  std::uint64_t h = 1469598103934665603ull;
   if (bytes.size() < 8 + 8 + 8 + 8) throw UsageError(path + ": checkpoint is truncated");
-  for (std::size_t k = 0; k + 8 < bytes.size(); ++k) h = (h ^ data[k]) * 1099511628211ull;
-  if (h != get64(bytes.size() - 8))
+  if (fnv1a(std::string_view(bytes).substr(0, bytes.size() - 8)) != get64(bytes.size() - 8))
     throw UsageError(path + ": checkpoint is truncated or corrupt (checksum)");
   const std::uint64_t wn = get64(8);
   if (wn > bytes.size() - 32) throw UsageError(path + ": checkpoint is corrupt");
   const std::uint64_t en = get64(16 + wn);
-  if (16 + wn + 8 + en + 8 != bytes.size()) throw UsageError(path + ": checkpoint is corrupt");
-  return {std::span(data + 16, wn), std::span(data + 24 + wn, en)};
+  if (en > bytes.size()) throw UsageError(path + ": checkpoint is corrupt");
+  Unpacked u{std::span(data + 16, wn), std::span(data + 24 + wn, en), std::nullopt};
+  if (16 + wn + 8 + en + 8 == bytes.size()) return u;  // no RunSection
+  const std::uint64_t rn = get64(24 + wn + en);
+  if (rn > bytes.size() || 16 + wn + 8 + en + 8 + rn + 8 != bytes.size())
+    throw UsageError(path + ": checkpoint is corrupt");
+  u.run = RunSection::unpack(std::span(data + 32 + wn + en, rn));
+  if (!u.run) throw UsageError(path + ": checkpoint is corrupt (its run section)");
+  return u;
 }
 
 /// The part of `text` that a run stopped at `step` had written: the lines before the first data
@@ -545,6 +598,12 @@ class Run {
                        json_field(json, "cycles_override") + ")");
     const std::string bytes = io::read_file(cp_path);
     const Unpacked u = unpack_checkpoint(bytes, cp_path.string(), exp_.has_value());
+    // The World's own hash covers the model and the grains only (--start-from takes a checkpoint of
+    // another run of them): the run section says whether it is this run's.
+    if (u.run && u.run->protocol_hash != protocol_hash())
+      throw UsageError(cp_path.string() +
+                       ": a checkpoint of another run of these grains (its protocol or --cycles differ): not "
+                       "this run's to resume");
     const auto restored = world_.restore_state(u.world);
     if (!restored) throw UsageError(cp_path.string() + ": " + restored.error());
     if (exp_) {
@@ -576,12 +635,25 @@ class Run {
       const fs::path source = fs::exists(partial(c)) ? partial(c) : dir_ / c.name;
       if (!fs::exists(source)) throw UsageError(dir_.string() + ": " + c.name + " is missing");
       std::int64_t last_row = -1;
-      const std::string kept = rows_through(io::read_file(source), step, last_row);
+      std::string text = io::read_file(source);
+      // The table as it was at the checkpoint (its size then, from the run section); then no row
+      // may be past the checkpoint's step.
+      // (A table shorter than that, or not cut at a line there, is damaged: refused below, after the
+      // checks that say what is wrong with its rows.)
+      const bool sized = u.run && &c != &csvs_[7];
+      const std::uint64_t at = sized ? u.run->table_bytes[static_cast<std::size_t>(&c - csvs_.data())] : 0;
+      const bool fits = !sized || (text.size() >= at && (at == 0 || text[at - 1] == '\n'));
+      if (sized && fits) text.resize(at);
+      const std::string kept = rows_through(text, step, last_row);
       const bool complete = !c.rows_at_every_output || last_row == step - step % c.every;
       if (!kept.starts_with(c.header) || !complete)
         throw UsageError(source.string() + ": does not hold this scene's rows up to the checkpoint's step " +
                          std::to_string(step));
       if (&c == &csvs_[2] || &c == &csvs_[3]) check_experiment_rows(c, kept, source, step);
+      if (!fits || (sized && kept.size() != text.size()))
+        throw UsageError(source.string() + ": not the table it was at the checkpoint's step " +
+                         std::to_string(step) + " (" + std::to_string(at) +
+                         " bytes then; damaged or edited)");
       io::write_atomic(partial(c), kept);
       c.file = std::make_unique<io::AppendFile>(partial(c));
       if (&c == &csvs_[7]) resume_frames(kept, step);
@@ -754,9 +826,11 @@ class Run {
     wall_seconds_ = progress.elapsed();
     for (Csv& c : csvs_)
       if (c.file) c.file->finish(dir_ / c.name), c.file.reset();
-    write_checkpoint(kCheckpoint, exp_state_bytes());
+    // run.json first, as in checkpoint().
+    const std::string bytes = exp_state_bytes();
     checkpoint_step_ = world_.step_count();
     write_json(exp_ && !exp_->protocol().done() ? "stopped after stage" : "completed");
+    write_checkpoint(kCheckpoint, bytes);
     summary();
     return 0;
   }
@@ -795,7 +869,37 @@ class Run {
     const std::vector<std::uint8_t> w = world_.save_state();
     if (!exp_) return pack_checkpoint(w, nullptr);
     exp_state_vec_ = exp_->save();
-    return pack_checkpoint(w, &exp_state_vec_);
+    return pack_checkpoint(w, &exp_state_vec_, run_section());
+  }
+  /// FNV-1a of the protocol as this run runs it (--cycles applied): p0, then each stage's fields.
+  std::uint64_t protocol_hash() const {
+    if (!exp_) return 0;
+    std::string bytes;
+    const auto put = [&bytes](const auto& v) { bytes.append(reinterpret_cast<const char*>(&v), sizeof v); };
+    const ProtocolDef& pr = exp_->protocol().def();
+    put(pr.p0);
+    for (const StageDef& st : pr.stages) {
+      put(st.name.size());
+      bytes += st.name;
+      put(st.kind), put(st.gravity), put(st.rest_ke), put(st.stress_tolerance), put(st.hold);
+      put(st.max_duration), put(st.check_every), put(st.cycles), put(st.t0), put(st.amplitude), put(st.phase);
+    }
+    return fnv1a(bytes);
+  }
+  /// This run's RunSection now: each table's bytes so far (its AppendFile's, or the finished
+  /// file's).
+  RunSection run_section() const {
+    RunSection r;
+    r.protocol_hash = protocol_hash();
+    for (std::size_t k = 0; k + 1 < csvs_.size(); ++k) {  // not frames.csv (RunSection)
+      const Csv& c = csvs_[k];
+      std::error_code ec;
+      if (c.file)
+        r.table_bytes[k] = c.file->size();
+      else if (c.every > 0 && fs::exists(dir_ / c.name, ec))
+        r.table_bytes[k] = fs::file_size(dir_ / c.name, ec);
+    }
+    return r;
   }
 
   int failed(double wall_seconds, const std::string& why, std::int64_t at_step) {
@@ -815,7 +919,7 @@ class Run {
       const std::vector<std::uint8_t> w = world_.save_last_good_state();
       std::vector<std::uint8_t> e;
       if (exp_) e = exp_->save();
-      write_checkpoint(kLastGood, pack_checkpoint(w, exp_ ? &e : nullptr));
+      write_checkpoint(kLastGood, pack_checkpoint(w, exp_ ? &e : nullptr, run_section()));
       // The same state as tables a user can read without the engine: every grain and wall, every
       // contact (the world went back to that state).
       struct Table {
@@ -868,13 +972,19 @@ class Run {
 
   /// The frames pushed so far on disk, the CSVs up to now made durable and published, then
   /// checkpoint.bin, then run.json.
+  ///
+  /// run.json comes before checkpoint.bin: a run killed between the two resumes from the older
+  /// checkpoint with a run.json that lists the stages done up to the newer one, and keeps those up
+  /// to its checkpoint's step (stage_log_until). The other way round, a stage that ended at the
+  /// newer checkpoint was lost from stages_done: the resumed run starts after it.
   void checkpoint() {
     if (frames_) frames_->wait();
     for (Csv& c : csvs_)
       if (c.file) io::copy_atomic(partial(c), dir_ / c.name, c.file->sync());
-    write_checkpoint(kCheckpoint, exp_state_bytes());
+    const std::string bytes = exp_state_bytes();
     checkpoint_step_ = world_.step_count();
     write_json("running");
+    write_checkpoint(kCheckpoint, bytes);
   }
 
   void write_checkpoint(const char* name, const std::string& bytes) { io::write_atomic(dir_ / name, bytes); }

@@ -35,6 +35,8 @@ class AppendFile {
   void append(std::string_view text);
   /// Writes out the buffer and fsyncs: everything appended so far is on disk. Returns the size.
   std::uintmax_t sync();
+  /// The bytes appended so far, written out or still in the buffer: the size sync() will return.
+  std::uintmax_t size() const { return size_ + buffer_.size(); }
   /// Syncs, closes and renames the file to `final_path`.
   void finish(const std::filesystem::path& final_path);
   const std::filesystem::path& path() const { return path_; }

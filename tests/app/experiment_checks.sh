@@ -118,6 +118,23 @@ case $check in
     grep -q 'serve: warning: .*still running' "$work/err.txt" || fail "serve of an unfinished run: $(cat "$work/err.txt")"
     stages() { grep '"stages_done"' "$1/run.json" | grep -o 'stage [a-z]* ([a-z]*) done at step [0-9]*' | tr '\n' ';'; }
     [ "$(stages "$work/A" | tr -cd ';' | wc -c)" -eq 4 ] || fail "run A: stages_done does not list its 4 stages: $(stages "$work/A")"
+    # A checkpoint of another run of the same grains (here of --cycles 1) in B's place is refused.
+    cp -a "$work/B" "$work/E"
+    "$ratchet" run "$scene" -o "$work/E1" --cycles 1 >/dev/null 2>&1 || fail "run E1 exited $?"
+    cp "$work/E1/checkpoint.bin" "$work/E/checkpoint.bin"
+    "$ratchet" run --resume "$work/E" >/dev/null 2>"$work/err.txt"
+    rc=$?
+    [ $rc -eq 2 ] && [ "$(wc -l <"$work/err.txt")" -eq 1 ] && grep -q 'a checkpoint of another run' "$work/err.txt" ||
+      fail "another run's checkpoint: exit $rc, $(cat "$work/err.txt")"
+    # G stopped at the end of compress, as if killed after run.json and before checkpoint.bin were
+    # renamed there (run.json first): checkpoint.bin is still the one of the end of settle. The resumed
+    # run lists each stage once.
+    compressed=$(stages "$work/A" | grep -o 'stage compress (compress) done at step [0-9]*' | grep -o '[0-9]*$')
+    "$ratchet" run "$scene" -o "$work/G" --stop-after "$compressed" >/dev/null 2>&1 || fail "run G exited $?"
+    cp "$work/G/stage-settle.bin" "$work/G/checkpoint.bin"
+    "$ratchet" run --resume "$work/G" >"$work/G.out" 2>&1 || fail "resume G exited $?: $(cat "$work/G.out")"
+    [ "$(stages "$work/A")" = "$(stages "$work/G")" ] || fail "G: stages_done $(stages "$work/G"), expected $(stages "$work/A")"
+    for f in series cycles cycle_contacts tracked; do cmp -s "$work/A/$f.csv" "$work/G/$f.csv" || fail "G: $f.csv differs after resume"; done
     for r in B C; do
       printf '99999999,1,2,3' >>"$work/$r/tracked.csv.partial"  # a torn line of a killed run
       # B as `run --resume SCENE -o DIR`, C as `run --resume DIR` (the scene from its run.json).
@@ -128,6 +145,18 @@ case $check in
       # run.json lists every stage of the run once, as the uninterrupted run's does.
       [ "$(stages "$work/A")" = "$(stages "$work/$r")" ] || fail "$r: stages_done $(stages "$work/$r"), expected $(stages "$work/A")"
     done
+    # The automatic choice writes the tracked rows of its window (from the start of cycling, the last
+    # checkpoint's step) at the end of cycle 1; with enough of them (over 1 MB) they are on disk before
+    # the next checkpoint (cycle 50 here). D stopped after the choice and resumed from the start of
+    # cycling keeps none of those rows: it writes them again, once.
+    sed -e 's/^track_auto = 2$/track_auto = 10/' -e 's/^track_samples_per_cycle = 200$/track_samples_per_cycle = 1000/' \
+      -e 's/^\[measure\]$/[run]\ncheckpoint_cycles = 50\n\n[measure]/' "$scene" >"$work/track50.toml"
+    grep -q '^checkpoint_cycles = 50' "$work/track50.toml" && grep -q '^track_auto = 10' "$work/track50.toml" || fail "track50.toml not made"
+    "$ratchet" run "$work/track50.toml" -o "$work/T" >/dev/null 2>&1 || fail "run T exited $?"
+    "$ratchet" run "$work/track50.toml" -o "$work/D" --stop-after $((start + spc + spc / 2)) >/dev/null 2>&1 || fail "run D exited $?"
+    [ "$(rows "$work/D/tracked.csv.partial" | wc -l)" -gt 0 ] || fail "D: no tracked rows on disk before its next checkpoint"
+    "$ratchet" run --resume "$work/D" >"$work/D.out" 2>&1 || fail "resume D exited $?: $(cat "$work/D.out")"
+    for f in series cycles cycle_contacts tracked; do cmp -s "$work/T/$f.csv" "$work/D/$f.csv" || fail "D: $f.csv differs after resume"; done
     exit 0 ;;
   experiment_start_from_stage)
     # Prepare once, stop after compress; cycle from that stage checkpoint in another directory: the same
