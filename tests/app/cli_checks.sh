@@ -272,6 +272,15 @@ case $check in
       fail "last-good-states.csv header: $(head -1 "$work/f/last-good-states.csv")"
     grep -qx 'step,t,i,j,x,y,nx,ny,area,fn,ft,xi_elastic,xi_total,sliding' "$work/f/last-good-contacts.csv" || fail "no last-good-contacts.csv"
     json_field "$work/f" status | grep -q '^"failed: step 1 ' || fail "run.json status $(json_field "$work/f" status)"
+    # A time step so large that the positions overflow before the first health check: the neighbour
+    # list built from them (it used to cast them to cell indices and abort) leaves the check to say so.
+    # (resting_grain with a damping rate of 1e308: its velocities overflow at step 1.)
+    sed -e 's/^viscosity = .*/viscosity = { nu = 1e308 }/' -e 's/^duration = .*/steps = 100/' \
+      "$scenes/resting_grain.toml" >"$work/huge_nu.toml"
+    "$ratchet" run "$work/huge_nu.toml" -o "$work/h" >/dev/null 2>"$work/err.txt"
+    rc=$?
+    [ $rc -eq 1 ] && grep -q '^ratchet: .*: step [0-9]* .*grain 0 has a non-finite position or velocity' "$work/err.txt" ||
+      fail "nu = 1e308: exit $rc, $(cat "$work/err.txt")"
     exit 0 ;;
   run_threads_identical)
     for s in lattice column; do

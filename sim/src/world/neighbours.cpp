@@ -12,29 +12,39 @@ void NeighbourList::build(std::span<const Vec2> centroid, std::span<const double
   ++builds;
   if (n == 0) return;
 
-  Vec2 lo = centroid[0], hi = centroid[0];
+  // The grid spans the finite centroids. A grain whose centroid is not finite (a run blowing up,
+  // which the next health check reports) goes into cell 0 and makes no pair (its distances are not
+  // finite): cast to an integer, its cell index was undefined, and the grid it made could exhaust
+  // memory before the check ran.
+  Vec2 lo = Vec2::Zero(), hi = Vec2::Zero();
+  bool any = false;
   double rmax = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
-    lo = lo.cwiseMin(centroid[i]);
-    hi = hi.cwiseMax(centroid[i]);
     rmax = std::max(rmax, radius[i]);
+    if (!centroid[i].allFinite()) continue;
+    lo = any ? lo.cwiseMin(centroid[i]) : centroid[i];
+    hi = any ? hi.cwiseMax(centroid[i]) : centroid[i];
+    any = true;
   }
   // Cells no smaller than the largest reach, and never more cells than about 4 per grain (a grain
   // that flew far away must not blow up the grid).
   double cell = 2.0 * rmax + skin;
-  const Vec2 extent = hi - lo;
+  const Vec2 extent = hi - lo;  // (not finite only if the span overflows)
   const double min_cell = std::sqrt(std::max(extent.x() * extent.y(), 0.0) / (4.0 * static_cast<double>(n)));
   cell = std::max({cell, min_cell, extent.maxCoeff() / 4096.0, 1e-300});
-  const auto nx = static_cast<std::int64_t>(extent.x() / cell) + 1;
-  const auto ny = static_cast<std::int64_t>(extent.y() / cell) + 1;
+  // A cell index along an axis of `count` cells: 0 for what is not a number.
+  const auto index = [](double v, std::int64_t count) {
+    return v >= 0.0 ? (v < static_cast<double>(count - 1) ? static_cast<std::int64_t>(v) : count - 1)
+                    : std::int64_t{0};
+  };
+  const std::int64_t nx = extent.allFinite() ? index(extent.x() / cell, 4098) + 1 : 1;
+  const std::int64_t ny = extent.allFinite() ? index(extent.y() / cell, 4098) + 1 : 1;
 
   // Counting sort of the grains into cells.
   std::vector<std::uint32_t> cell_of(n), start(static_cast<std::size_t>(nx * ny) + 1, 0), order(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const auto cx =
-        std::min<std::int64_t>(static_cast<std::int64_t>((centroid[i].x() - lo.x()) / cell), nx - 1);
-    const auto cy =
-        std::min<std::int64_t>(static_cast<std::int64_t>((centroid[i].y() - lo.y()) / cell), ny - 1);
+    const std::int64_t cx = index((centroid[i].x() - lo.x()) / cell, nx);
+    const std::int64_t cy = index((centroid[i].y() - lo.y()) / cell, ny);
     cell_of[i] = static_cast<std::uint32_t>(cy * nx + cx);
     ++start[cell_of[i] + 1];
   }
