@@ -664,6 +664,11 @@ StageDef read_stage(const Table& t, double dt) {
         return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.';
       }))
     t.fail("name", "\"" + st.name + "\": use letters, digits, '-', '_' and '.' (not first)");
+  // A file name has at most 255 bytes: stage-<name>.bin.tmp.<pid> must fit (the run would fail as
+  // the stage ended, after all its work).
+  if (st.name.size() > 64)
+    t.fail("name", "a stage name of at most 64 characters (it names stage-<name>.bin), got " +
+                       std::to_string(st.name.size()));
   st.kind = *t.choice<StageKind>(
       "kind",
       {{"settle", StageKind::kSettle}, {"compress", StageKind::kCompress}, {"cycle", StageKind::kCycle}});

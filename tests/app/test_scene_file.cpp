@@ -653,6 +653,10 @@ TEST_CASE("protocol stages that no run could meet are refused at the key, before
              StartsWith("@ protocol.stage[0].name: \"a/b\": use letters, digits"));
   CHECK_THAT(error_with("name = \"settle\"", "name = \".hidden\""), Contains("protocol.stage[0].name"));
   CHECK(error_with("name = \"settle\"", "name = \"settle-1.a_b\"") == "(no error)");
+  // Short enough for a file name with its temporary suffix: 64 characters, not 65.
+  CHECK(error_with("name = \"settle\"", "name = \"" + std::string(64, 's') + "\"") == "(no error)");
+  CHECK_THAT(located("name = \"settle\"", "name = \"" + std::string(65, 's') + "\"", "name = \"sss"),
+             StartsWith("@ protocol.stage[0].name: a stage name of at most 64 characters"));
   // At rest for longer than the stage may last; the rest checked more rarely than that.
   CHECK(located("hold = 50.0", "hold = 20000.0", "hold = 20000.0") ==
         "@ protocol.stage[0].hold: 20000 t_s, not less than max_duration = 20000 t_s: the stage "
