@@ -1238,15 +1238,18 @@ void add_run_command(CLI::App& app, Runner& run) {
   sub->add_option("--threads", opts->threads, "threads for the contact loop (results are the same for any)")
       ->check(CLI::Range(1, 1024))
       ->capture_default_str();
-  sub->add_flag("--resume", opts->resume, "continue the run in the run directory from its checkpoint.bin");
+  CLI::Option* resume = sub->add_flag("--resume", opts->resume,
+                                      "continue the run in the run directory from its checkpoint.bin");
   sub->add_option("--checkpoint-every", opts->checkpoint_every, "write checkpoint.bin every this many steps")
       ->check(CLI::Range(std::int64_t{1}, std::int64_t{1} << 62))
       ->capture_default_str();
   sub->add_option("--stop-after-stage", opts->stop_after_stage,
                   "end the run when this protocol stage is done (its stage-<name>.bin is written)");
+  // (A resumed run goes on from its own checkpoint: --start-from with it would be dropped.)
   sub->add_option("--start-from", opts->start_from,
                   "start from another run's stage checkpoint (RUN_DIR/stage-<name>.bin) of the same sample: "
-                  "the protocol goes on with the stage after <name>");
+                  "the protocol goes on with the stage after <name>")
+      ->excludes(resume);
   sub->add_option("--cycles", opts->cycles, "load cycles of the cycling stage, instead of the scene's")
       ->check(CLI::Range(1, 100000000));
   sub->add_option("--stop-after", opts->stop_after, "testing aid: stop after this step as if killed")

@@ -724,8 +724,17 @@ std::optional<ProtocolDef> read_protocol(const Table& top, double dt) {
   for (const Table& st : t->tables("stage",
                                    {"name", "kind", "gravity", "rest_ke", "stress_tolerance", "hold",
                                     "max_duration", "check_every", "cycles", "t0", "amplitude", "phase"},
-                                   {"name", "kind"}))
+                                   {"name", "kind"})) {
     p.stages.push_back(read_stage(st, dt));
+    // One cycling stage: cycles.csv counts its N without a stage column, --cycles sets its count,
+    // and the figures and the sweep's rates read one.
+    if (p.stages.back().kind == StageKind::kCycle &&
+        std::count_if(p.stages.begin(), p.stages.end(),
+                      [](const StageDef& d) { return d.kind == StageKind::kCycle; }) > 1)
+      st.fail("kind",
+              "a second \"cycle\" stage: a protocol has one (cycles.csv, --cycles, the figures and the "
+              "sweep's rates each describe one cycling stage)");
+  }
   return p;
 }
 

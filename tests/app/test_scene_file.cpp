@@ -653,6 +653,13 @@ TEST_CASE("protocol stages that no run could meet are refused at the key, before
              StartsWith("@ protocol.stage[0].name: \"a/b\": use letters, digits"));
   CHECK_THAT(error_with("name = \"settle\"", "name = \".hidden\""), Contains("protocol.stage[0].name"));
   CHECK(error_with("name = \"settle\"", "name = \"settle-1.a_b\"") == "(no error)");
+  // One cycling stage: a second is refused at its kind.
+  CHECK(located("amplitude = 0.6  # Δσ / p0\n",
+                "amplitude = 0.6\n\n[[protocol.stage]]\nname = \"more\"\nkind = \"cycle\"\ncycles = 2\nt0 = "
+                "200.0\n",
+                "kind = \"cycle\"\ncycles = 2") ==
+        "@ protocol.stage[4].kind: a second \"cycle\" stage: a protocol has one (cycles.csv, --cycles, the "
+        "figures and the sweep's rates each describe one cycling stage)");
   // Short enough for a file name with its temporary suffix: 64 characters, not 65.
   CHECK(error_with("name = \"settle\"", "name = \"" + std::string(64, 's') + "\"") == "(no error)");
   CHECK_THAT(located("name = \"settle\"", "name = \"" + std::string(65, 's') + "\"", "name = \"sss"),
