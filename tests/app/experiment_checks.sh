@@ -182,7 +182,7 @@ case $check in
     for args in "--start-from $work/nosuch.bin:no such checkpoint" "--start-from $work/P:no such checkpoint" \
       "--start-from $work/P/stage-compress.bin --stop-after-stage settle:already done" \
       "--start-from $work/A/stage-cycle.bin:nothing is left to run" \
-      "--resume --start-from $work/P/stage-compress.bin:--resume excludes --start-from"; do
+      "--resume --start-from $work/P/stage-compress.bin:resume excludes --start-from"; do
       "$ratchet" run "$scene" -o "$work/Z" ${args%%:*} >/dev/null 2>"$work/err.txt"
       rc=$?
       [ $rc -eq 2 ] && [ "$(wc -l <"$work/err.txt")" -eq 1 ] && grep -q "${args#*:}" "$work/err.txt" ||
