@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -375,7 +376,13 @@ void add_sweep_command(CLI::App& app, Runner& run) {
       ->delimiter(',')
       ->check(CLI::Validator(
           [](std::string& s) {
-            return s.empty() ? std::string("an empty seed (two commas, or none given)") : "";
+            if (s.empty()) return std::string("an empty seed (two commas, or none given)");
+            // Read here: CLI11 clamps a number beyond the range, which would run another sample.
+            std::int64_t v = 0;
+            const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+            if (ec != std::errc() || end != s.data() + s.size() || v < 0)
+              return "a seed is a whole number from 0 to " + std::to_string(INT64_MAX) + ", got " + s;
+            return std::string();
           },
           "SEED"))
       ->capture_default_str();
