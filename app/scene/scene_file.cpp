@@ -642,7 +642,12 @@ void read_output(const Table& top, OutputDef& o, const ProtocolDef* protocol_def
                  j = pair->get(1)->value<std::int64_t>().value();
       if (i < 0 || j < 0 || i >= grains || j >= grains || i == j)
         t->fail_at(e, what + ": grain ids must be two different ids in [0, " + std::to_string(grains) + ")");
-      o.track.emplace_back(static_cast<int>(std::min(i, j)), static_cast<int>(std::max(i, j)));
+      const std::pair<int, int> p{static_cast<int>(std::min(i, j)), static_cast<int>(std::max(i, j))};
+      if (const auto seen = std::find(o.track.begin(), o.track.end(), p); seen != o.track.end())
+        t->fail_at(e, what + ": the pair of grains " + std::to_string(p.first) + " and " +
+                          std::to_string(p.second) + " is tracked already, as " + t->path("track") + "[" +
+                          std::to_string(seen - o.track.begin()) + "]");
+      o.track.push_back(p);
     }
   }
 }

@@ -517,6 +517,10 @@ TEST_CASE("[output] frames_*: cadences, size, layers and fill, each bad value at
     CHECK(f.output.frames_fill == "stress");
   }
   SECTION("bad values, at the value (or the array element)") {
+    // (Not a frames key, but in the same table: a tracked pair given twice, in either order.)
+    CHECK(paper_error("track = [[0, 1], [1, 0]]\n") ==
+          "t.toml:" + next +
+              ":18: output.track[1]: the pair of grains 0 and 1 is tracked already, as output.track[0]");
     CHECK(paper_error("frames_every = -1\n") ==
           "t.toml:" + next + ":16: output.frames_every: must be ≥ 0, got -1");
     CHECK(paper_error("frames_every = 1.5\n") ==
