@@ -164,7 +164,9 @@ void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
   } else {
     w.skip("fig1a, fig1c", "no series.csv ([output] series_every)");
   }
-  if (run.has("cycles.csv")) {
+  if (run.has("cycles.csv") && run.table("cycles.csv").size() == 0) {
+    w.skip("fig1b, fig1d, fig5", "cycles.csv has no rows: the run did not reach its cycling stage");
+  } else if (run.has("cycles.csv")) {
     const CsvTable& t = run.table("cycles.csv");
     const auto all = [](std::size_t) { return true; };
     Plot b;
@@ -229,7 +231,10 @@ void run_figures(const RunDir& run, Writer& w, const FiguresOptions& o) {
       a.through(0.0, 0.0, fmax, mu * fmax, "|f_t| = μ f_n").ray = true;
       a.through(0.0, 0.0, fmax, -mu * fmax).ray = true;
     }
-    w.plot("fig3a", a);
+    if (fn.empty())
+      w.skip("fig3a", "cycle_contacts.csv has no contacts at N = 0: the run did not reach its cycling stage");
+    else
+      w.plot("fig3a", a);
   } else {
     w.skip("fig3a", "no cycle_contacts.csv ([output] cycle_contacts)");
   }

@@ -198,6 +198,12 @@ std::vector<int> RunDir::frame_cycles() const {
 }
 
 bool RunDir::warn_if_unfinished(const char* command) const {
+  if (status_.starts_with("failed")) {
+    std::fprintf(stderr,
+                 "ratchet %s: warning: %s: the run failed (run.json: %s): its tables end where it stopped\n",
+                 command, dir_.c_str(), status_.c_str());
+    return true;
+  }
   if (status_ != "running") return false;
   std::fprintf(
       stderr,

@@ -72,7 +72,8 @@ class RunDir {
   /// stage", "failed: …".
   const std::string& status() const { return status_; }
   /// For the commands that read a run: one line on stderr when its status is "running", saying
-  /// that its tables hold what it wrote up to its last checkpoint. True when it said so.
+  /// that its tables hold what it wrote up to its last checkpoint, or "failed: …", saying so. True
+  /// when it said so.
   bool warn_if_unfinished(const char* command) const;
   /// The grain ids of the central strain set (run.json; empty when it has none).
   const std::vector<int>& strain_set() const { return strain_set_; }

@@ -342,6 +342,17 @@ case $check in
     [ "$want" = "$got" ] || fail "fig2: tiled samples in the legend: $got, want $want"
     "$ratchet" figures "$work/nosuch" >/dev/null 2>"$work/err.txt"
     [ $? -eq 2 ] && [ "$(wc -l <"$work/err.txt")" -eq 1 ] || fail "a missing directory: not exit 2 with one line"
+    # A run that did not reach cycling: no empty figures, no NaN readings, each figure skipped with why.
+    "$ratchet" run "$scene" -o "$work/P" --stop-after-stage settle >/dev/null 2>&1 || fail "run P exited $?"
+    "$ratchet" figures "$work/P" >"$work/out.txt" 2>&1 || fail "figures of P exited $?: $(cat "$work/out.txt")"
+    grep -qi 'nan' "$work/out.txt" && fail "figures of P printed NaN: $(cat "$work/out.txt")"
+    grep -q '^wrote 0 figures' "$work/out.txt" && grep -q 'skipped fig1b, fig1d, fig5: cycles.csv has no rows' "$work/out.txt" &&
+      grep -q 'skipped fig3a: cycle_contacts.csv has no contacts at N = 0' "$work/out.txt" || fail "figures of P: $(cat "$work/out.txt")"
+    # A failed run: figures say so.
+    sed -i 's/^  "status": "stopped after stage",$/  "status": "failed: step 9 (a test)",/' "$work/P/run.json"
+    "$ratchet" figures "$work/P" >/dev/null 2>"$work/err.txt" || fail "figures of a failed run exited $?"
+    grep -q 'figures: warning: .*: the run failed (run.json: failed: step 9 (a test))' "$work/err.txt" ||
+      fail "figures of a failed run: $(cat "$work/err.txt")"
     exit 0 ;;
   render_sequence)
     "$ratchet" run "$scene" -o "$work/A" >/dev/null 2>&1 || fail "run exited $?"
