@@ -446,6 +446,8 @@ class Run {
   /// measurement it cannot take) says so in run.json too, once this invocation has written it;
   /// the error itself goes on to the caller's one line. It can be resumed from its checkpoint.
   int start() {
+    std::error_code ec;
+    const bool existed = fs::exists(dir_, ec);
     lock_directory();
     try {
       return o_.resume ? resume() : fresh();
@@ -455,6 +457,11 @@ class Run {
           write_json("failed: " + one_line(e.what()));
         } catch (const std::exception&) {  // the first error is the one to report
         }
+      } else if (!existed) {
+        // Refused before anything was written (a bad --start-from, say): the directory this
+        // invocation made for its lock goes again, if it holds nothing else.
+        fs::remove(dir_ / ".lock", ec);
+        fs::remove(dir_, ec);  // (fails, harmlessly, when not empty)
       }
       throw;
     }

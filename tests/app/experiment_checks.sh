@@ -187,6 +187,8 @@ case $check in
       rc=$?
       [ $rc -eq 2 ] && [ "$(wc -l <"$work/err.txt")" -eq 1 ] && grep -q "${args#*:}" "$work/err.txt" ||
         fail "${args%%:*}: exit $rc, $(cat "$work/err.txt")"
+      # Refused before writing anything: no run directory is left behind (not even its lock).
+      [ ! -e "$work/Z" ] || fail "${args%%:*}: refused, but left $work/Z: $(ls -A "$work/Z" | tr '\n' ' ')"
     done
     # P, stopped after compress, resumed to stop after compress again: nothing runs (sweep restarts its
     # prepare runs so), run.json says so again; resumed to stop after an earlier stage: refused.
