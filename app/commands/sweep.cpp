@@ -11,6 +11,7 @@
 // Rate [choice]: the least-squares slope of γ_N against N over the second half of the cycles
 // (N ≥ N_max / 2), where the paper reads its ratcheting rate.
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -95,9 +96,16 @@ extern "C" void on_stop_signal(int sig) {
 }
 
 pid_t spawn(const std::string& exe, const std::vector<std::string>& args, const fs::path& log) {
+  const pid_t parent = ::getpid();
   const pid_t pid = ::fork();
   if (pid < 0) throw std::runtime_error("sweep: cannot start a process");
   if (pid == 0) {
+    // A run ends with its sweep, however the sweep ends (kill -9 too): SIGTERM when the parent goes,
+    // which a run takes as a kill (it resumes from its checkpoint). Left running, a run kept its
+    // directory locked, and the sweep started again reported it failed. (The parent may be gone
+    // before the call: then at once.)
+    ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (::getppid() != parent) std::_Exit(143);
     std::FILE* f = std::fopen(log.c_str(), "a");
     if (f) ::dup2(fileno(f), STDOUT_FILENO), ::dup2(fileno(f), STDERR_FILENO);
     std::vector<char*> argv;

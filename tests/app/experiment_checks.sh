@@ -299,6 +299,15 @@ case $check in
     [ $rc -eq 143 ] && grep -q 'stopped by SIGTERM' "$work/w.err" || fail "sweep on SIGTERM: exit $rc, $(cat "$work/w.err")"
     sleep 0.2
     running "run $work/W/" && fail "a run of the stopped sweep is still going"
+    # kill -9 of the sweep: its runs end with it (they are told when their parent goes).
+    "$ratchet" sweep "$work/slow.toml" --seeds 1 --amplitudes 0.6 --cycles 2 -o "$work/W9" >/dev/null 2>&1 &
+    sweep=$!
+    for _ in $(seq 1 100); do [ -s "$work/W9/seed-1/prepare/run.json" ] && break; sleep 0.1; done
+    running "run $work/W9/" || fail "no run of the second sweep found while it goes"
+    kill -KILL $sweep
+    wait $sweep 2>/dev/null
+    for _ in $(seq 1 50); do running "run $work/W9/" || break; sleep 0.1; done
+    running "run $work/W9/" && fail "a run of the sweep killed with -9 is still going"
     # One sample has no standard deviation: "(n = 1)", not "+- 0".
     "$ratchet" sweep "$scene" --seeds 1 --amplitudes 0.6 --cycles 2 -o "$work/U" >"$work/u.out" 2>&1 || fail "one-seed sweep exited $?"
     grep -Eq '^0\.6 +1 +2 +[0-9.e+-]+ \(n = 1\)' "$work/u.out" || fail "one-seed table: $(grep '^0.6' "$work/u.out")"
