@@ -1185,6 +1185,9 @@ class Run {
 int run_scene(RunOptions o) {
   // `ratchet run --resume DIR`: the scene is the one the run was started from, as run.json keeps it.
   SceneFile file;
+  std::error_code ec;
+  if (o.resume && o.out.empty() && !fs::exists(o.scene, ec))
+    throw UsageError(o.scene + ": no such run directory (nor scene file) to resume");
   if (o.resume && o.out.empty() && fs::is_directory(o.scene)) {
     o.out = o.scene;
     const fs::path json_path = fs::path(o.out) / kRunJson;

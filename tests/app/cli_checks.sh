@@ -238,13 +238,17 @@ case $check in
     # A corrupt checkpoint, another scene, nothing to resume: one line, exit 2.
     "$ratchet" run "$scenes/impact.toml" -o "$work/E" --checkpoint-every 2500 --stop-after 6000 >/dev/null || fail "run E exited $?"
     head -c 300 "$work/E/checkpoint.bin" >"$work/cut.bin" && mv "$work/cut.bin" "$work/E/checkpoint.bin"
-    for args in "$scenes/impact.toml -o $work/E" "$scenes/column.toml -o $work/B" "$scenes/impact.toml -o $work/none"; do
+    for args in "$scenes/impact.toml -o $work/E" "$scenes/column.toml -o $work/B" "$scenes/impact.toml -o $work/none" \
+      "$work/nosuchdir"; do
       # shellcheck disable=SC2086
       "$ratchet" run --resume $args >"$work/out.txt" 2>"$work/err.txt"
       rc=$?
       [ $rc -eq 2 ] || fail "'run --resume $args' exited $rc, expected 2"
       one_line "$work/err.txt" "'run --resume $args'"
-      case $args in *E) grep -q 'checkpoint.bin: checkpoint is truncated' "$work/err.txt" || fail "E: $(cat "$work/err.txt")" ;; esac
+      case $args in
+        *E) grep -q 'checkpoint.bin: checkpoint is truncated' "$work/err.txt" || fail "E: $(cat "$work/err.txt")" ;;
+        *nosuchdir) grep -q 'no such run directory (nor scene file) to resume' "$work/err.txt" || fail "nosuchdir: $(cat "$work/err.txt")" ;;
+      esac
     done
     [ -e "$work/none" ] && fail "resume created a run directory"
     exit 0 ;;
