@@ -57,7 +57,7 @@ void add_bench_accuracy_command(CLI::App& bench, Runner& run) {
                                        "reference, with the Pareto front");
   cmd->add_option("scene", c->o.scene, "scene with a [protocol] that has a cycling stage")->required();
   cmd->add_option("-o,--out", c->o.out, "output directory (default: out/accuracy/<scene file stem>)")
-      ->check(non_empty_path());
+      ->check(out_directory());
   cmd->add_option("--cycles", c->o.cycles, "K: load cycles per setting")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000000));

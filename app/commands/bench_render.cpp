@@ -260,6 +260,7 @@ void add_bench_render_command(CLI::App& bench, Runner& run) {
       ->capture_default_str()
       ->check(CLI::Range(std::int64_t{0}, std::int64_t{10000000}));
   cmd->add_option("--cache", o->cache, "Directory of the cached state, the sample images and the sequence")
+      ->check(out_directory())
       ->capture_default_str();
   cmd->footer("Example: ratchet bench render --frames 15");
   cmd->callback([o, &run] { run = [o] { return run_render_bench(*o); }; });

@@ -264,7 +264,9 @@ void add_bench_step_command(CLI::App& bench, Runner& run) {
                   "Parts the measured steps are split into; the configurations take turns part by part")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
-  cmd->add_option("--cache", o->cache, "Directory for the cached compressed state")->capture_default_str();
+  cmd->add_option("--cache", o->cache, "Directory for the cached compressed state")
+      ->check(out_directory())
+      ->capture_default_str();
   cmd->footer("Example: ratchet bench step --steps 2000");
   cmd->callback([o, &run] { run = [o] { return run_step_bench(*o); }; });
 }

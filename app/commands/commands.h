@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <functional>
 #include <string>
 
@@ -38,9 +39,18 @@ inline CLI::Validator number_check(bool allow_zero) {
       allow_zero ? "NONNEGATIVE" : "POSITIVE");
 }
 /// A path option's check: not empty (an empty -o would quietly mean the default directory).
-inline CLI::Validator non_empty_path() {
+/// An output directory's path: not empty, and not a file that exists (which the command could only
+/// fail to write into, with an I/O error instead of a usage one).
+inline CLI::Validator out_directory() {
   return CLI::Validator(
-      [](std::string& text) { return text.empty() ? std::string("an empty path") : std::string(); }, "PATH");
+      [](std::string& text) {
+        if (text.empty()) return std::string("an empty path");
+        std::error_code ec;
+        if (std::filesystem::exists(text, ec) && !std::filesystem::is_directory(text, ec))
+          return text + " is a file, not a directory";
+        return std::string();
+      },
+      "DIR");
 }
 
 inline CLI::Validator positive_number() {

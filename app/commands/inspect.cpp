@@ -167,7 +167,7 @@ void add_inspect_command(CLI::App& app, Runner& run) {
   sub->add_option("--contact", o->contact, "a tracked contact, as I:J (grain ids)");
   sub->add_option("--top", o->top, "the K tracked contacts with the largest net slip per cycle")
       ->check(CLI::Range(1, 100000));
-  sub->add_option("-o,--out", o->out, "output directory (default: RUN_DIR/inspect)")->check(non_empty_path());
+  sub->add_option("-o,--out", o->out, "output directory (default: RUN_DIR/inspect)")->check(out_directory());
   sub->footer(
       "Example: ratchet inspect out/paper --top 2\n"
       "Writes contact-I-J-loop.png (force loop with the Coulomb lines and dots at t = 0, t0/2, ...) and\n"

@@ -266,7 +266,7 @@ void add_render_command(CLI::App& app, Runner& run) {
   CLI::App* sub =
       app.add_subcommand("render", "Draw a recorded run as a PNG sequence (and an mp4 with ffmpeg)");
   sub->add_option("dir", o->dir, "run directory")->required();
-  sub->add_option("-o,--out", o->out, "frame directory (default: RUN_DIR/frames)")->check(non_empty_path());
+  sub->add_option("-o,--out", o->out, "frame directory (default: RUN_DIR/frames)")->check(out_directory());
   sub->add_option("--source", o->source,
                   "auto, cycles (one frame per cycle end) or states (states.csv steps)")
       ->capture_default_str();

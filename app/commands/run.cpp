@@ -1244,7 +1244,7 @@ void add_run_command(CLI::App& app, Runner& run) {
                   "scene file (TOML, see README.md: Scene files); with --resume and no -o, a run directory")
       ->required();
   sub->add_option("-o,--out", opts->out, "run directory (default: out/<scene file stem>)")
-      ->check(non_empty_path());
+      ->check(out_directory());
   sub->add_option("--threads", opts->threads, "threads for the contact loop (results are the same for any)")
       ->check(CLI::Range(1, 1024))
       ->capture_default_str();

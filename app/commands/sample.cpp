@@ -151,7 +151,7 @@ void add_sample_command(CLI::App& app, Runner& run) {
       ->check(CLI::Range(1, 10000))
       ->capture_default_str();
   sub->add_option("-o,--out", opts->out, "output directory (polygons.csv, sample.json)")
-      ->check(non_empty_path())
+      ->check(out_directory())
       ->capture_default_str();
   sub->footer(
       "Example: ratchet sample --seeds 6 -o out/sample\n"

@@ -379,7 +379,7 @@ void add_sweep_command(CLI::App& app, Runner& run) {
   CLI::App* sub =
       app.add_subcommand("sweep", "Run the paper's grid of samples x amplitudes and print the rate table");
   sub->add_option("scene", o->scene, "scene with [protocol] stages")->capture_default_str();
-  sub->add_option("-o,--out", o->out, "sweep directory (default: out/sweep)")->check(non_empty_path());
+  sub->add_option("-o,--out", o->out, "sweep directory (default: out/sweep)")->check(out_directory());
   sub->add_option("--seeds", o->seeds, "Voronoi seeds, one sample each")
       ->delimiter(',')
       ->check(CLI::Validator(

@@ -73,6 +73,14 @@ case $check in
     # An empty -o is not taken for the default directory.
     "$ratchet" run -o '' "$scenes/impact.toml" >/dev/null 2>"$work/err.txt"
     [ $? -eq 2 ] && grep -q -- '--out: an empty path' "$work/err.txt" || fail "empty -o: $(cat "$work/err.txt")"
+    # An output directory that is a file: a usage error (exit 2), for every command that writes one.
+    : >"$work/a_file"
+    for cmd in "run $scenes/impact.toml -o" "sweep $scenes/paper_small.toml -o" "sample -o" "bench step --cache"; do
+      # shellcheck disable=SC2086
+      "$ratchet" $cmd "$work/a_file" >/dev/null 2>"$work/err.txt"
+      rc=$?
+      [ $rc -eq 2 ] && grep -q 'a_file is a file, not a directory' "$work/err.txt" || fail "$cmd FILE: exit $rc, $(cat "$work/err.txt")"
+    done
     # A command that does not exist is named as such.
     "$ratchet" frobnicate >/dev/null 2>"$work/err.txt"
     grep -q 'unknown command "frobnicate" (commands: sample, run,' "$work/err.txt" || fail "unknown command: $(cat "$work/err.txt")"
