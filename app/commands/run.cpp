@@ -1214,12 +1214,18 @@ int run_scene(RunOptions o) {
   // step. The recommendation rests on an upper estimate of the stiffest mode, below the measured
   // limits by 1.2–1.6× on paper_small's samples (seeds 1 and 7: stable at 0.125 and 0.1, not at
   // 0.156 and 0.125, recommended 0.108 and 0.0757): the warning comes above 1.4× it.
-  if (const TimeStepAdvice advice = world.time_step_advice(); !(file.scene.dt <= 1.4 * advice.dt))
+  if (const TimeStepAdvice advice = world.time_step_advice(); !(file.scene.dt <= 1.4 * advice.dt)) {
+    // (With a recommendation of 0 or a ratio beyond doubles, no ratio: "no time step is stable".)
+    const double ratio = file.scene.dt / advice.dt;
+    const std::string times = std::isfinite(ratio) ? format("%.3gx", ratio) : std::string("far above");
+    const std::string limit =
+        advice.dt > 0.0 ? "dt <= " + format("%.3g", advice.dt) : std::string("no dt > 0");
     std::fprintf(
         stderr,
-        "ratchet run: warning: dt = %.3g is %.3gx the recommended dt <= %.3g (set by %s): the run may "
-        "be unstable (gain energy, never settle) without a health check stopping it\n",
-        file.scene.dt, file.scene.dt / advice.dt, advice.dt, advice.limit.c_str());
+        "ratchet run: warning: dt = %.3g is %s the recommended %s (set by %s): the run may be unstable "
+        "(gain energy, never settle) without a health check stopping it\n",
+        file.scene.dt, times.c_str(), limit.c_str(), advice.limit.c_str());
+  }
   Run run(o, std::move(file), std::move(world));
   return run.start();
 }

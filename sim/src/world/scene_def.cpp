@@ -46,7 +46,10 @@ std::string validate(const SceneDef& s) {
   if (!(s.dt > 0.0) || !std::isfinite(s.dt)) return "dt must be a positive number";
   // A step is about a sixtieth of a contact's period at dt = 0.1 t_s; a billionth of a period adds
   // nothing, and Gear-5's scaled derivatives (dt⁵ / 120 · x⁽⁵⁾) go to zero in doubles long before.
-  if (s.dt < 1e-9) return "dt must be at least 1e-9 t_s (a billionth of a contact's period adds nothing)";
+  if (s.dt < 1e-9) {
+    why << "dt must be at least 1e-9 t_s (a billionth of a contact's period adds nothing), got " << s.dt;
+    return why.str();
+  }
   if (!(s.skin >= 0.0) || !std::isfinite(s.skin)) return "skin must be a number ≥ 0";
   if (s.grains.empty()) return "the scene has no grains";
   for (std::size_t i = 0; i < s.grains.size(); ++i) {
