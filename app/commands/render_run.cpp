@@ -289,11 +289,15 @@ void add_render_command(CLI::App& app, Runner& run) {
       ->check(positive_number())
       ->capture_default_str();
   sub->add_flag("--dark", o->dark, "dark theme");
-  sub->add_flag("--mp4", o->mp4,
-                "assemble the frames into a video beside their directory with ffmpeg (RUN_DIR/frames.mp4, or "
-                "OUT.mp4 with -o OUT)");
-  sub->add_option("--fps", o->fps, "frames per second of the video")
+  CLI::Option* mp4 = sub->add_flag(
+      "--mp4", o->mp4,
+      "assemble the frames into a video beside their directory with ffmpeg (RUN_DIR/frames.mp4, or "
+      "OUT.mp4 with -o OUT)");
+  // (Without a video it would set nothing: refused rather than dropped.)
+  sub->add_option("--fps", o->fps, "frames per second of the video (with --mp4)")
       ->check(positive_number())
+      ->check(CLI::Range(0.0, 1000.0))
+      ->needs(mp4)
       ->capture_default_str();
   sub->footer(
       "Example: ratchet render out/paper --layers grains,walls,forces,sliding --fill stress --mp4\n"

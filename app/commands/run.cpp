@@ -1248,6 +1248,8 @@ void add_run_command(CLI::App& app, Runner& run) {
       app.add_subcommand("run", "Run a scene file and write its states, contacts and checkpoints");
   sub->add_option("scene", opts->scene,
                   "scene file (TOML, see README.md: Scene files); with --resume and no -o, a run directory")
+      ->check(CLI::Validator(
+          [](std::string& s) { return s.empty() ? std::string("an empty path") : std::string(); }, "SCENE"))
       ->required();
   sub->add_option("-o,--out", opts->out, "run directory (default: out/<scene file stem>)")
       ->check(out_directory());

@@ -16,6 +16,8 @@ void add_serve_command(CLI::App& app, Runner& run) {
       ->check(CLI::Range(0, 65535))
       ->capture_default_str();
   sub->add_option("--host", o->host, "address to listen on (anything but loopback is reachable by others)")
+      ->check(CLI::Validator(
+          [](std::string& s) { return s.empty() ? std::string("an empty address") : std::string(); }, "HOST"))
       ->capture_default_str();
   sub->add_option("--threads", o->threads, "threads for the contact loop (live)")
       ->check(CLI::Range(1, 1024))

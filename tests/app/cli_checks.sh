@@ -89,7 +89,7 @@ case $check in
     # A number out of its range says so in a few words (CLI11's own check wrote out the largest
     # double, 309 digits).
     for args in "sample --cell 0" "sample --cell -1" "sample --cell inf" "sweep --amplitudes -0.5 s.toml" \
-                "figures $work --gain 0" "render $work --fps 0" "bench accuracy --hold -1 s.toml"; do
+                "figures $work --gain 0" "render $work --fps 0" "render $work --fps 5" "bench accuracy --hold -1 s.toml"; do
       # shellcheck disable=SC2086
       "$ratchet" $args >"$work/out.txt" 2>"$work/err.txt"
       rc=$?
