@@ -51,7 +51,8 @@ case $check in
                 "figures" "figures $work/nosuch" "inspect" "inspect $work/nosuch --top 2" "inspect $work" "serve" \
                 "serve $work/nosuch" "serve --port 70000 s.toml" "bench step --steps 1" "bench render --frames 0" \
                 "bench accuracy" "bench accuracy nosuch.toml" "sample --seeds 0" "sample --seed -1" \
-                "sample --seed 18446744073709551615 --seeds 2" "sample --seed 18446744073709551616" "bench bogus" "run /dev/zero" "sweep /dev/zero"; do
+                "sample --seed 18446744073709551615 --seeds 2" "sample --seed 18446744073709551616" "bench bogus" "run /dev/zero" "sweep /dev/zero" \
+                "render $work --fps 5" "serve --host= s.toml"; do
       # shellcheck disable=SC2086
       "$ratchet" $args >"$work/out.txt" 2>"$work/err.txt"
       rc=$?
@@ -89,7 +90,7 @@ case $check in
     # A number out of its range says so in a few words (CLI11's own check wrote out the largest
     # double, 309 digits).
     for args in "sample --cell 0" "sample --cell -1" "sample --cell inf" "sweep --amplitudes -0.5 s.toml" \
-                "figures $work --gain 0" "render $work --fps 0" "render $work --fps 5" "bench accuracy --hold -1 s.toml"; do
+                "figures $work --gain 0" "render $work --fps 0" "bench accuracy --hold -1 s.toml"; do
       # shellcheck disable=SC2086
       "$ratchet" $args >"$work/out.txt" 2>"$work/err.txt"
       rc=$?
