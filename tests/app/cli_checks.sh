@@ -52,7 +52,7 @@ case $check in
                 "serve $work/nosuch" "serve --port 70000 s.toml" "bench step --steps 1" "bench render --frames 0" \
                 "bench accuracy" "bench accuracy nosuch.toml" "sample --seeds 0" "sample --seed -1" \
                 "sample --seed 18446744073709551615 --seeds 2" "sample --seed 18446744073709551616" "bench bogus" "run /dev/zero" "sweep /dev/zero" \
-                "render $work --fps 5" "serve --host= s.toml"; do
+                "render $work --fps 5" "serve s.toml --host="; do
       # shellcheck disable=SC2086
       "$ratchet" $args >"$work/out.txt" 2>"$work/err.txt"
       rc=$?
