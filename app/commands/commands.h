@@ -38,7 +38,6 @@ inline CLI::Validator number_check(bool allow_zero) {
       },
       allow_zero ? "NONNEGATIVE" : "POSITIVE");
 }
-/// A path option's check: not empty (an empty -o would quietly mean the default directory).
 /// An output directory's path: not empty, and not a file that exists (which the command could only
 /// fail to write into, with an I/O error instead of a usage one).
 inline CLI::Validator out_directory() {

@@ -282,6 +282,11 @@ case $check in
     # A seed beyond the range is refused, not clamped to another sample's.
     "$ratchet" sweep "$scene" --seeds 99999999999999999999 --amplitudes 0.6 --cycles 2 -o "$work/S" >/dev/null 2>"$work/err4.txt"
     [ $? -eq 2 ] && grep -q 'a seed is a whole number from 0 to' "$work/err4.txt" || fail "a huge seed: $(cat "$work/err4.txt")"
+    # An empty item of a list is refused, not dropped (1,,2 ran two seeds).
+    for args in "--seeds 1,,2 --amplitudes 0.6:an empty seed" "--seeds 1 --amplitudes 0.6,:an empty amplitude"; do
+      "$ratchet" sweep "$scene" ${args%%:*} --cycles 2 -o "$work/S" >/dev/null 2>"$work/err4.txt"
+      [ $? -eq 2 ] && grep -q "${args#*:}" "$work/err4.txt" || fail "${args%%:*}: $(cat "$work/err4.txt")"
+    done
     "$ratchet" sweep "$scene" --seeds 1 --amplitudes 0.6,0.6000001 --cycles 1 -o "$work/T" >"$work/out5.txt" 2>&1 ||
       fail "close amplitudes: exit $?: $(tail -3 "$work/out5.txt")"
     [ -d "$work/T/seed-1/amp-0.6000001" ] && [ ! -d "$work/T/seed-1/amp-0.6/backup-1" ] || fail "0.6 and 0.6000001 share a directory"
