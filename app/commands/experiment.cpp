@@ -6,6 +6,7 @@
 #include <cstring>
 #include <set>
 
+#include "commands/commands.h"
 #include "io/text.h"
 #include "ratchet/sim/measure/packing.h"
 
@@ -198,9 +199,11 @@ void Experiment::begin_cycling(const World& world, ExperimentRows& out) {
       ids.push_back(static_cast<int>(i));
     }
     Result<StrainGauge> g = StrainGauge::create_from_ids(reference_, std::move(ids));
+    // A scene value the packing turned out not to allow: a bad scene (exit 2), named with its key.
     if (!g)
-      throw std::runtime_error("cannot measure strain: " + g.error() + " (measure.strain_radius = " +
-                               format("%g", file_->measure.strain_radius) + ")");
+      throw UsageError(file_->path + ": cannot measure strain at the start of cycling: " + g.error() +
+                       " (measure.strain_radius = " + format("%g", file_->measure.strain_radius) +
+                       ", min_contacts = " + std::to_string(file_->measure.min_contacts) + ")");
     gauge_ = std::move(g).value();
   }
   cycle_ = 0;

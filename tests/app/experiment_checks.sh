@@ -226,14 +226,16 @@ case $check in
     "$ratchet" run "$scene" -o "$work/Q" --cycles 2 --stop-after $(( $(rows "$work/A/cycles.csv" | sed -n 2p | cut -d, -f1) + 10 )) >/dev/null 2>&1 || fail "run Q exited $?"
     "$ratchet" run --resume "$work/Q" >"$work/Q.out" 2>&1 || fail "resume Q from its directory: $(cat "$work/Q.out")"
     [ "$(rows "$work/Q/cycles.csv" | wc -l)" -eq 3 ] || fail "Q: not 3 rows in cycles.csv (N = 0..2)"
-    # A run stopped by an error that is not numerical (here: too few grains for the strain set)
-    # says so in run.json, and on one line.
+    # A run stopped by an error that is not numerical (here: too few grains for the strain set, a
+    # scene value the packing does not allow: exit 2, naming the file and the keys) says so in
+    # run.json, and on one line.
     sed 's/^strain_radius = 3.0$/strain_radius = 3.0\nmin_contacts = 100/' "$scene" >"$work/nostrain.toml"
     "$ratchet" run "$work/nostrain.toml" -o "$work/N" >/dev/null 2>"$work/err.txt"
     rc=$?
-    [ $rc -eq 1 ] && [ "$(wc -l <"$work/err.txt")" -eq 1 ] && grep -q 'cannot measure strain' "$work/err.txt" ||
+    [ $rc -eq 2 ] && [ "$(wc -l <"$work/err.txt")" -eq 1 ] &&
+      grep -q "^ratchet: $work/nostrain.toml: cannot measure strain .*measure.strain_radius = 3, min_contacts = 100" "$work/err.txt" ||
       fail "strain set error: exit $rc, $(cat "$work/err.txt")"
-    json_field "$work/N" status | grep -q '^"failed: cannot measure strain' || fail "run.json status $(json_field "$work/N" status)"
+    json_field "$work/N" status | grep -q '^"failed: .*cannot measure strain' || fail "run.json status $(json_field "$work/N" status)"
     exit 0 ;;
   sweep_rates_and_restart)
     "$ratchet" sweep "$scene" --seeds 1,2 --amplitudes 0.01,0.6 --cycles 2 -o "$work/S" --jobs 2 >"$work/out.txt" 2>&1 ||
