@@ -3,13 +3,14 @@
 //
 // What a run killed at any moment leaves. The CSVs grow under a working name (states.csv.partial,
 // contacts.csv.partial). At each checkpoint (step 0, every --checkpoint-every steps) they are
-// fsynced and copied to their final names, then checkpoint.bin is replaced, then run.json; at the
-// end they are renamed to their final names, then the last checkpoint.bin and run.json are
+// fsynced and copied to their final names, then run.json is replaced, then checkpoint.bin; at the
+// end they are renamed to their final names, then the last run.json and checkpoint.bin are
 // written. So the final names always hold complete rows up to a checkpoint, and a working file
 // (or, once it is renamed, the final file) holds at least every row up to checkpoint.bin's step.
-// --resume restores checkpoint.bin at step c, keeps the rows of steps <= c of each CSV, drops the
-// rest (rows past c, a torn last line) and goes on appending: the rows are a function of the
-// state, and the state after c is the same as in an uninterrupted run, so the files are too.
+// --resume restores checkpoint.bin at step c, keeps of each CSV what it held when that checkpoint
+// was taken (a protocol run's checkpoint records each table's size; else the rows of steps <= c),
+// drops the rest (rows past c, a torn last line) and goes on appending: the rows are a function of
+// the state, and the state after c is the same as in an uninterrupted run, so the files are too.
 //
 // Frames ([output] frames_every, frames_per_cycle; commands/run_frames.h) go through a
 // render::Sequence: frames/frame_%06d.png, drawn and encoded on its threads, and frames.csv, one of
@@ -978,7 +979,7 @@ class Run {
   }
 
   /// The frames pushed so far on disk, the CSVs up to now made durable and published, then
-  /// checkpoint.bin, then run.json.
+  /// run.json, then checkpoint.bin.
   ///
   /// run.json comes before checkpoint.bin: a run killed between the two resumes from the older
   /// checkpoint with a run.json that lists the stages done up to the newer one, and keeps those up
