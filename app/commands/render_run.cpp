@@ -59,7 +59,8 @@ std::vector<Frame> state_frames(const RunDir& run, int every) {
     const auto step = static_cast<std::int64_t>(s.num(r, cs));
     Frame& f = frames[step];
     if (f.grains.empty())
-      f.grains.resize(n), f.shapes = shapes, f.step = step, f.time = step * run.scene().scene.dt;
+      f.grains.resize(n), f.shapes = shapes, f.step = step, f.time = step * run.scene().scene.dt,
+                          f.friction = run.friction();
     if (first_step < 0) first_step = step;
     if (s.text(r, ck) == "grain") {
       const auto i = static_cast<std::size_t>(std::atoi(s.text(r, ci).c_str()));

@@ -654,6 +654,11 @@ class Run {
       if (sized && fits) text.resize(at);
       const std::string kept = rows_through(text, step, last_row);
       const bool complete = !c.rows_at_every_output || last_row == step - step % c.every;
+      if (&c == &csvs_[7] && !kept.starts_with(c.header) &&
+          kept.find("\nstep,frame,t,stage,cycle,t_over_t0,sigma1_over_p0,gamma,phi\n") != std::string::npos)
+        throw UsageError(source.string() +
+                         ": written by an earlier version (without the frames' bounds): its frames cannot be "
+                         "resumed; run the scene afresh");
       if (!kept.starts_with(c.header) || !complete)
         throw UsageError(source.string() + ": does not hold this scene's rows up to the checkpoint's step " +
                          std::to_string(step));

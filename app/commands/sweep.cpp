@@ -97,9 +97,18 @@ extern "C" void on_stop_signal(int sig) {
 
 pid_t spawn(const std::string& exe, const std::vector<std::string>& args, const fs::path& log) {
   const pid_t parent = ::getpid();
+  // SIGINT and SIGTERM held back across the fork: the child sets them to their default action
+  // before it lets them through, so that one arriving before the exec ends it (with the sweep's
+  // handler it would only set the sweep's flag in this copy of it, and the run would go on).
+  sigset_t stops, before;
+  sigemptyset(&stops), sigaddset(&stops, SIGINT), sigaddset(&stops, SIGTERM);
+  ::sigprocmask(SIG_BLOCK, &stops, &before);
   const pid_t pid = ::fork();
+  if (pid != 0) ::sigprocmask(SIG_SETMASK, &before, nullptr);
   if (pid < 0) throw std::runtime_error("sweep: cannot start a process");
   if (pid == 0) {
+    ::signal(SIGTERM, SIG_DFL), ::signal(SIGINT, SIG_DFL);
+    ::sigprocmask(SIG_SETMASK, &before, nullptr);
     // A run ends with its sweep, however the sweep ends (kill -9 too): SIGTERM when the parent goes,
     // which a run takes as a kill (it resumes from its checkpoint). Left running, a run kept its
     // directory locked, and the sweep started again reported it failed. (The parent may be gone

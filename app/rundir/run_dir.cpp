@@ -197,6 +197,13 @@ std::vector<int> RunDir::frame_cycles() const {
   return {n.begin(), n.end()};
 }
 
+bool RunDir::friction() const {
+  // As World::has_tangential_memory says of the run's scene.
+  return scene_->scene.friction.has_value() ||
+         std::any_of(scene_->scene.walls.begin(), scene_->scene.walls.end(),
+                     [](const auto& w) { return w && w->friction > 0.0; });
+}
+
 bool RunDir::warn_if_unfinished(const char* command) const {
   if (status_.starts_with("failed")) {
     std::fprintf(stderr,
@@ -220,10 +227,7 @@ Frame RunDir::cycle_frame(int n) const {
   f.shapes = shapes_;
   f.strain_set = strain_set_;
   f.hud.reference = "the start of cycling (N = 0)";  // cycle_grains.csv's ux, uy, rotation
-  // As World::has_tangential_memory says of the run's scene.
-  f.friction = scene_->scene.friction.has_value() ||
-               std::any_of(scene_->scene.walls.begin(), scene_->scene.walls.end(),
-                           [](const auto& w) { return w && w->friction > 0.0; });
+  f.friction = friction();
   const std::size_t count = shapes_->size();
   f.grains.resize(count);
   const std::size_t cn = g.col("N"), ci = g.col("i"), cx = g.col("x"), cy = g.col("y"), ca = g.col("angle"),

@@ -75,6 +75,8 @@ class RunDir {
   /// that its tables hold what it wrote up to its last checkpoint, or "failed: …", saying so. True
   /// when it said so.
   bool warn_if_unfinished(const char* command) const;
+  /// Whether the run's scene gives any contact a Coulomb limit (Frame::friction).
+  bool friction() const;
   /// The grain ids of the central strain set (run.json; empty when it has none).
   const std::vector<int>& strain_set() const { return strain_set_; }
   /// p0, μ and t0 of the scene's protocol (NaN when absent).

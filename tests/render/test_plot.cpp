@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "ratchet/render/plot.h"
@@ -386,6 +387,33 @@ TEST_CASE("plot: dashed and dotted lines leave gaps along their path, their patt
   CHECK(dashed_runs == Approx(span / (9.5 * 4.0 * unit)).margin(2));
   CHECK(dotted < dashed);
   CHECK(dotted_runs > dashed_runs);
+}
+
+TEST_CASE("plot: a dashed line to a point far off fixed axes is dashed inside them only", "[render][plot]") {
+  // From the middle of fixed axes to a point 1e9 of their spans away (1e11 px): the dashes were made
+  // all along the segment, off the canvas too, which did not finish. Inside the box it is still
+  // dashed (gaps along it), and a point at infinity is left out like a NaN.
+  Canvas c(600, 400);
+  const Palette& pal = palette(Theme::kLight);
+  for (const double far : {1e9, std::numeric_limits<double>::infinity()}) {
+    Plot p;
+    p.x.min = 0.0, p.x.max = 1.0, p.y.min = 0.0, p.y.max = 1.0;
+    p.legend = LegendPos::kNone;
+    Series& s = p.line("line", {0.1, 0.5, far}, {0.5, 0.5, 0.5});
+    s.width = 4.0, s.dash = Dash::kDashed;
+    const PlotLayout l = p.layout(c, c.bounds());
+    const Image img = p.render(c);
+    const PixelPos a = *l.to_pixel(0.12, 0.5), b = *l.to_pixel(0.98, 0.5);
+    int inked = 0, runs = 0;
+    bool was = false;
+    for (int px = static_cast<int>(a.x); px <= static_cast<int>(b.x); ++px) {
+      const bool on = near(img.at(px, static_cast<int>(a.y)), pal.series[0], 60);
+      inked += on, runs += on && !was, was = on;
+    }
+    INFO("far = " << far);
+    CHECK(runs >= (std::isfinite(far) ? 6 : 3));
+    CHECK(inked < 0.8 * (b.x - a.x));
+  }
 }
 
 TEST_CASE("plot: a line with points has a marker at each point and each point once in its CSV",

@@ -248,36 +248,76 @@ std::vector<double> dash_pattern(Dash d, double width) {
   return {};
 }
 
+// The part of the segment from a to b inside `box`, as the fractions t0 ≤ t1 of it; false when it
+// misses the box (or is not finite).
+bool clip_segment(PixelPos a, PixelPos b, const PixelRect& box, double& t0, double& t1) {
+  if (!std::isfinite(a.x + a.y + b.x + b.y)) return false;
+  if (!clip_line(a.x, a.y, b.x - a.x, b.y - a.y, box.x0, box.y0, box.x1, box.y1, t0, t1)) return false;
+  t0 = std::max(t0, 0.0), t1 = std::min(t1, 1.0);
+  return t0 < t1;
+}
+
+// Dashes only within `clip` (the axes box, a line width around it): a segment reaching far beyond
+// it (a point off fixed axes) advances the pattern by the length outside without making a dash of
+// it, which took time and memory in proportion to that length (a point at 1e6 px did not finish).
 void dashed_polyline(Canvas& c, std::span<const PixelPos> pts, Color col, double width,
-                     const std::vector<double>& pattern, DashState& st) {
+                     const std::vector<double>& pattern, DashState& st, const PixelRect& clip) {
   if (pts.size() < 2) return;
   if (st.left < 0.0) st.k = 0, st.left = pattern[0];
-  std::vector<PixelPos> on;
-  if (st.k % 2 == 0) on.push_back(pts[0]);
-  for (std::size_t i = 1; i < pts.size(); ++i) {
-    PixelPos a = pts[i - 1];
-    const PixelPos b = pts[i];
+  double period = 0.0;
+  for (const double p : pattern) period += p;
+  std::vector<PixelPos> on;  // the dash being drawn, while the pattern is on (st.k even)
+  const auto flush = [&] {
+    if (on.size() >= 2) c.polyline(on, col, width, false);
+    on.clear();
+  };
+  const auto next_entry = [&] {
+    st.k = (st.k + 1) % static_cast<int>(pattern.size());
+    st.left = pattern[static_cast<std::size_t>(st.k)];
+  };
+  // Along the pattern by d px without drawing (outside the box).
+  const auto skip = [&](double d) {
+    flush();
+    d = std::fmod(d, period);
+    while (d > st.left) d -= st.left, next_entry();
+    st.left -= d;
+  };
+  // Along the visible segment from a to b, drawing the pattern's on entries.
+  const auto draw = [&](PixelPos a, PixelPos b) {
+    if (st.k % 2 == 0 && on.empty()) on.push_back(a);
     double len = std::hypot(b.x - a.x, b.y - a.y);
     while (len > st.left) {
       // The pattern's entry ends inside this segment.
       const double t = st.left / len;
       const PixelPos m{a.x + t * (b.x - a.x), a.y + t * (b.y - a.y)};
-      if (st.k % 2 == 0) {
-        on.push_back(m);
-        c.polyline(on, col, width, false);
-        on.clear();
-      } else {
-        on.push_back(m);
-      }
+      on.push_back(m);
+      if (st.k % 2 == 0) flush();  // a dash ends at m; else the next one starts there
       len -= st.left;
       a = m;
-      st.k = (st.k + 1) % static_cast<int>(pattern.size());
-      st.left = pattern[static_cast<std::size_t>(st.k)];
+      next_entry();
     }
     st.left -= len;
     if (st.k % 2 == 0) on.push_back(b);
+  };
+  for (std::size_t i = 1; i < pts.size(); ++i) {
+    const PixelPos a = pts[i - 1], b = pts[i];
+    double t0 = 0.0, t1 = 0.0;
+    if (!clip_segment(a, b, clip, t0, t1)) {
+      const double len = std::hypot(b.x - a.x, b.y - a.y);
+      if (std::isfinite(len))
+        skip(len);
+      else
+        flush();
+      continue;
+    }
+    const double len = std::hypot(b.x - a.x, b.y - a.y);
+    const PixelPos a1{a.x + t0 * (b.x - a.x), a.y + t0 * (b.y - a.y)};
+    const PixelPos b1{a.x + t1 * (b.x - a.x), a.y + t1 * (b.y - a.y)};
+    if (t0 > 0.0) skip(t0 * len);
+    draw(a1, b1);
+    if (t1 < 1.0) skip((1.0 - t1) * len);
   }
-  if (on.size() >= 2) c.polyline(on, col, width, false);
+  flush();
 }
 
 void draw_ref_line(Canvas& c, const PlotLayout& l, const RefLine& r, Color col) {
@@ -317,13 +357,14 @@ void draw_series(Canvas& c, const PlotLayout& l, const Series& s, Color col, con
     std::vector<PixelPos> run;
     const double width = s.width * l.unit;
     const std::vector<double> pattern = dash_pattern(s.dash, width);
+    const PixelRect clip{l.box.x0 - width, l.box.y0 - width, l.box.x1 + width, l.box.y1 + width};
     DashState dash;
     const auto flush = [&] {
       if (run.size() >= 2) {
         if (pattern.empty())
           c.polyline(run, col, width, false);
         else
-          dashed_polyline(c, run, col, width, pattern, dash);
+          dashed_polyline(c, run, col, width, pattern, dash, clip);
       }
       run.clear();
     };
@@ -456,7 +497,7 @@ void draw_legend(Canvas& c, const Plot& p, const PlotLayout& l, const Palette& p
       } else {
         DashState st;
         const PixelPos ends[2] = {a, z};
-        dashed_polyline(c, ends, e.color, width, pattern, st);
+        dashed_polyline(c, ends, e.color, width, pattern, st, r);
       }
       if (e.series->points)
         draw_marker(c, {0.5 * (a.x + z.x), cy}, e.series->marker, e.series->size * l.unit, e.color,

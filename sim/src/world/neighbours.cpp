@@ -13,9 +13,9 @@ void NeighbourList::build(std::span<const Vec2> centroid, std::span<const double
   if (n == 0) return;
 
   // The grid spans the finite centroids. A grain whose centroid is not finite (a run blowing up,
-  // which the next health check reports) goes into cell 0 and makes no pair (its distances are not
-  // finite): cast to an integer, its cell index was undefined, and the grid it made could exhaust
-  // memory before the check ran.
+  // which the next health check reports) goes into a cell at the grid's edge (cell 0 for NaN) and
+  // makes no pair (its distances are not finite): cast to an integer, its cell index was
+  // undefined, and the grid it made could exhaust memory before the check ran.
   Vec2 lo = Vec2::Zero(), hi = Vec2::Zero();
   bool any = false;
   double rmax = 0.0;

@@ -50,7 +50,7 @@ struct Layers {
   std::optional<std::array<double, 4>> view_bounds;
   /// Without view_bounds: a rectangle the view holds besides the frame's bounds (unit: ℓ). For a
   /// sequence whose frames are not all known when the first is drawn (a run writing its frames):
-  /// the scene's starting box keeps the view fixed while the grains stay inside it.
+  /// its first frame's bounds keep the view fixed while the grains stay inside them.
   std::optional<std::array<double, 4>> view_at_least;
   bool sliding = true;   ///< a marker at each contact at the Coulomb limit
   bool ratchet = false;  ///< per-cycle plastic-displacement arrows
