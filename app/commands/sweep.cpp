@@ -381,16 +381,12 @@ int run_sweep(const SweepOptions& o) {
   return 0;
 }
 
-}  // namespace
-
-void add_sweep_command(CLI::App& app, Runner& run) {
-  auto o = std::make_shared<SweepOptions>();
-  CLI::App* sub =
-      app.add_subcommand("sweep", "Run the paper's grid of samples x amplitudes and print the rate table");
-  sub->add_option("scene", o->scene, "scene with [protocol] stages")->capture_default_str();
-  sub->add_option("-o,--out", o->out, "sweep directory (default: out/sweep)")->check(out_directory());
-  // The lists are read here, item by item: CLI11's own splitting drops an empty item ("1,,2" ran
-  // two seeds) and clamps a number beyond the range (another sample's seed).
+/// A comma-separated list option read into `target` item by item with `read(item, value)`, which
+/// returns why an item is refused ("" when it is read); an empty item is refused as such.
+template <class T, class Read>
+void add_list_option(CLI::App* sub, const std::string& name, std::vector<T>& target, const std::string& help,
+                     const std::string& item_name, const std::string& type, const std::string& defaults,
+                     Read read) {
   const auto items = [](const std::string& text) {
     std::vector<std::string> out;
     for (std::size_t at = 0;;) {
@@ -400,54 +396,53 @@ void add_sweep_command(CLI::App& app, Runner& run) {
       at = comma + 1;
     }
   };
-  const auto seed_of = [](const std::string& s, std::int64_t& v) {
-    const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-    return !s.empty() && ec == std::errc() && end == s.data() + s.size() && v >= 0;
-  };
-  const auto amplitude_of = [](const std::string& s, double& v) {
-    char* end = nullptr;
-    v = std::strtod(s.c_str(), &end);
-    return !s.empty() && end == s.c_str() + s.size() && std::isfinite(v) && v >= 0.0;
-  };
   sub->add_option_function<std::string>(
-         "--seeds",
-         [o, items, seed_of](const std::string& text) {
-           o->seeds.clear();
-           for (const std::string& s : items(text)) seed_of(s, o->seeds.emplace_back());
+         name,
+         [&target, items, read](const std::string& text) {
+           target.clear();
+           for (const std::string& s : items(text)) read(s, target.emplace_back());
          },
-         "Voronoi seeds, one sample each (comma-separated)")
+         help)
       ->check(CLI::Validator(
-          [items, seed_of](std::string& text) {
+          [items, read, item_name](std::string& text) {
             for (const std::string& s : items(text)) {
-              std::int64_t v = 0;
-              if (s.empty()) return std::string("an empty seed (two commas, or a comma at an end)");
-              if (!seed_of(s, v))
-                return "a seed is a whole number from 0 to " + std::to_string(INT64_MAX) + ", got " + s;
+              T v{};
+              if (s.empty()) return "an empty " + item_name + " (two commas, or a comma at an end)";
+              if (std::string why = read(s, v); !why.empty()) return why;
             }
             return std::string();
           },
-          "SEED,..."))
-      ->default_str("1,2,3,4,5,6");
-  sub->add_option_function<std::string>(
-         "--amplitudes",
-         [o, items, amplitude_of](const std::string& text) {
-           o->amplitudes.clear();
-           for (const std::string& s : items(text)) amplitude_of(s, o->amplitudes.emplace_back());
-         },
-         "load amplitudes dsigma/p0 (comma-separated; 0: an unloaded control)")
-      ->check(CLI::Validator(
-          [items, amplitude_of](std::string& text) {
-            for (const std::string& s : items(text)) {
-              double v = 0.0;
-              if (s.empty()) return std::string("an empty amplitude (two commas, or a comma at an end)");
-              if (!amplitude_of(s, v))
-                return std::isfinite(v) && s.size() > 0 && v < 0.0 ? "must be >= 0, got " + s
-                                                                   : "\"" + s + "\" is not a finite number";
-            }
-            return std::string();
-          },
-          "A,..."))
-      ->default_str("0.001,0.01,0.1,0.6");
+          type))
+      ->default_str(defaults);
+}
+
+}  // namespace
+
+void add_sweep_command(CLI::App& app, Runner& run) {
+  auto o = std::make_shared<SweepOptions>();
+  CLI::App* sub =
+      app.add_subcommand("sweep", "Run the paper's grid of samples x amplitudes and print the rate table");
+  sub->add_option("scene", o->scene, "scene with [protocol] stages")->capture_default_str();
+  sub->add_option("-o,--out", o->out, "sweep directory (default: out/sweep)")->check(out_directory());
+  // The lists are read item by item (add_list_option): CLI11's own splitting drops an empty item
+  // ("1,,2" ran two seeds) and clamps a number beyond the range (another sample's seed).
+  add_list_option<std::int64_t>(
+      sub, "--seeds", o->seeds, "Voronoi seeds, one sample each (comma-separated)", "seed", "SEED,...",
+      "1,2,3,4,5,6", [](const std::string& s, std::int64_t& v) -> std::string {
+        const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+        if (ec != std::errc() || end != s.data() + s.size() || v < 0)
+          return "a seed is a whole number from 0 to " + std::to_string(INT64_MAX) + ", got " + s;
+        return "";
+      });
+  add_list_option<double>(sub, "--amplitudes", o->amplitudes,
+                          "load amplitudes dsigma/p0 (comma-separated; 0: an unloaded control)", "amplitude",
+                          "A,...", "0.001,0.01,0.1,0.6", [](const std::string& s, double& v) -> std::string {
+                            char* end = nullptr;
+                            v = std::strtod(s.c_str(), &end);
+                            if (end != s.c_str() + s.size() || !std::isfinite(v))
+                              return "\"" + s + "\" is not a finite number";
+                            return v < 0.0 ? "must be >= 0, got " + s : "";
+                          });
   sub->add_option("--cycles", o->cycles, "cycles per run (default: the scene's)")
       ->check(CLI::Range(1, 100000000));
   sub->add_option("--t0", o->t0, "loading half-period t0 in t_s (default: the scene's)")
