@@ -22,6 +22,10 @@ using std::chrono::duration;
 using std::chrono::milliseconds;
 
 namespace {
+// Input events taken from the exchange and not yet applied, at most (about a second of a pointer's
+// moves; the exchange holds as many more).
+constexpr std::size_t kMaxPendingInputs = 256;
+
 double ms_since(std::chrono::steady_clock::time_point t) {
   return duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
 }
@@ -74,7 +78,10 @@ bool Inspector::ended() const {
 void Inspector::run() {
   draw_and_publish(false);
   while (!ex_.stopping()) {
-    for (const InputEvent& e : ex_.take_inputs()) pending_.push_back(e);
+    // Taken from the exchange only while few wait here: a flood then fills the exchange's bounded
+    // queue, whose POSTs get 503, instead of a backlog here that took minutes to catch up.
+    if (pending_.size() < kMaxPendingInputs)
+      for (const InputEvent& e : ex_.take_inputs()) pending_.push_back(e);
     const bool input = consume_inputs();
     if (!input) advance();
     // Input arrived while stepping: it goes first, before any frame that is due (a frame drawn

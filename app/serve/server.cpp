@@ -6,6 +6,7 @@
 //   run      the inspector thread, the signal thread, listen, join
 #include "serve/server.h"
 
+#include <arpa/inet.h>
 #include <netdb.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
@@ -44,8 +45,12 @@ std::string url_host(const std::string& host) {
   return host.find(':') != std::string::npos ? "[" + host + "]" : host;
 }
 
+// localhost, ::1, or an IPv4 address of 127.0.0.0/8 written as one (four dotted numbers): a name
+// that only starts with "127." (127.0.0.1.rebind.example) is another host.
 bool is_loopback(const std::string& host) {
-  return host == "localhost" || host.starts_with("127.") || host == "::1";
+  if (host == "localhost" || host == "::1") return true;
+  in_addr a{};
+  return inet_pton(AF_INET, host.c_str(), &a) == 1 && (ntohl(a.s_addr) >> 24) == 127;
 }
 
 // A Host header naming a loopback address (with or without a port): localhost, 127.x.y.z, [::1].
@@ -251,6 +256,8 @@ void add_routes(httplib::Server& svr, Exchange& ex, bool loopback) {
       if (!origin.empty() && origin != "null" && origin != "http://" + host)
         return refuse(403, "a request from " + origin + ", another site's page");
     }
+    // (cpp-httplib would answer a Range of many parts with the whole body once per part.)
+    if (req.has_header("Range")) return refuse(400, "range requests are not served");
     if (req.has_header("Transfer-Encoding"))
       return refuse(411, "send the body with a Content-Length (a chunked body is not taken)");
     const std::string length = req.get_header_value("Content-Length");

@@ -296,6 +296,10 @@ async function liveChecks() {
     ['a POST without Content-Length', 411, `POST /input HTTP/1.1\r\n${H}\r\n\r\n`],
     ['a POST from another site', 403, `POST /input HTTP/1.1\r\n${H}\r\nOrigin: http://evil.example\r\nContent-Type: text/plain\r\nContent-Length: ${move.length}\r\n\r\n${move}`],
     ['another Host', 403, 'GET /state HTTP/1.1\r\nHost: evil.example\r\n\r\n'],
+    // A name that only starts like a loopback address is another host.
+    ['a Host that only starts with 127.', 403, 'GET /state HTTP/1.1\r\nHost: 127.0.0.1.rebind.example\r\n\r\n'],
+    // A Range of many parts would have the whole answer sent once per part.
+    ['a Range request', 400, `GET /state HTTP/1.1\r\n${H}\r\nRange: bytes=0-,0-,0-\r\n\r\n`],
   ];
   for (const [name, status, text] of refused) {
     const t0 = Date.now();
