@@ -194,18 +194,6 @@ void draw_marker(Canvas& c, PixelPos p, Marker m, double d, Color fill, Color ed
   }
 }
 
-// A segment, solid or dashed (dash and gap lengths in px).
-void segment(Canvas& c, PixelPos a, PixelPos b, Color col, double width, bool dashed, double dash) {
-  if (!dashed) return c.line(a, b, col, width);
-  const double len = std::hypot(b.x - a.x, b.y - a.y);
-  if (len <= 0.0) return;
-  const double ux = (b.x - a.x) / len, uy = (b.y - a.y) / len;
-  for (double s0 = 0.0; s0 < len; s0 += 1.7 * dash) {
-    const double s1 = std::min(s0 + dash, len);
-    c.line({a.x + s0 * ux, a.y + s0 * uy}, {a.x + s1 * ux, a.y + s1 * uy}, col, width);
-  }
-}
-
 // The part of the line through p + t·d (axis space) inside [x0, x1] × [y0, y1] (Liang–Barsky).
 bool clip_line(double px, double py, double dx, double dy, double x0, double y0, double x1, double y1,
                double& t0, double& t1) {
@@ -318,6 +306,17 @@ void dashed_polyline(Canvas& c, std::span<const PixelPos> pts, Color col, double
     if (t1 < 1.0) skip((1.0 - t1) * len);
   }
   flush();
+}
+
+// A segment, solid or dashed: dashes of `dash` px, 0.7 of that apart, from a (a reference line's).
+void segment(Canvas& c, PixelPos a, PixelPos b, Color col, double width, bool dashed, double dash) {
+  if (!dashed) return c.line(a, b, col, width);
+  if (!(std::hypot(b.x - a.x, b.y - a.y) > 0.0)) return;
+  DashState st;
+  const PixelPos ends[2] = {a, b};
+  const PixelRect around{std::min(a.x, b.x) - 1.0, std::min(a.y, b.y) - 1.0, std::max(a.x, b.x) + 1.0,
+                         std::max(a.y, b.y) + 1.0};
+  dashed_polyline(c, ends, col, width, {dash, 0.7 * dash}, st, around);
 }
 
 void draw_ref_line(Canvas& c, const PlotLayout& l, const RefLine& r, Color col) {
