@@ -177,13 +177,6 @@ struct Csv {
 
 // [SECTION] run checkpoints
 
-/// FNV-1a, 64 bits: the checksum of a run checkpoint, and its scene text's hash.
-std::uint64_t fnv1a(std::string_view bytes) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (const char c : bytes) h = (h ^ static_cast<unsigned char>(c)) * 1099511628211ull;
-  return h;
-}
-
 /// What a run checkpoint says of the run it was taken in, beside the World and the experiment: a
 /// hash of its protocol, --cycles applied (the World's own hash covers the model and the grains,
 /// so that --start-from can take another run's checkpoint; with this a resume refuses the

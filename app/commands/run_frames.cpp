@@ -68,16 +68,8 @@ std::optional<std::array<double, 4>> RunFrames::camera_of(const std::string& row
     const std::size_t end = std::min(rows.find('\n', at), rows.size());
     if (rows[at] >= '0' && rows[at] <= '9') {
       // The first data row: its last four fields of 13.
-      std::vector<std::string> fields;
-      for (std::size_t f = at;;) {
-        const std::size_t comma = rows.find(',', f);
-        if (comma == std::string::npos || comma >= end) {
-          fields.push_back(rows.substr(f, end - f));
-          break;
-        }
-        fields.push_back(rows.substr(f, comma - f));
-        f = comma + 1;
-      }
+      const std::vector<std::string> fields =
+          io::text::split_commas(std::string_view(rows).substr(at, end - at));
       if (fields.size() != 13) return std::nullopt;
       std::array<double, 4> box{};
       for (std::size_t k = 0; k < 4; ++k) {

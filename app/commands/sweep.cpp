@@ -387,25 +387,16 @@ template <class T, class Read>
 void add_list_option(CLI::App* sub, const std::string& name, std::vector<T>& target, const std::string& help,
                      const std::string& item_name, const std::string& type, const std::string& defaults,
                      Read read) {
-  const auto items = [](const std::string& text) {
-    std::vector<std::string> out;
-    for (std::size_t at = 0;;) {
-      const std::size_t comma = text.find(',', at);
-      out.push_back(text.substr(at, comma == std::string::npos ? std::string::npos : comma - at));
-      if (comma == std::string::npos) return out;
-      at = comma + 1;
-    }
-  };
   sub->add_option_function<std::string>(
          name,
-         [&target, items, read](const std::string& text) {
+         [&target, read](const std::string& text) {
            target.clear();
-           for (const std::string& s : items(text)) read(s, target.emplace_back());
+           for (const std::string& s : split_commas(text)) read(s, target.emplace_back());
          },
          help)
       ->check(CLI::Validator(
-          [items, read, item_name](std::string& text) {
-            for (const std::string& s : items(text)) {
+          [read, item_name](std::string& text) {
+            for (const std::string& s : split_commas(text)) {
               T v{};
               if (s.empty()) return "an empty " + item_name + " (two commas, or a comma at an end)";
               if (std::string why = read(s, v); !why.empty()) return why;

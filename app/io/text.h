@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace ratchet::io::text {
 
@@ -61,6 +62,17 @@ inline std::string json_string(std::string_view text) {
 inline std::uint64_t fnv1a(std::string_view bytes, std::uint64_t h = 1469598103934665603ull) {
   for (const char c : bytes) h = (h ^ static_cast<unsigned char>(c)) * 1099511628211ull;
   return h;
+}
+
+/// The fields of a comma-separated line, empty ones kept ("a,,b" is three; "" is one).
+inline std::vector<std::string> split_commas(std::string_view line) {
+  std::vector<std::string> out;
+  for (std::size_t at = 0;;) {
+    const std::size_t comma = line.find(',', at);
+    out.emplace_back(line.substr(at, comma == std::string_view::npos ? std::string_view::npos : comma - at));
+    if (comma == std::string_view::npos) return out;
+    at = comma + 1;
+  }
 }
 
 inline std::string hex(std::uint64_t h) {

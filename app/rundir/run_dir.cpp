@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "io/atomic_file.h"
+#include "io/text.h"
 
 namespace ratchet::app {
 
@@ -26,14 +27,7 @@ CsvTable CsvTable::read(const fs::path& path) {
   while (std::getline(in, line)) {
     ++number;
     if (line.empty() || line[0] == '#') continue;
-    std::vector<std::string> f;
-    std::size_t at = 0;
-    for (;;) {
-      const std::size_t comma = line.find(',', at);
-      f.push_back(line.substr(at, comma == std::string::npos ? std::string::npos : comma - at));
-      if (comma == std::string::npos) break;
-      at = comma + 1;
-    }
+    std::vector<std::string> f = io::text::split_commas(line);
     if (t.columns_.empty()) {
       t.columns_ = std::move(f);
     } else if (f.size() == t.columns_.size()) {
@@ -199,9 +193,7 @@ std::vector<int> RunDir::frame_cycles() const {
 
 bool RunDir::friction() const {
   // As World::has_tangential_memory says of the run's scene.
-  return scene_->scene.friction.has_value() ||
-         std::any_of(scene_->scene.walls.begin(), scene_->scene.walls.end(),
-                     [](const auto& w) { return w && w->friction > 0.0; });
+  return scene_->scene.friction.has_value() || has_wall_friction(scene_->scene);
 }
 
 bool RunDir::warn_if_unfinished(const char* command) const {

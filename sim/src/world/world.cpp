@@ -51,6 +51,7 @@ Result<World> World::create(const SceneDef& scene) {
   // Effects, decided once. A viscosity of exactly 0 is no viscosity at all.
   w->gear = scene.integrator == IntegratorKind::kGear5;
   w->friction = scene.friction.has_value();
+  w->wall_friction = has_wall_friction(scene);
   w->viscous = scene.viscosity.has_value() && scene.viscosity->nu > 0.0;
   w->nu = w->viscous ? scene.viscosity->nu : 0.0;
   w->params = {scene.kn, w->friction ? scene.friction->kt : 1.0, w->friction ? scene.friction->mu : 0.0,
@@ -59,7 +60,6 @@ Result<World> World::create(const SceneDef& scene) {
     w->has_wall[k] = scene.walls[k].has_value();
     if (!w->has_wall[k]) continue;
     const WallDef& d = *scene.walls[k];
-    w->wall_friction = w->wall_friction || d.friction > 0.0;
     w->wall_params[k] = {scene.kn, w->friction ? scene.friction->kt : 1.0, d.friction, w->nu};
     w->wall[k].x = d.position;
     w->wall[k].v = d.mode == WallMode::kVelocity ? d.velocity : 0.0;  // stress walls start at rest

@@ -104,6 +104,13 @@ struct SceneDef {
 /// Returns an empty string when the definition is valid, otherwise one line saying what is wrong.
 std::string validate(const SceneDef& scene);
 
+/// Whether a wall of the scene has friction (grain–wall contacts with a Coulomb limit and memory).
+inline bool has_wall_friction(const SceneDef& scene) {
+  for (const std::optional<WallDef>& w : scene.walls)
+    if (w && w->friction > 0.0) return true;
+  return false;
+}
+
 /// A stable 64-bit hash of everything in the definition that determines a trajectory; checkpoints
 /// carry it so that a checkpoint is only resumed with the scene it was written from.
 std::uint64_t scene_hash(const SceneDef& scene);
